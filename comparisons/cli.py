@@ -1,0 +1,243 @@
+"""The ``broken-ice`` command line.
+
+Exit status: 0 done, 2 bad input (one message, no traceback), 3 a run went unstable,
+130 / 143 interrupted by SIGINT / SIGTERM (a checkpoint is left to ``--resume`` from).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import time
+from pathlib import Path
+
+import scenes
+
+EXIT_OK, EXIT_INPUT, EXIT_UNSTABLE = 0, 2, 3
+
+
+class UsageError(scenes.SceneError):
+    pass
+
+
+def _scene_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scene", help="a shipped scene (" + ", ".join(scenes.available()) +
+                   ") or the path of a scene TOML file")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override one scene value, e.g. --set sph.C=0.03 --set coast.corners=sharp "
+                        "(repeatable; values are read as TOML, bare words as strings)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="broken-ice",
+        description="Wind-driven broken ice against a coast, three ways: SPH with Mohr-Coulomb "
+                    "rheology, discrete floes (DEM and a pymunk baseline), and the closed-form "
+                    "straight-coast solution of Gutfraind & Savage (1997).",
+        epilog="Exit status: 0 done, 2 bad input, 3 unstable run, 130/143 interrupted.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser("scenes", help="list the shipped scenes",
+                       description="List the shipped scene files with their descriptions.")
+    p.set_defaults(func=cmd_scenes)
+
+    p = sub.add_parser("analytic", help="closed-form results for a scene",
+                       description="Eq. 41 (along-coast speed), Eq. 39 (pressure), free drift "
+                                   "(Eqs. 4-5 without stress) and the step limits of Eqs. 29-30 "
+                                   "and 33-34 for a scene's parameters.")
+    _scene_args(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_analytic)
+
+    p = sub.add_parser("run", help="run a scene through one method",
+                       description="Run a scene through SPH, the DEM or the pymunk baseline and "
+                                   "print its summary. Exit status 3 if the run goes unstable.")
+    _scene_args(p)
+    p.add_argument("--method", required=True, choices=("sph", "dem", "pymunk"),
+                   help="sph: continuum SPH; dem: latching-spring floes; pymunk: rigid-body baseline")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="write params.json, summary.json, run.json, snapshots.npz (and probes.csv, "
+                        "edges.csv) into DIR, atomically; checkpoints go there while running")
+    p.add_argument("--resume", type=Path, metavar="DIR",
+                   help="continue the interrupted run whose checkpoint is in DIR (implies --out DIR)")
+    p.add_argument("--checkpoint-every", type=float, default=300.0, metavar="SECONDS",
+                   help="wall-clock seconds between checkpoints when --out is given (default 300)")
+    p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    p.set_defaults(func=cmd_run)
+
+    _add_later_commands(sub)
+    return parser
+
+
+def _add_later_commands(sub) -> None:
+    """Commands whose modules are imported only when used."""
+    from . import commands
+    commands.register(sub)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except scenes.SceneError as err:
+        print(f"broken-ice: error: {err}", file=sys.stderr)
+        return EXIT_INPUT
+    except BrokenPipeError:
+        return EXIT_OK
+
+
+# -- commands --------------------------------------------------------------------------------
+
+def cmd_scenes(args) -> int:
+    for name in scenes.available():
+        s = scenes.load(name)
+        print(f"{name:16s} {s.description}")
+    return EXIT_OK
+
+
+def analytic_summary(scene: scenes.Scene) -> dict:
+    """The closed-form numbers of a scene, as ``broken-ice analytic --json`` prints them."""
+    import analytic
+    from sph.numerics import SPHNumerics
+
+    from . import metrics
+
+    out: dict = {"scene": scene.name}
+    straight = metrics.is_straight_coast(scene)
+    width = metrics._initial_width(scene) if straight else _ice_width(scene)
+    normal = metrics._coast_normal_deg(scene) if straight else 0.0
+    sol = analytic.solve(scene.physics, scene.wind, width, scene.ice.concentration, normal)
+    out.update({"v_analytic": sol.v, "dpdx": sol.dpdx, "p_wall": sol.p_wall, "width_m": width,
+                "coast_normal_deg": normal, "analytic_applicable": sol.applicable,
+                "straight_coast_scene": straight})
+    u, v = analytic.free_drift_velocity(scene.physics, scene.wind, scene.ice.concentration)
+    out.update({"free_drift_u": u, "free_drift_v": v, "free_drift_speed": math.hypot(u, v),
+                "spin_up_time_s": analytic.spin_up_time(scene.physics, scene.ice.concentration)})
+    num = SPHNumerics.from_scene(scene)
+    c0 = analytic.sound_speed(num.rho_0, num.gamma, num.rho_max, num.rho_0)
+    rho_wall = analytic.density_for_pressure(max(sol.p_wall, 0.0), num.gamma, num.rho_max, num.rho_0)
+    c_wall = analytic.sound_speed(rho_wall, num.gamma, num.rho_max, num.rho_0)
+    out.update({
+        "sph_C": num.C, "sound_speed_rest": c0, "sound_speed_wall": c_wall,
+        "rho_wall_over_rho0": rho_wall / num.rho_0,
+        "dt_cfl_rest_s": analytic.cfl_step(num.C, num.h, c0),
+        "dt_cfl_wall_s": analytic.cfl_step(num.C, num.h, c_wall, abs(sol.v)),
+        "dt_per_C_rest_s": analytic.cfl_step(1.0, num.h, c0),
+        "dt_per_C_wall_s": analytic.cfl_step(1.0, num.h, c_wall, abs(sol.v)),
+        "eta_max": num.eta_max,
+        "dt_viscous_eq34_s": analytic.viscous_step_eq34(num.eta_max, num.rho_0, num.delta),
+        "dt_viscous_eq33_s": analytic.viscous_step(num.eta_max, num.rho_0, num.delta,
+                                                   scene.physics.C_w, scene.physics.beta,
+                                                   scene.physics.h_ice),
+    })
+    return out
+
+
+def _ice_width(scene: scenes.Scene) -> float:
+    x0, x1, _, _ = scene.ice.bounds()
+    return x1 - x0
+
+
+def cmd_analytic(args) -> int:
+    scene = scenes.load(args.scene, args.overrides)
+    out = analytic_summary(scene)
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        for k, v in out.items():
+            print(f"{k:24s} {v:.6g}" if isinstance(v, float) else f"{k:24s} {v}")
+    return EXIT_OK
+
+
+class Progress:
+    """A one-line progress bar on stderr: simulated time, steps, wall time, estimate left."""
+
+    def __init__(self, label: str, enabled: bool = True, stream=None):
+        self.label = label
+        self.stream = stream or sys.stderr
+        self.enabled = enabled
+        self.tty = getattr(self.stream, "isatty", lambda: False)()
+        self.start = time.perf_counter()
+        self.last = -1.0
+        self.last_pct = -10
+
+    def __call__(self, t: float, t_end: float, steps: int) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        frac = min(1.0, t / t_end) if t_end > 0 else 1.0
+        pct = int(100 * frac)
+        if self.tty:
+            if now - self.last < 0.2 and frac < 1:
+                return
+        elif pct < self.last_pct + 10 and frac < 1:
+            return
+        self.last, self.last_pct = now, pct
+        wall = now - self.start
+        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
+        bar = "#" * (pct // 5) + "." * (20 - pct // 5)
+        line = (f"{self.label} [{bar}] {pct:3d}%  t = {t / 3600:.2f} / {t_end / 3600:.2f} h  "
+                f"steps {steps}  wall {wall:.1f} s  left ~{eta:.0f} s")
+        self.stream.write(("\r" + line) if self.tty else line + "\n")
+        self.stream.flush()
+
+    def done(self) -> None:
+        if self.enabled and self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def cmd_run(args) -> int:
+    from . import metrics, output, runner
+    from .version import code_version
+
+    out_dir = args.resume or args.out
+    if args.resume is not None and args.out is not None and args.out != args.resume:
+        raise UsageError("--out", str(args.out), "must be the same folder as --resume (or left out)")
+    if args.resume is not None and not (args.resume / runner.CHECKPOINT_NAME).exists():
+        raise UsageError("--resume", str(args.resume), f"holds no {runner.CHECKPOINT_NAME} to continue from")
+    if not (args.checkpoint_every > 0 and math.isfinite(args.checkpoint_every)):
+        raise UsageError("--checkpoint-every", args.checkpoint_every, "must be a number of seconds > 0")
+    scene = scenes.load(args.scene, args.overrides)
+    if out_dir is not None:
+        output.check_out_dir(out_dir)
+    progress = Progress(f"{args.method} {scene.name}", enabled=not args.quiet)
+    try:
+        result = runner.execute(scene, args.method, progress=progress, checkpoint_dir=out_dir,
+                                checkpoint_every_s=args.checkpoint_every, resume=args.resume is not None)
+    except runner.Interrupted as err:
+        progress.done()
+        print(f"broken-ice: {err}", file=sys.stderr)
+        return 128 + err.signum
+    progress.done()
+    summary = metrics.summarize(result)
+    if out_dir is not None:
+        output.write_run(result, summary, out_dir, code_version(args.method))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        _print_summary(summary)
+    if summary["status"] != "ok":
+        print(f"broken-ice: run unstable: {summary['reason']}", file=sys.stderr)
+        return EXIT_UNSTABLE
+    return EXIT_OK
+
+
+def _print_summary(summary: dict) -> None:
+    for k, v in summary.items():
+        if isinstance(v, float):
+            print(f"{k:22s} {v:.6g}")
+        elif isinstance(v, (dict, list)):
+            print(f"{k:22s} {json.dumps(v)}")
+        else:
+            print(f"{k:22s} {v}")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    sys.exit(main())

@@ -1,0 +1,93 @@
+"""The ice edge: the outline of the ice field at an output time.
+
+The ice coverage field ``c(x) = sum_j A_j W(x - r_j, h)`` (Gaussian of Eq. 14, h = Delta, A_j
+the sea area particle j stands for) is about 1 inside the ice and falls through 1/2 at its
+edge; the edge is its 1/2 contour. This is the SPH view of where the continuum ends, and it
+treats floes the same way (A_j = pi r^2 / concentration), so SPH and DEM edges can be
+compared. It is computed on a grid of spacing Delta/4 by depositing particle areas and
+smoothing with the Gaussian (sigma = h / sqrt 2), which is the kernel sum to within the
+grid's resolution.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from contourpy import contour_generator
+from scipy.ndimage import gaussian_filter
+
+GRID_PER_DELTA = 4
+
+
+@dataclass(frozen=True)
+class Outline:
+    """Rings of the 1/2-coverage contour (each (M, 2), m) and what they enclose."""
+
+    rings: list
+    area: float
+    min_x: float
+    max_x: float
+    min_y: float
+    max_y: float
+
+
+def coverage_grid(x: np.ndarray, y: np.ndarray, area: np.ndarray, h: float, period_y: float | None = None,
+                  y0: float = 0.0):
+    """The coverage field on a regular grid: returns (gx, gy, c) with c of shape (ny, nx)."""
+    cell = h / GRID_PER_DELTA
+    pad = 4 * h
+    if period_y:
+        ny = max(4, int(round(period_y / cell)))
+        cell_y = period_y / ny
+        ymin = y0
+        yy = np.mod(y - y0, period_y)
+    else:
+        cell_y = cell
+        ymin = float(np.min(y)) - pad
+        ny = int(np.ceil((float(np.max(y)) + pad - ymin) / cell_y)) + 1
+        yy = y - ymin
+    xmin = float(np.min(x)) - pad
+    nx = int(np.ceil((float(np.max(x)) + pad - xmin) / cell)) + 1
+    # Bilinear deposit of each particle's area onto the four nearest nodes.
+    fx = (x - xmin) / cell
+    fy = yy / cell_y
+    i0 = np.floor(fx).astype(int)
+    j0 = np.floor(fy).astype(int)
+    ax, ay = fx - i0, fy - j0
+    grid = np.zeros((ny, nx))
+    for di, wx in ((0, 1 - ax), (1, ax)):
+        for dj, wy in ((0, 1 - ay), (1, ay)):
+            jj = j0 + dj
+            ii = np.clip(i0 + di, 0, nx - 1)
+            jj = np.mod(jj, ny) if period_y else np.clip(jj, 0, ny - 1)
+            np.add.at(grid, (jj, ii), area * wx * wy)
+    grid /= cell * cell_y
+    sigma = (h / np.sqrt(2.0)) / np.array([cell_y, cell])
+    mode = ("wrap", "constant") if period_y else "constant"
+    cov = gaussian_filter(grid, sigma=sigma, mode=mode, truncate=3.0 * np.sqrt(2.0))
+    gx = xmin + cell * np.arange(nx)
+    gy = ymin + cell_y * np.arange(ny)
+    return gx, gy, cov
+
+
+def outline(result, k: int = -1) -> Outline:
+    scene = result.scene
+    x, y = result.fields["x"][k], result.fields["y"][k]
+    ok = np.isfinite(x) & np.isfinite(y)
+    gx, gy, cov = coverage_grid(x[ok], y[ok], result.area[ok], scene.ice.spacing,
+                                scene.domain.periodic_y, scene.domain.y0)
+    rings = [np.asarray(r) for r in contour_generator(gx, gy, cov).lines(0.5) if len(r) > 2]
+    inside = cov >= 0.5
+    cell_area = (gx[1] - gx[0]) * (gy[1] - gy[0])
+    if rings:
+        allpts = np.vstack(rings)
+        mins, maxs = allpts.min(axis=0), allpts.max(axis=0)
+    else:
+        mins = maxs = np.array([np.nan, np.nan])
+    return Outline(rings=rings, area=float(inside.sum() * cell_area), min_x=float(mins[0]),
+                   max_x=float(maxs[0]), min_y=float(mins[1]), max_y=float(maxs[1]))
+
+
+def all_outlines(result) -> list[Outline]:
+    return [outline(result, k) for k in range(len(result.t))]

@@ -1,0 +1,362 @@
+"""A scene: what the world is, read from a TOML file and validated.
+
+A scene file has the physical sections ``[scene]``, ``[physics]``, ``[wind]``, ``[domain]``,
+``[coast]`` (optional), ``[ice]``, ``[time]`` and ``[[probes]]`` (optional), and may carry one
+section of default numerics per method (``[sph]``, ``[dem]``, ``[pymunk]``). This module
+validates the physical sections; each method validates its own section, so a scene never
+holds solver numerics of its own.
+
+``load(name_or_path, overrides)`` applies ``section.key=value`` overrides (the CLI's
+``--set``) to the file's tables before validation, so an override is checked exactly like
+the file itself.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .coast import Coast
+from .errors import SceneError, check_keys, number, string
+from .ice import IceField
+from .params import PhysicalParams, Wind
+
+METHOD_SECTIONS = ("sph", "dem", "pymunk")
+SECTIONS = ("scene", "physics", "wind", "domain", "coast", "ice", "time", "probes") + METHOD_SECTIONS
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Periodicity of the domain.
+
+    Attributes
+    ----------
+    periodic_y : float or None
+        Period in y, m; ``None`` when the domain is open. Positions are wrapped into
+        ``[y0, y0 + periodic_y)``.
+    y0 : float
+        Lower end of the periodic interval, m.
+    """
+
+    periodic_y: float | None = None
+    y0: float = 0.0
+
+    @classmethod
+    def from_mapping(cls, table: Mapping, path: str = "domain") -> "Domain":
+        check_keys(table, {"periodic_y", "y0"}, path)
+        period = table.get("periodic_y")
+        if period is not None:
+            period = number(period, f"{path}.periodic_y", lo=0, lo_open=True, unit="m")
+        return cls(periodic_y=period, y0=number(table.get("y0", 0.0), f"{path}.y0", unit="m"))
+
+
+@dataclass(frozen=True)
+class TimeSpec:
+    """End time and output cadence.
+
+    Attributes
+    ----------
+    t_end : float
+        Simulated time, s.
+    output_interval : float
+        Interval between snapshots, s; the end time is always an output.
+    """
+
+    t_end: float
+    output_interval: float
+
+    @classmethod
+    def from_mapping(cls, table: Mapping, path: str = "time") -> "TimeSpec":
+        check_keys(table, {"t_end", "output_interval"}, path)
+        if "t_end" not in table:
+            raise SceneError(f"{path}.t_end", None, "is required: the simulated time (s)")
+        t_end = number(table["t_end"], f"{path}.t_end", lo=0, lo_open=True, hi=1e9, unit="s")
+        interval = number(table.get("output_interval", t_end), f"{path}.output_interval",
+                          lo=0, lo_open=True, hi=t_end, unit="s")
+        if t_end / interval > 100_000:
+            raise SceneError(f"{path}.output_interval", interval,
+                             f"gives more than 100000 outputs over t_end = {t_end:g} s; use a larger interval")
+        return cls(t_end=t_end, output_interval=interval)
+
+    def output_times(self) -> np.ndarray:
+        """Output times from 0 to t_end inclusive, s."""
+        n = int(math.floor(self.t_end / self.output_interval + 1e-9))
+        times = self.output_interval * np.arange(n + 1)
+        if self.t_end - times[-1] > 1e-9 * self.t_end:
+            times = np.append(times, self.t_end)
+        times[-1] = self.t_end
+        return times
+
+
+@dataclass(frozen=True)
+class Probe:
+    """A point where methods record u, v and P at every output time (m)."""
+
+    name: str
+    x: float
+    y: float
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A validated scene. Build with :func:`load` or :meth:`from_dict`."""
+
+    name: str
+    description: str
+    physics: PhysicalParams
+    wind: Wind
+    domain: Domain
+    coast: Coast | None
+    ice: IceField
+    time: TimeSpec
+    probes: tuple[Probe, ...]
+    sections: Mapping[str, Mapping] = field(default_factory=dict)
+    source: str = ""
+
+    # -- construction -------------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, data: Mapping, source: str = "") -> "Scene":
+        try:
+            return cls._from_dict(data, source)
+        except SceneError as err:
+            if err.source is None and source:
+                raise SceneError(err.field, err.value, err.allowed, source=source) from None
+            raise
+
+    @classmethod
+    def _from_dict(cls, data: Mapping, source: str) -> "Scene":
+        check_keys(data, set(SECTIONS), "")
+        for key in SECTIONS:
+            if key in data and key != "probes" and not isinstance(data[key], Mapping):
+                raise SceneError(key, data[key], "must be a table")
+        meta = data.get("scene", {})
+        check_keys(meta, {"name", "description"}, "scene")
+        name = string(meta.get("name", Path(source).stem if source else "scene"), "scene.name")
+        description = string(meta.get("description", ""), "scene.description")
+        physics = PhysicalParams.from_mapping(data.get("physics", {}))
+        wind = Wind.from_mapping(data.get("wind", {}))
+        domain = Domain.from_mapping(data.get("domain", {}))
+        if "ice" not in data:
+            raise SceneError("ice", None, "is required: the initial ice field")
+        ice = IceField.from_mapping(data["ice"])
+        coast = None
+        if "coast" in data:
+            coast = Coast.from_mapping(data["coast"], default_radius=ice.spacing,
+                                       default_mu=physics.sin_phi)
+        if "time" not in data:
+            raise SceneError("time", None, "is required: t_end and output_interval (s)")
+        time = TimeSpec.from_mapping(data["time"])
+        probes = _probes(data.get("probes", []))
+        sections = {m: copy.deepcopy(dict(data.get(m, {}))) for m in METHOD_SECTIONS}
+        scene = cls(name=name, description=description, physics=physics, wind=wind,
+                    domain=domain, coast=coast, ice=ice, time=time, probes=probes,
+                    sections=sections, source=source)
+        scene._check_ice_placement()
+        return scene
+
+    def _check_ice_placement(self) -> None:
+        sites = self.ice.lattice()
+        if len(sites) == 0:
+            raise SceneError("ice.region", self.ice.to_dict().get("region"),
+                             f"holds no lattice site at spacing {self.ice.spacing:g} m")
+        if self.domain.periodic_y is not None:
+            lo, hi = self.domain.y0, self.domain.y0 + self.domain.periodic_y
+            y = sites[:, 1]
+            if y.min() < lo or y.max() >= hi:
+                raise SceneError("domain.periodic_y", self.domain.periodic_y,
+                                 f"the ice must lie inside one period [{lo:g}, {hi:g}) m; "
+                                 f"its sites span y = {y.min():g}..{y.max():g} m")
+        if self.ice.floes:
+            f = self.ice.floes
+            for i in range(len(f)):
+                for j in range(i + 1, len(f)):
+                    gap = math.hypot(f[i].x - f[j].x, f[i].y - f[j].y) - (f[i].diameter + f[j].diameter) / 2
+                    if gap < 0:
+                        raise SceneError(f"ice.floes[{j}]", {"x": f[j].x, "y": f[j].y},
+                                         f"overlaps ice.floes[{i}] by {-gap:g} m; floes must start apart")
+        if self.coast is not None:
+            d = self.coast.geometry.signed_distance(sites[:, 0], sites[:, 1])
+            if np.any(d < 0):
+                k = int(np.argmin(d))
+                raise SceneError("ice.region" if not self.ice.floes else f"ice.floes[{k}]",
+                                 [float(sites[k, 0]), float(sites[k, 1])],
+                                 f"ice starts inside the coast: this site is {-d[k]:g} m on the land side")
+
+    # -- derived ------------------------------------------------------------------------
+    @cached_property
+    def _sites(self) -> tuple[np.ndarray, np.ndarray, int]:
+        sites = self.ice.lattice()
+        vel = self.ice.initial_velocity(len(sites))
+        keep = np.ones(len(sites), dtype=bool)
+        if self.coast is not None and not self.ice.floes:
+            d = self.coast.geometry.signed_distance(sites[:, 0], sites[:, 1])
+            # A site closer than Delta/2 to the coast would start inside the wall spring.
+            keep = d >= 0.5 * self.ice.spacing * (1 - 1e-9)
+        return sites[keep], vel[keep], int((~keep).sum())
+
+    def particle_sites(self) -> np.ndarray:
+        """Initial particle centres on the lattice (or floe centres), shape (N, 2), m."""
+        return self._sites[0].copy()
+
+    def particle_velocities(self) -> np.ndarray:
+        """Initial velocities of :meth:`particle_sites`, shape (N, 2), m s^-1."""
+        return self._sites[1].copy()
+
+    @property
+    def n_dropped(self) -> int:
+        """Lattice sites dropped for starting closer than Delta/2 to the coast."""
+        return self._sites[2]
+
+    @property
+    def rho_pack(self) -> float:
+        """Pack density rho * concentration, kg m^-3 (the initial SPH density rho_0)."""
+        return self.physics.rho * self.ice.concentration
+
+    def numerics(self, method: str) -> dict:
+        """The scene's default numerics for ``method`` (unvalidated; the method checks it)."""
+        return copy.deepcopy(dict(self.sections.get(method, {})))
+
+    def to_dict(self, methods: Iterable[str] | None = METHOD_SECTIONS) -> dict:
+        """The resolved scene as plain data; ``methods`` selects which numerics sections to keep."""
+        out: dict[str, Any] = {
+            "scene": {"name": self.name, "description": self.description},
+            "physics": dict(self.physics.__dict__),
+            "wind": dict(self.wind.__dict__),
+            "domain": {k: v for k, v in self.domain.__dict__.items() if v is not None},
+            "ice": self.ice.to_dict(),
+            "time": dict(self.time.__dict__),
+        }
+        if self.coast is not None:
+            out["coast"] = self.coast.to_dict()
+        if self.probes:
+            out["probes"] = [dict(p.__dict__) for p in self.probes]
+        for m in methods or ():
+            if self.sections.get(m):
+                out[m] = copy.deepcopy(dict(self.sections[m]))
+        return out
+
+    def physical_key(self) -> str:
+        """Canonical JSON of the physical sections only (what every method sees)."""
+        data = self.to_dict(methods=())
+        data["scene"].pop("description", None)
+        return json.dumps(data, sort_keys=True, separators=(",", ":"))
+
+
+def _probes(items) -> tuple[Probe, ...]:
+    if not isinstance(items, list):
+        raise SceneError("probes", items, "must be an array of tables [[probes]] with name, x, y")
+    out = []
+    for i, item in enumerate(items):
+        path = f"probes[{i}]"
+        if not isinstance(item, Mapping):
+            raise SceneError(path, item, "must be a table with name, x, y")
+        check_keys(item, {"name", "x", "y"}, path)
+        for key in ("x", "y"):
+            if key not in item:
+                raise SceneError(f"{path}.{key}", None, "is required (m)")
+        out.append(Probe(name=string(item.get("name", f"P{i + 1}"), f"{path}.name"),
+                         x=number(item["x"], f"{path}.x", unit="m"),
+                         y=number(item["y"], f"{path}.y", unit="m")))
+    names = [p.name for p in out]
+    if len(set(names)) != len(names):
+        raise SceneError("probes", names, "probe names must be unique")
+    return tuple(out)
+
+
+# -- files and overrides -----------------------------------------------------------------
+
+def available() -> list[str]:
+    """Names of the scene files shipped with the package."""
+    return sorted(p.name[:-5] for p in resources.files("scenes").joinpath("data").iterdir()
+                  if p.name.endswith(".toml"))
+
+
+def read_table(name_or_path: str | Path) -> tuple[dict, str]:
+    """The raw TOML tables of a shipped scene (by name) or a file (by path)."""
+    text_path = Path(name_or_path)
+    if isinstance(name_or_path, str) and name_or_path in available():
+        source = resources.files("scenes").joinpath("data", f"{name_or_path}.toml")
+        label = f"{name_or_path} (shipped scene)"
+        raw = source.read_text(encoding="utf-8")
+    elif text_path.is_file():
+        label = str(text_path)
+        try:
+            raw = text_path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise SceneError("scene", str(text_path), f"cannot be read: {err}") from None
+    else:
+        raise SceneError("scene", str(name_or_path),
+                         "is neither a shipped scene (" + ", ".join(available()) + ") nor a file")
+    try:
+        return tomllib.loads(raw), label
+    except tomllib.TOMLDecodeError as err:
+        raise SceneError("scene", label, f"is not valid TOML: {err}") from None
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``section.key=value`` to (``section.key``, value); the value is read as TOML, else a string."""
+    if not isinstance(text, str) or "=" not in text:
+        raise SceneError("--set", text, "must look like section.key=value, e.g. sph.C=0.01")
+    key, _, value = text.partition("=")
+    key = key.strip()
+    parts = key.split(".")
+    if len(parts) < 2 or not all(p.strip() for p in parts):
+        raise SceneError("--set", text, "the key must be section.key, e.g. sph.C or coast.corners")
+    value = value.strip()
+    try:
+        parsed = tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value
+    return key, parsed
+
+
+def apply_overrides(data: dict, overrides: Mapping[str, Any] | Iterable[str] | None) -> dict:
+    """A copy of ``data`` with dotted-key overrides applied."""
+    out = copy.deepcopy(data)
+    if not overrides:
+        return out
+    items = overrides.items() if isinstance(overrides, Mapping) else (parse_override(o) for o in overrides)
+    for key, value in items:
+        parts = key.split(".")
+        if parts[0] not in SECTIONS or parts[0] == "probes":
+            raise SceneError(key, value, "unknown section; overridable sections: "
+                             + ", ".join(s for s in SECTIONS if s != "probes"))
+        node = out
+        for i, part in enumerate(parts[:-1]):
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                raise SceneError(".".join(parts[: i + 1]), child, "is not a table, so it has no sub-keys")
+            node = child
+        node[parts[-1]] = value
+    return out
+
+
+def load(name_or_path: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Scene:
+    """Read, override and validate a scene.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A shipped scene name (see :func:`available`) or a path to a TOML file.
+    overrides : mapping or iterable of str, optional
+        ``{"sph.C": 0.01}`` or ``["sph.C=0.01", "coast.corners=sharp"]``.
+
+    Raises
+    ------
+    SceneError
+        With the field, the value and what is allowed.
+    """
+    data, label = read_table(name_or_path)
+    return Scene.from_dict(apply_overrides(data, overrides), source=label)

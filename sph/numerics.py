@@ -1,0 +1,156 @@
+"""The SPH method's numerics: the ``[sph]`` section of a scene, validated and resolved.
+
+Choices the paper leaves open (physics-notes.md), and why:
+
+* Equation of state (Eq. 9), ``P = gamma (rho - rho_0) / (rho_max - rho)``, zero below rho_0:
+  ``rho_max = 1.1 rho_0`` and ``gamma = 8e4 Pa``. The sound speed (corrected Eq. 30) is then
+  ``c = sqrt(gamma (rho_max - rho_0)) / (rho_max - rho)``: 29.7 m/s at rest (rho = rho_0) and
+  33.5 m/s at the straight coast's wall pressure of 10.7 kPa, where rho is 1.2 % above rho_0.
+  With Delta = h = 7 km, Eq. 29 gives dt = 236 C s at rest and 208 C s at the wall: the
+  paper's mapping dt = 220 C s lies between (erratum 4), within 7 % of either end.
+* Wall stiffness (Eq. 25): ``beta_bc = beta_bc_star * rho Delta^3 f^2`` with
+  ``beta_bc_star = 1`` (Fig. 8's dimensionless form; 6.5e6 N/m at Delta = 7 km). The
+  wall force acts on a particle of real mass ``rho_0 h_ice Delta^2``; at the straight
+  coast's wall load (about P h Delta = 7.5e7 N) it overlaps the wall by about 12 m, and its
+  spring period, 2 pi sqrt(m / beta_bc), is about 520 s, far above any step we take.
+* Kernel cut-off: 3 h. The Gaussian left beyond it, exp(-9), is 1.2e-4 of its integral.
+* Instability bound on speed: 5 m/s, some 30 times the free-drift speed of the paper's wind.
+
+Time step (one of):
+
+* ``dt = "cfl"`` (default): Eq. 29, ``dt = C h / max(c + s)`` over particles, every step;
+* ``dt = <seconds>``: fixed;
+* ``dt = "auto"``: adaptive, from a local error estimate of the velocity update (see
+  ``sph.stepping``), bounded by the CFL step at ``C_max`` and by the wall-spring and drag
+  limits.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+
+from scenes import Scene, SceneError
+from scenes.errors import check_keys, choice, integer, number
+
+KEYS = ("C", "dt", "eta_max", "h_over_delta", "cutoff", "gamma", "rho_max_over_rho0",
+        "beta_bc_star", "beta_bc", "max_speed", "auto_tol", "auto_C_max", "auto_dt_min",
+        "threads", "wall_friction")
+
+
+@dataclass(frozen=True)
+class SPHNumerics:
+    """Resolved SPH numerics (SI units).
+
+    Attributes
+    ----------
+    C : float
+        Courant number of Eq. 29.
+    dt_mode : {"cfl", "fixed", "auto"}
+    dt_fixed : float
+        The step when ``dt_mode == "fixed"``, s.
+    eta_max : float
+        Viscosity cap of Eq. 8, kg m^-1 s^-1.
+    h : float
+        Smoothing length, m (``h_over_delta`` times the scene's spacing Delta).
+    cutoff : float
+        Kernel cut-off radius in units of h.
+    gamma : float
+        EOS stiffness of Eq. 9, Pa.
+    rho_0, rho_max : float
+        EOS densities of Eq. 9, kg m^-3 (rho_0 is the pack density of the scene).
+    beta_bc : float
+        Wall spring constant of Eq. 25, N m^-1.
+    mass : float
+        Particle mass per unit thickness, ``rho_0 Delta^2``, kg m^-1; the wall force acts on
+        the real mass ``mass * h_ice``.
+    max_speed : float
+        A particle faster than this (m s^-1) stops the run as unstable.
+    auto_tol : float
+        Local error tolerance of ``dt = "auto"``, m s^-1 per step.
+    auto_C_max : float
+        Courant number bounding the adaptive step.
+    auto_dt_min : float
+        Smallest adaptive step before the run is declared unstable, s.
+    threads : int
+        Numba threads (0: all cores).
+    wall_friction : {"capped", "paper"}
+        ``"capped"`` (default) limits the Coulomb wall friction of Eq. 26 to the force that
+        stops the particle's tangential motion within one step, so it cannot reverse it and
+        chatter; ``"paper"`` applies ``mu |F_n|`` against the velocity direction as printed.
+    """
+
+    C: float
+    dt_mode: str
+    dt_fixed: float
+    eta_max: float
+    h: float
+    delta: float
+    cutoff: float
+    gamma: float
+    rho_0: float
+    rho_max: float
+    beta_bc: float
+    beta_bc_star: float
+    mass: float
+    max_speed: float
+    auto_tol: float
+    auto_C_max: float
+    auto_dt_min: float
+    threads: int
+    wall_friction: str
+
+    @classmethod
+    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> "SPHNumerics":
+        table = scene.numerics("sph") if table is None else dict(table)
+        check_keys(table, set(KEYS), "sph")
+        delta = scene.ice.spacing
+        C = number(table.get("C", 0.01), "sph.C", lo=0, hi=10, lo_open=True)
+        dt = table.get("dt", "cfl")
+        if isinstance(dt, str):
+            if dt not in ("cfl", "auto"):
+                raise SceneError("sph.dt", dt, "must be \"cfl\" (Eq. 29 with sph.C), \"auto\", or a step in seconds > 0")
+            mode, dt_fixed = dt, 0.0
+        else:
+            mode, dt_fixed = "fixed", number(dt, "sph.dt", lo=0, lo_open=True, hi=1e5, unit="s")
+        eta_max = number(table.get("eta_max", 1e11), "sph.eta_max", lo=0, lo_open=True, hi=1e20,
+                         unit="kg m^-1 s^-1")
+        hod = number(table.get("h_over_delta", 1.0), "sph.h_over_delta", lo=0.5, hi=3.0)
+        cutoff = number(table.get("cutoff", 3.0), "sph.cutoff", lo=1.5, hi=6.0)
+        gamma = number(table.get("gamma", 8.0e4), "sph.gamma", lo=0, lo_open=True, hi=1e12, unit="Pa")
+        ratio = number(table.get("rho_max_over_rho0", 1.1), "sph.rho_max_over_rho0", lo=1.0,
+                       lo_open=True, hi=10.0)
+        rho_0 = scene.rho_pack
+        scale = scene.physics.rho * delta**3 * scene.physics.f**2
+        if "beta_bc" in table and "beta_bc_star" in table:
+            raise SceneError("sph.beta_bc", table["beta_bc"], "give sph.beta_bc (N/m) or sph.beta_bc_star, not both")
+        if "beta_bc" in table:
+            beta_bc = number(table["beta_bc"], "sph.beta_bc", lo=0, lo_open=True, unit="N m^-1")
+            star = beta_bc / scale if scale > 0 else float("nan")
+        else:
+            star = number(table.get("beta_bc_star", 1.0), "sph.beta_bc_star", lo=0, lo_open=True, hi=1e8)
+            if scale <= 0 and scene.coast is not None:
+                raise SceneError("sph.beta_bc", None, "must be given in N/m when f = 0 "
+                                 "(beta_bc_star is made dimensionless with rho Delta^3 f^2)")
+            beta_bc = star * scale
+        return cls(
+            C=C, dt_mode=mode, dt_fixed=dt_fixed, eta_max=eta_max, h=hod * delta, delta=delta,
+            cutoff=cutoff, gamma=gamma, rho_0=rho_0, rho_max=ratio * rho_0,
+            beta_bc=beta_bc, beta_bc_star=star, mass=rho_0 * delta * delta,
+            max_speed=number(table.get("max_speed", 5.0), "sph.max_speed", lo=0, lo_open=True,
+                             hi=1e4, unit="m s^-1"),
+            auto_tol=number(table.get("auto_tol", 2e-5), "sph.auto_tol", lo=0, lo_open=True, hi=1.0,
+                            unit="m s^-1"),
+            auto_C_max=number(table.get("auto_C_max", 0.3), "sph.auto_C_max", lo=0, lo_open=True, hi=10),
+            auto_dt_min=number(table.get("auto_dt_min", 1e-3), "sph.auto_dt_min", lo=0, lo_open=True,
+                               hi=1e4, unit="s"),
+            threads=integer(table.get("threads", 0), "sph.threads", lo=0, hi=1024),
+            wall_friction=choice(table.get("wall_friction", "capped"), "sph.wall_friction",
+                                 ("capped", "paper")),
+        )
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["dt"] = self.dt_fixed if self.dt_mode == "fixed" else self.dt_mode
+        return d
+

@@ -1,0 +1,44 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from comparisons.cli import analytic_summary, build_parser, main
+import scenes
+
+
+def test_analytic_json_has_the_contract_keys(capsys):
+    assert main(["analytic", "straight_coast", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("v_analytic", "dpdx", "p_wall", "free_drift_u", "free_drift_v"):
+        assert isinstance(out[key], float)
+    assert out["p_wall"] == pytest.approx(out["dpdx"] * 112e3)
+
+
+def test_analytic_override_changes_the_answer(capsys):
+    main(["analytic", "straight_coast", "--json", "--set", "wind.speed=4.65"])
+    half = json.loads(capsys.readouterr().out)
+    main(["analytic", "straight_coast", "--json"])
+    full = json.loads(capsys.readouterr().out)
+    assert half["v_analytic"] == pytest.approx(full["v_analytic"] / 2)
+
+
+def test_eos_reproduces_the_papers_step_mapping():
+    """dt = 220 C s at Delta = 7 km (erratum 4), within 15 %, at rest and at the wall pressure."""
+    out = analytic_summary(scenes.load("straight_coast"))
+    assert out["dt_per_C_rest_s"] == pytest.approx(220, rel=0.15)
+    assert out["dt_per_C_wall_s"] == pytest.approx(220, rel=0.15)
+    assert 1.005 < out["rho_wall_over_rho0"] < 1.05  # small density variations
+
+
+@pytest.mark.parametrize("command", [[], ["analytic"], ["run"], ["scenes"], ["figures"]])
+def test_every_command_explains_itself(command):
+    proc = subprocess.run([sys.executable, "-m", "comparisons.cli", *command, "--help"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0 and "usage:" in proc.stdout
+
+
+def test_parser_lists_methods():
+    text = build_parser().format_help()
+    assert "run" in text and "analytic" in text

@@ -1,0 +1,100 @@
+"""Scene files load, hold the paper's numbers, and the coast geometry is right."""
+
+import math
+
+import numpy as np
+import pytest
+
+import scenes
+
+
+@pytest.mark.parametrize("name", scenes.available())
+def test_every_shipped_scene_loads(name):
+    s = scenes.load(name)
+    assert s.name == name
+    assert len(s.particle_sites()) > 0
+    assert s.time.output_times()[0] == 0 and s.time.output_times()[-1] == s.time.t_end
+
+
+def test_shipped_scene_names():
+    assert {"straight_coast", "corner_coast", "free_drift", "two_floes"} <= set(scenes.available())
+
+
+def test_straight_coast_is_the_papers():
+    s = scenes.load("straight_coast")
+    p = s.physics
+    assert (p.rho, p.f, p.C_w, p.C_a, p.h_ice, p.alpha_deg, p.beta_deg, p.sin_phi) == \
+        (910.0, 1.44e-4, 0.652, 0.0126, 1.0, 22.5, 22.5, 0.3)
+    assert (s.wind.speed, s.wind.zeta_deg) == (9.3, 45.0)
+    sites = s.particle_sites()
+    assert sites.shape == (256, 2)
+    assert s.ice.spacing == 7000.0 and s.domain.periodic_y == 112000.0
+    # Free edge at x = 0, coast at x = 112 km: the last column touches the wall at Delta/2.
+    assert sites[:, 0].min() == 3500.0 and sites[:, 0].max() == 108500.0
+    d = s.coast.geometry.signed_distance(sites[:, 0], sites[:, 1])
+    assert d.min() == pytest.approx(3500.0)
+    assert s.coast.mu == 0.3  # mu = sin(phi)
+
+
+def test_corner_coast_reconstruction():
+    s = scenes.load("corner_coast")
+    sites = s.particle_sites()
+    # 20 x 42 = 840 sites; the one in the rounded concave corner is dropped.
+    assert len(sites) == 839 and s.n_dropped == 1
+    g = s.coast.geometry
+    assert len(g.segments) == 3 and len(g.arcs) == 2
+    concave, convex = g.arcs
+    assert concave[5] == -1 and convex[5] == 1
+    assert concave[:3] == pytest.approx([142e3 - 7.1e3, 298.2e3 - 7.1e3, 7.1e3])
+    assert convex[:3] == pytest.approx([7.1e3, 298.2e3 + 7.1e3, 7.1e3])
+    # The probe lies inside the ice, 2 km from the east coast.
+    (probe,) = s.probes
+    assert (probe.x, probe.y) == (140e3, 220e3)
+    assert g.signed_distance(probe.x, probe.y)[0] == pytest.approx(2000.0)
+
+
+def test_sharp_corners_switch_off_rounding():
+    s = scenes.load("corner_coast", ["coast.corners=sharp"])
+    g = s.coast.geometry
+    # The concave corner becomes a pseudo-normal vertex, the convex one a point contact.
+    assert len(g.vertices) == 1 and len(g.arcs) == 1 and g.arcs[0][2] == 0.0
+    assert len(s.particle_sites()) == 840
+
+
+@pytest.mark.parametrize("corners", ["rounded", "sharp"])
+def test_signed_distance_against_brute_force(corners):
+    """The nearest-primitive distance equals the distance to a dense sampling of the coast,
+    and its sign matches the land described in the scene file."""
+    s = scenes.load("corner_coast", [f"coast.corners={corners}"])
+    g = s.coast.geometry
+    rng = np.random.default_rng(0)
+    pts = np.column_stack([rng.uniform(-60e3, 200e3, 4000), rng.uniform(150e3, 400e3, 4000)])
+    d = g.signed_distance(pts[:, 0], pts[:, 1])
+    dense = g.sample(20.0)
+    brute = np.min(np.hypot(pts[:, 0, None] - dense[None, :, 0], pts[:, 1, None] - dense[None, :, 1]), axis=1)
+    assert np.allclose(np.abs(d), brute, atol=25.0)
+    x, y = pts[:, 0], pts[:, 1]
+    land_sharp = (x > 142e3) | ((x > 0) & (y > 298.2e3))
+    far = brute > 7.1e3 * (1 - 1 / math.sqrt(2)) + 100  # away from where rounding moves the land
+    assert np.all((d[far] < 0) == land_sharp[far])
+
+
+def test_overrides_apply_and_are_validated():
+    s = scenes.load("straight_coast", {"sph.C": 0.03, "wind.speed": 5.0, "coast.corners": "sharp"})
+    assert s.numerics("sph")["C"] == 0.03 and s.wind.speed == 5.0 and s.coast.corners == "sharp"
+    key, value = scenes.parse_override("sph.dt=auto")
+    assert (key, value) == ("sph.dt", "auto")
+    assert scenes.parse_override("sph.eta_max=5e9") == ("sph.eta_max", 5e9)
+    assert scenes.parse_override("ice.velocity=[0.1, 0]") == ("ice.velocity", [0.1, 0])
+
+
+def test_physical_key_ignores_method_numerics():
+    a = scenes.load("straight_coast", ["sph.C=0.03"]).physical_key()
+    b = scenes.load("straight_coast", ["dem.K1=1e6"]).physical_key()
+    c = scenes.load("straight_coast", ["wind.speed=5.0"]).physical_key()
+    assert a == b != c
+
+
+def test_output_times_include_the_end():
+    t = scenes.TimeSpec(t_end=10.0, output_interval=3.0).output_times()
+    assert list(t) == [0.0, 3.0, 6.0, 9.0, 10.0]
