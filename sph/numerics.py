@@ -139,7 +139,7 @@ class SPHNumerics:
             beta_bc=beta_bc, beta_bc_star=star, mass=rho_0 * delta * delta,
             max_speed=number(table.get("max_speed", 5.0), "sph.max_speed", lo=0, lo_open=True,
                              hi=1e4, unit="m s^-1"),
-            auto_tol=number(table.get("auto_tol", 2e-5), "sph.auto_tol", lo=0, lo_open=True, hi=1.0,
+            auto_tol=number(table.get("auto_tol", 5e-4), "sph.auto_tol", lo=0, lo_open=True, hi=1.0,
                             unit="m s^-1"),
             auto_C_max=number(table.get("auto_C_max", 0.3), "sph.auto_C_max", lo=0, lo_open=True, hi=10),
             auto_dt_min=number(table.get("auto_dt_min", 1e-3), "sph.auto_dt_min", lo=0, lo_open=True,

@@ -1,0 +1,413 @@
+"""Compiled SPH passes and the time loop (Sections 3 and 4.2 of the paper).
+
+One step, exactly as Section 4.2:
+
+1. positions and half-step velocities by Verlet (Eq. 27),
+   ``r_{n+1} = r_n + dt v_n + dt^2/2 a_n``, ``v_{n+1/2} = v_n + dt/2 a_n``;
+   density by forward Euler on the continuity equation (Eq. 19), ``rho_{n+1} = rho_n + dt drho_n``;
+2. pass 1 at ``(r_{n+1}, v_{n+1/2})``: the strain rate (Eq. 24) and the density rate (Eq. 19,
+   ``drho_i = -rho_i (edot_xx + edot_yy)``, the same sums), then pressure (Eq. 9), viscosity
+   (Eq. 8) and stress (Eq. 7);
+3. pass 2: the acceleration as one sum (Eqs. 22-23 in their corrected form),
+   ``a = stress divergence + Coriolis + wind drag + water drag + walls``;
+4. ``v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}`` (Eq. 28).
+
+Both passes are gathers (each particle sums over its neighbours and writes only itself), so
+they run in parallel without races and give the same bits on any number of threads. The
+stress divergence is the symmetric form of Eq. 21, which conserves momentum exactly.
+
+The loop stops at the first sign of instability and says why (``CODE_*``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import prange
+
+from . import eos, forcing, rheology, walls
+from .jit import parallel, parallel_strict, serial
+from .kernel import kernel_and_gradient_factor
+from .neighbours import MAX_CELLS, cell_keys, counting_sort, permute, plan_grid, wrap_y
+
+CODE_OK = 0
+CODE_NAN = 1
+CODE_RHO_MAX = 2
+CODE_CROSSED = 3
+CODE_SPEED = 4
+CODE_DT_MIN = 5
+CODE_GRID = 6
+
+DT_CFL, DT_FIXED, DT_AUTO = 0, 1, 2
+
+
+class Params(NamedTuple):
+    """Everything the compiled loop needs, SI units (see ``sph.numerics``)."""
+
+    inv_h2: float          # 1 / h^2, m^-2
+    cut2: float            # (cut-off / h)^2
+    w0: float              # 1 / (pi h^2), m^-2
+    h: float               # smoothing length, m
+    cell: float            # cell size = rc + skin, m
+    skin: float            # m
+    mass: float            # rho_0 Delta^2, kg m^-1
+    gamma: float           # Pa
+    rho_0: float           # kg m^-3
+    rho_max: float         # kg m^-3
+    sin_phi: float
+    eta_max: float         # kg m^-1 s^-1
+    f: float               # s^-1
+    tau_ax_h: float        # tau_a,x / h_ice, Pa m^-1
+    tau_ay_h: float
+    cw_h: float            # C_w / h_ice, kg m^-3 s^-1
+    cos_b: float
+    sin_b: float
+    half_delta: float      # m
+    beta_over_m: float     # beta_bc / (rho_0 h_ice Delta^2), s^-2
+    mu: float
+    capped: bool
+    dt_mode: int
+    C: float
+    dt_fixed: float        # s
+    max_speed: float       # m s^-1
+    auto_tol: float        # m s^-1
+    C_max: float
+    dt_min: float          # s
+    dt_cap: float          # s, wall-spring and drag limits for "auto"
+    periodic: bool
+    y0: float              # m
+    period: float          # m
+    has_walls: bool
+    has_coriolis: bool
+    has_wind: bool
+    has_drag: bool
+
+
+# -- pass 1: strain rate, continuity, stress --------------------------------------------------
+
+@parallel
+def strain_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_y, prm, drho, p, eta, sxx, syy, txy):
+    """Eq. 24 and Eq. 19 by neighbour sums, then Eqs. 9, 8, 7; stores ``sigma / rho^2``."""
+    n = x.shape[0]
+    mass = prm.mass
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        ui = u[i]
+        vi = v[i]
+        cx = pcell[i] % ncx
+        cy = pcell[i] // ncx
+        lo = max(cx - 1, 0)
+        hi = min(cx + 1, ncx - 1)
+        dudx = 0.0
+        dudy = 0.0
+        dvdx = 0.0
+        dvdy = 0.0
+        for dy_row in range(-m_y, m_y + 1):
+            ry = cy + dy_row
+            shift = 0.0
+            if prm.periodic:
+                wraps = ry // ncy
+                ry -= wraps * ncy
+                shift = wraps * prm.period
+            elif ry < 0 or ry >= ncy:
+                continue
+            row = ry * ncx
+            yi_s = yi - shift
+            for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
+                dx = xi - x[j]
+                dy = yi_s - y[j]
+                w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
+                vol = mass / rho[j]
+                du = (u[j] - ui) * vol * g
+                dv = (v[j] - vi) * vol * g
+                dudx += du * dx
+                dudy += du * dy
+                dvdx += dv * dx
+                dvdy += dv * dy
+        exy = 0.5 * (dvdx + dudy)
+        drho[i] = -rho[i] * (dudx + dvdy)
+        pi_ = eos.pressure(rho[i], prm.gamma, prm.rho_0, prm.rho_max)
+        e = rheology.viscosity(pi_, dudx, dvdy, exy, prm.sin_phi, prm.eta_max)
+        s_xx, s_yy, t_xy = rheology.stress(pi_, e, dudx, dvdy, exy)
+        r2inv = 1.0 / (rho[i] * rho[i])
+        p[i] = pi_
+        eta[i] = e
+        sxx[i] = s_xx * r2inv
+        syy[i] = s_yy * r2inv
+        txy[i] = t_xy * r2inv
+
+
+# -- pass 2: the acceleration ------------------------------------------------------------------
+
+@parallel
+def force_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_y, prm, sxx, syy, txy, segs, arcs, dt, ax, ay):
+    """``a = stress divergence + Coriolis + wind drag + water drag + walls`` (Eqs. 22-23, 25-26)."""
+    n = x.shape[0]
+    mass = prm.mass
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        sxi = sxx[i]
+        syi = syy[i]
+        txi = txy[i]
+        cx = pcell[i] % ncx
+        cy = pcell[i] // ncx
+        lo = max(cx - 1, 0)
+        hi = min(cx + 1, ncx - 1)
+        div_x = 0.0
+        div_y = 0.0
+        for dy_row in range(-m_y, m_y + 1):
+            ry = cy + dy_row
+            shift = 0.0
+            if prm.periodic:
+                wraps = ry // ncy
+                ry -= wraps * ncy
+                shift = wraps * prm.period
+            elif ry < 0 or ry >= ncy:
+                continue
+            row = ry * ncx
+            yi_s = yi - shift
+            for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
+                dx = xi - x[j]
+                dy = yi_s - y[j]
+                w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
+                gx = g * dx
+                gy = g * dy
+                a_s = sxx[j] + sxi
+                a_t = txy[j] + txi
+                a_y = syy[j] + syi
+                div_x += a_s * gx + a_t * gy
+                div_y += a_t * gx + a_y * gy
+        # Eqs. 22-23: stress divergence (symmetric form, Eq. 21) ...
+        axi = -mass * div_x
+        ayi = -mass * div_y
+        # ... + Coriolis + wind drag + water drag ...
+        if prm.has_coriolis:
+            cxa, cya = forcing.coriolis(u[i], v[i], prm.f)
+            axi += cxa
+            ayi += cya
+        if prm.has_wind:
+            wxa, wya = forcing.wind_drag(rho[i], prm.tau_ax_h, prm.tau_ay_h)
+            axi += wxa
+            ayi += wya
+        if prm.has_drag:
+            dxa, dya = forcing.water_drag(u[i], v[i], rho[i], prm.cw_h, prm.cos_b, prm.sin_b)
+            axi += dxa
+            ayi += dya
+        # ... + walls (Eqs. 25-26).
+        if prm.has_walls:
+            wax, way = walls.wall_acceleration(xi, yi, u[i], v[i], segs, arcs, prm.half_delta,
+                                               prm.beta_over_m, prm.mu, dt, prm.capped)
+            axi += wax
+            ayi += way
+        ax[i] = axi
+        ay[i] = ayi
+
+
+# -- sorting -----------------------------------------------------------------------------------
+
+@serial
+def resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start_buf, keys, perm,
+           scratch_f, scratch_i, grid_f, grid_i, prm):
+    """Re-sort particles by cell.
+
+    Returns ``(ok, cell_start)``: the CSR cell starts, a new larger buffer when the grid has
+    grown, and ``ok = False`` when the grid would be unreasonably large (particles flung far).
+    """
+    if prm.periodic:
+        wrap_y(y, prm.y0, prm.period)
+    x_o, y_o, cell_x, cell_y, ncx, ncy, m_y = plan_grid(x, y, prm.cell, prm.periodic, prm.y0, prm.period)
+    ncell = ncx * ncy
+    if ncell > MAX_CELLS:
+        return False, cell_start_buf
+    grid_f[0] = x_o
+    grid_f[1] = y_o
+    grid_f[2] = cell_x
+    grid_f[3] = cell_y
+    grid_i[0] = ncx
+    grid_i[1] = ncy
+    grid_i[2] = m_y
+    grid_i[3] = ncell
+    cell_keys(x, y, x_o, y_o, cell_x, cell_y, ncx, ncy, keys)
+    if cell_start_buf.shape[0] < ncell + 1:
+        cell_start_buf = np.empty(ncell + 1 + ncell // 4, dtype=np.int64)
+    counting_sort(keys, ncell, perm, cell_start_buf[: ncell + 1])
+    for a in (x, y, u, v, ax, ay, rho, drho):
+        permute(a, perm, scratch_f)
+    for i in range(perm.shape[0]):
+        scratch_i[i] = order[perm[i]]
+    for i in range(perm.shape[0]):
+        order[i] = scratch_i[i]
+        pcell[i] = keys[perm[i]]
+        x_ref[i] = x[i]
+        y_ref[i] = y[i]
+    return True, cell_start_buf
+
+
+# -- step size -----------------------------------------------------------------------------------
+
+@parallel_strict
+def cfl_step(rho, u, v, prm, C):
+    """Eq. 29 with the corrected sound speed: ``C h / max_i (c_i + |v_i|)``, s."""
+    fastest = 0.0
+    for i in prange(rho.shape[0]):
+        c = eos.sound_speed(rho[i], prm.gamma, prm.rho_0, prm.rho_max) + math.sqrt(u[i] * u[i] + v[i] * v[i])
+        fastest = max(fastest, c)
+    return C * prm.h / fastest
+
+
+# -- the time loop -------------------------------------------------------------------------------
+
+@parallel
+def _kick_drift(x, y, u, v, ax, ay, rho, drho, ax0, ay0, dt):
+    """Eq. 27 and the forward-Euler density update."""
+    half = 0.5 * dt
+    for i in prange(x.shape[0]):
+        x[i] += dt * u[i] + half * dt * ax[i]
+        y[i] += dt * v[i] + half * dt * ay[i]
+        u[i] += half * ax[i]
+        v[i] += half * ay[i]
+        rho[i] += dt * drho[i]
+        ax0[i] = ax[i]
+        ay0[i] = ay[i]
+
+
+@parallel_strict
+def _max_displacement2(x, y, x_ref, y_ref):
+    m = 0.0
+    for i in prange(x.shape[0]):
+        dx = x[i] - x_ref[i]
+        dy = y[i] - y_ref[i]
+        m = max(m, dx * dx + dy * dy)
+    return m
+
+
+@parallel_strict
+def _kick_and_check(x, y, u, v, ax, ay, ax0, ay0, rho, p, eta, segs, arcs, verts, prm, dt, flags):
+    """Eq. 28, then per-particle checks; returns reductions for diagnostics and dt control."""
+    half = 0.5 * dt
+    rho_hi = 0.0
+    speed_hi = 0.0
+    gap_lo = 1e300
+    err_hi = 0.0
+    n_capped = 0
+    n_pressed = 0
+    n_bad = 0
+    for i in prange(x.shape[0]):
+        u[i] += half * ax[i]
+        v[i] += half * ay[i]
+        s = math.sqrt(u[i] * u[i] + v[i] * v[i])
+        dax = ax[i] - ax0[i]
+        day = ay[i] - ay0[i]
+        err = half * math.sqrt(dax * dax + day * day)
+        code = CODE_OK
+        if not (math.isfinite(s) and math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(rho[i])
+                and math.isfinite(ax[i]) and math.isfinite(ay[i])):
+            code = CODE_NAN
+        elif rho[i] >= prm.rho_max:
+            code = CODE_RHO_MAX
+        elif s > prm.max_speed:
+            code = CODE_SPEED
+        if prm.has_walls and code == CODE_OK:
+            gap = walls.signed_gap(x[i], y[i], segs, arcs, verts)
+            if gap < 0.0:
+                code = CODE_CROSSED
+            gap_lo = min(gap_lo, gap)
+        flags[i] = code
+        if code != CODE_OK:
+            n_bad += 1
+        rho_hi = max(rho_hi, rho[i])
+        speed_hi = max(speed_hi, s)
+        err_hi = max(err_hi, err)
+        if p[i] > 0.0:
+            n_pressed += 1
+            if eta[i] >= prm.eta_max:
+                n_capped += 1
+    return n_bad, rho_hi, speed_hi, gap_lo, err_hi, n_capped, n_pressed
+
+
+@serial
+def evaluate(x, y, u, v, rho, pcell, cell_start, grid_i, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax, ay):
+    """Both passes at the current state (used to prime the loop and by tests)."""
+    ncx = grid_i[0]
+    ncy = grid_i[1]
+    m_y = grid_i[2]
+    cs = cell_start[: grid_i[3] + 1]
+    strain_pass(x, y, u, v, rho, pcell, cs, ncx, ncy, m_y, prm, drho, p, eta, sxx, syy, txy)
+    force_pass(x, y, u, v, rho, pcell, cs, ncx, ncy, m_y, prm, sxx, syy, txy, segs, arcs, dt, ax, ay)
+
+
+@serial
+def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
+            scratch_f, scratch_i, grid_f, grid_i, p, eta, sxx, syy, txy, ax0, ay0, flags, diag,
+            segs, arcs, verts, prm, t_target, max_steps):
+    """Take up to ``max_steps`` steps towards ``t_target``, landing on it exactly.
+
+    ``st = [t, dt_next, dt_last]`` and ``ist = [steps, sorts]`` are updated in place; ``diag`` holds
+    running statistics ``[rho_max, speed_max, min_gap, dt_min, dt_max, n_capped, n_pressed,
+    err_max]``. Returns ``(steps_taken, code, internal index of the failing particle)``.
+    """
+    taken = 0
+    while taken < max_steps and st[0] < t_target:
+        t = st[0]
+        if prm.dt_mode == DT_CFL:
+            planned = cfl_step(rho, u, v, prm, prm.C)
+        elif prm.dt_mode == DT_FIXED:
+            planned = prm.dt_fixed
+        else:
+            planned = min(st[1], cfl_step(rho, u, v, prm, prm.C_max), prm.dt_cap)
+        dt = planned
+        landing = t + dt >= t_target - 1e-9 * dt
+        if landing:
+            dt = t_target - t
+        _kick_drift(x, y, u, v, ax, ay, rho, drho, ax0, ay0, dt)
+        if _max_displacement2(x, y, x_ref, y_ref) > 0.25 * prm.skin * prm.skin:
+            ok, cell_start = resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start,
+                                    keys, perm, scratch_f, scratch_i, grid_f, grid_i, prm)
+            if not ok:
+                return taken, CODE_GRID, 0, cell_start
+            # ax0/ay0 follow the particles too.
+            for i in range(perm.shape[0]):
+                scratch_f[i] = ax0[perm[i]]
+            ax0[:] = scratch_f
+            for i in range(perm.shape[0]):
+                scratch_f[i] = ay0[perm[i]]
+            ay0[:] = scratch_f
+            ist[1] += 1
+        evaluate(x, y, u, v, rho, pcell, cell_start, grid_i, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy,
+                 ax, ay)
+        n_bad, rho_hi, speed_hi, gap_lo, err_hi, n_capped, n_pressed = _kick_and_check(
+            x, y, u, v, ax, ay, ax0, ay0, rho, p, eta, segs, arcs, verts, prm, dt, flags)
+        st[0] = t_target if landing else t + dt
+        st[2] = dt
+        ist[0] += 1
+        taken += 1
+        diag[0] = max(diag[0], rho_hi)
+        diag[1] = max(diag[1], speed_hi)
+        diag[2] = min(diag[2], gap_lo)
+        if not landing:  # a step shortened to land on an output is not a step-size choice
+            diag[3] = min(diag[3], dt)
+            diag[4] = max(diag[4], dt)
+        diag[5] += n_capped
+        diag[6] += n_pressed
+        diag[7] = max(diag[7], err_hi)
+        if n_bad > 0:
+            for i in range(flags.shape[0]):
+                if flags[i] != CODE_OK:
+                    return taken, flags[i], i, cell_start
+        if prm.dt_mode == DT_AUTO:
+            # Error per step: the trapezoidal velocity update differs from forward Euler by
+            # dt/2 |a_{n+1} - a_n|, which scales as dt^2; aim it at auto_tol.
+            if err_hi > 0.0:
+                factor = 0.9 * math.sqrt(prm.auto_tol / err_hi)
+            else:
+                factor = 1.2
+            factor = min(1.2, max(0.5, factor))
+            # A step shortened to land on an output says little about the next one.
+            st[1] = planned * min(factor, 1.0) if landing else dt * factor
+            if st[1] < prm.dt_min:
+                return taken, CODE_DT_MIN, 0, cell_start
+    return taken, CODE_OK, 0, cell_start

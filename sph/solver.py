@@ -1,0 +1,222 @@
+"""The SPH method: holds the particle state, validates numerics, calls the compiled loop.
+
+Particles start on the scene's lattice with mass ``m = rho_0 Delta^2`` per unit thickness
+(2D density in kg m^-3) and density ``rho_0 = rho * concentration``. The solver keeps them
+sorted by cell internally; every output is returned in the initial particle order.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+import scenes
+
+from . import kernels
+from .kernels import Params
+from .numerics import SPHNumerics
+
+SKIN_FRACTION = 0.1  # of the cut-off radius: re-sort when a particle moved half of it
+
+_WHY = {
+    kernels.CODE_NAN: "a non-finite position, velocity, density or acceleration",
+    kernels.CODE_RHO_MAX: "the density reached rho_max",
+    kernels.CODE_CROSSED: "a particle crossed the coast",
+    kernels.CODE_SPEED: "a speed above sph.max_speed",
+    kernels.CODE_DT_MIN: "the adaptive step fell below sph.auto_dt_min",
+    kernels.CODE_GRID: "the particles spread over an unreasonably large area",
+}
+
+
+def _empty(cols: int) -> np.ndarray:
+    return np.zeros((0, cols), dtype=float)
+
+
+class Simulation:
+    """SPH run of a scene (see ``comparisons.methods`` for the interface)."""
+
+    method = "sph"
+
+    def __init__(self, scene: scenes.Scene, numerics: dict | None = None):
+        self.scene = scene
+        self.num = num = SPHNumerics.from_scene(scene, numerics)
+        self.threads = num.threads or numba.config.NUMBA_NUM_THREADS
+        numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+        sites = scene.particle_sites()
+        vel = scene.particle_velocities()
+        n = self.n = len(sites)
+        phys = scene.physics
+        if scene.coast is not None:
+            g = scene.coast.geometry
+            self.segs, self.arcs, self.verts = (np.ascontiguousarray(g.segments), np.ascontiguousarray(g.arcs),
+                                                np.ascontiguousarray(g.vertices))
+        else:
+            self.segs, self.arcs, self.verts = _empty(6), _empty(6), _empty(4)
+        tau_x, tau_y = scenes.wind_drag(phys, scene.wind)
+        rc = num.cutoff * num.h
+        real_mass = num.mass * phys.h_ice
+        beta_over_m = num.beta_bc / real_mass
+        caps = [math.inf]
+        if scene.coast is not None and beta_over_m > 0:
+            caps.append(0.3 / math.sqrt(beta_over_m))            # wall spring: period / 20
+        if phys.C_w > 0:
+            caps.append(0.3 * num.rho_0 * phys.h_ice / phys.C_w)  # water drag e-folding
+        if phys.f != 0:
+            caps.append(0.3 / abs(phys.f))                        # inertial period / 20
+        period = scene.domain.periodic_y
+        self.prm = Params(
+            inv_h2=1.0 / num.h**2, cut2=num.cutoff**2, w0=1.0 / (math.pi * num.h**2), h=num.h,
+            cell=rc * (1 + SKIN_FRACTION), skin=rc * SKIN_FRACTION, mass=num.mass, gamma=num.gamma,
+            rho_0=num.rho_0, rho_max=num.rho_max, sin_phi=phys.sin_phi, eta_max=num.eta_max, f=phys.f,
+            tau_ax_h=tau_x / phys.h_ice, tau_ay_h=tau_y / phys.h_ice, cw_h=phys.C_w / phys.h_ice,
+            cos_b=math.cos(phys.beta), sin_b=math.sin(phys.beta), half_delta=0.5 * num.delta,
+            beta_over_m=beta_over_m, mu=scene.coast.mu if scene.coast is not None else 0.0,
+            capped=num.wall_friction == "capped",
+            dt_mode={"cfl": kernels.DT_CFL, "fixed": kernels.DT_FIXED, "auto": kernels.DT_AUTO}[num.dt_mode],
+            C=num.C, dt_fixed=num.dt_fixed, max_speed=num.max_speed, auto_tol=num.auto_tol,
+            C_max=num.auto_C_max, dt_min=num.auto_dt_min, dt_cap=min(caps),
+            periodic=period is not None, y0=scene.domain.y0, period=period or 0.0,
+            has_walls=scene.coast is not None and (len(self.segs) + len(self.arcs)) > 0,
+            has_coriolis=phys.f != 0.0, has_wind=(tau_x != 0.0 or tau_y != 0.0), has_drag=phys.C_w != 0.0,
+        )
+        f64 = lambda: np.zeros(n, dtype=np.float64)  # noqa: E731
+        self.x, self.y = sites[:, 0].copy(), sites[:, 1].copy()
+        self.u, self.v = vel[:, 0].copy(), vel[:, 1].copy()
+        self.ax, self.ay, self.drho = f64(), f64(), f64()
+        self.rho = np.full(n, num.rho_0)
+        self.order = np.arange(n, dtype=np.int64)
+        self.x_ref, self.y_ref = f64(), f64()
+        self.pcell = np.zeros(n, dtype=np.int64)
+        self.cell_start = np.zeros(1, dtype=np.int64)
+        self.keys = np.zeros(n, dtype=np.int64)
+        self.perm = np.zeros(n, dtype=np.int64)
+        self.scratch_f, self.scratch_i = f64(), np.zeros(n, dtype=np.int64)
+        self.grid_f, self.grid_i = np.zeros(4), np.zeros(4, dtype=np.int64)
+        self.p, self.eta, self.sxx, self.syy, self.txy = f64(), f64(), f64(), f64(), f64()
+        self.ax0, self.ay0 = f64(), f64()
+        self.flags = np.zeros(n, dtype=np.int64)
+        self.diag = np.array([0.0, 0.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
+        dt0 = self._initial_dt()
+        self.st = np.array([0.0, dt0, dt0])   # t, next adaptive dt, last dt
+        self.ist = np.zeros(2, dtype=np.int64)  # steps, sorts
+        self.status, self.reason = "ok", ""
+        ok, self.cell_start = kernels.resort(
+            self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho, self.order, self.x_ref,
+            self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f, self.scratch_i,
+            self.grid_f, self.grid_i, self.prm)
+        if not ok:
+            raise scenes.SceneError("ice", n, "the initial ice field spans too many cells for the cut-off")
+        self._evaluate(dt0)
+        self.params = self._resolved_params(dt0)
+
+    # -- set-up helpers -------------------------------------------------------------------
+    def _initial_dt(self) -> float:
+        num = self.num
+        c0 = math.sqrt(num.gamma * (num.rho_max - num.rho_0)) / (num.rho_max - num.rho_0)
+        s0 = float(np.max(np.hypot(self.u, self.v))) if self.n else 0.0
+        if num.dt_mode == "fixed":
+            return num.dt_fixed
+        if num.dt_mode == "auto":
+            return min(0.01 * num.h / (c0 + s0), self.prm.dt_cap)
+        return num.C * num.h / (c0 + s0)
+
+    def _evaluate(self, dt: float) -> None:
+        kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.pcell, self.cell_start, self.grid_i,
+                         self.prm, self.segs, self.arcs, dt, self.drho, self.p, self.eta, self.sxx, self.syy,
+                         self.txy, self.ax, self.ay)
+
+    def _resolved_params(self, dt0: float) -> dict:
+        num = self.num
+        d = num.to_dict()
+        d.update({
+            "n_particles": self.n, "threads": self.threads, "rc_m": num.cutoff * num.h,
+            "skin_m": self.prm.skin, "dt_initial_s": dt0, "dt_cap_auto_s": self.prm.dt_cap,
+            "beta_bc_N_per_m": num.beta_bc, "real_mass_kg": num.mass * self.scene.physics.h_ice,
+            "n_dropped_sites": self.scene.n_dropped,
+        })
+        return d
+
+    # -- the interface ----------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        return float(self.st[0])
+
+    @property
+    def steps(self) -> int:
+        return int(self.ist[0])
+
+    def advance(self, t_target: float, max_steps: int) -> bool:
+        if self.status != "ok":
+            return False
+        taken, code, bad, self.cell_start = kernels.advance(
+            self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
+            self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f,
+            self.scratch_i, self.grid_f, self.grid_i, self.p, self.eta, self.sxx, self.syy, self.txy, self.ax0,
+            self.ay0, self.flags, self.diag, self.segs, self.arcs, self.verts, self.prm, float(t_target),
+            int(max_steps))
+        if code != kernels.CODE_OK:
+            self.status = "unstable"
+            self.reason = self._explain(code, bad)
+        return self.status == "ok" and self.t >= t_target
+
+    def _explain(self, code: int, i: int) -> str:
+        head = f"step {self.steps}, t = {self.t:.6g} s ({self.t / 3600:.3g} h), dt = {self._last_dt():.4g} s: "
+        why = _WHY.get(code, f"code {code}")
+        if code in (kernels.CODE_DT_MIN, kernels.CODE_GRID):
+            return head + why
+        orig = int(self.order[i])
+        where = f" (particle {orig} at x = {self.x[i] / 1e3:.4g} km, y = {self.y[i] / 1e3:.4g} km"
+        if code == kernels.CODE_RHO_MAX:
+            where += f", rho = {self.rho[i]:.6g} >= rho_max = {self.num.rho_max:.6g} kg m^-3"
+        elif code == kernels.CODE_SPEED:
+            where += f", speed = {math.hypot(self.u[i], self.v[i]):.4g} m/s > {self.num.max_speed:g} m/s"
+        elif code == kernels.CODE_CROSSED:
+            where += ", centre on the land side"
+        return head + why + where + ")"
+
+    def _last_dt(self) -> float:
+        return float(self.st[2])
+
+    def _to_initial_order(self, a: np.ndarray) -> np.ndarray:
+        out = np.empty_like(a)
+        out[self.order] = a
+        return out
+
+    def fields(self) -> dict:
+        y = self.y.copy()
+        if self.prm.periodic:
+            y = self.prm.y0 + np.mod(y - self.prm.y0, self.prm.period)
+        o = self._to_initial_order
+        return {"x": o(self.x), "y": o(y), "u": o(self.u), "v": o(self.v), "rho": o(self.rho),
+                "p": o(self.p), "eta": o(self.eta), "area": np.full(self.n, self.num.delta**2)}
+
+    _STATE = ("x", "y", "u", "v", "ax", "ay", "rho", "drho", "order", "x_ref", "y_ref", "pcell", "cell_start",
+              "grid_f", "grid_i", "p", "eta", "sxx", "syy", "txy", "diag", "st", "ist")
+
+    def state(self) -> dict:
+        return {k: getattr(self, k).copy() for k in self._STATE}
+
+    def restore(self, state: dict) -> None:
+        for k in self._STATE:
+            a = np.asarray(state[k])
+            cur = getattr(self, k)
+            if k != "cell_start" and a.shape != cur.shape:
+                raise ValueError(f"{k} has shape {a.shape}, expected {cur.shape}")
+            setattr(self, k, np.ascontiguousarray(a, dtype=cur.dtype).copy())
+
+    def diagnostics(self) -> dict:
+        capped, pressed = self.diag[5], self.diag[6]
+        return {
+            "rho_max_seen": float(self.diag[0]),
+            "rho_max_ratio": float(self.diag[0] / self.num.rho_max),
+            "rho_compression_max": float(self.diag[0] / self.num.rho_0 - 1.0),
+            "speed_max_seen": float(self.diag[1]),
+            "min_coast_gap_seen_m": float(self.diag[2]) if self.prm.has_walls and self.diag[2] < 1e299 else None,
+            "dt_min_s": float(self.diag[3]) if math.isfinite(self.diag[3]) else None,
+            "dt_max_s": float(self.diag[4]),
+            "eta_capped_fraction": float(capped / pressed) if pressed else None,
+            "sorts": int(self.ist[1]),
+            "threads": self.threads,
+        }

@@ -1,0 +1,34 @@
+"""Small scenes for SPH tests."""
+
+import copy
+
+import scenes
+
+QUIET = {"f": 0.0, "C_a": 0.0, "C_w": 0.0}
+
+
+def scene_from(name: str, changes: dict | None = None, remove: tuple = ()) -> scenes.Scene:
+    data, label = scenes.read_table(name)
+    data = copy.deepcopy(data)
+    for key in remove:
+        data.pop(key, None)
+    for key, value in (changes or {}).items():
+        node = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return scenes.Scene.from_dict(data, source=label)
+
+
+def lone_particle(x: float, y: float, u: float, v: float, coast_points, corners="rounded", mu=0.3):
+    """One SPH particle (Delta = 7 km) near a coast, with no wind, drag or Coriolis."""
+    data = {
+        "physics": dict(QUIET),
+        "wind": {"speed": 0.0},
+        "coast": {"points": coast_points, "corners": corners, "mu": mu},
+        "ice": {"spacing": 7000.0, "floes": [{"x": x, "y": y, "diameter": 7000.0, "u": u, "v": v}]},
+        "time": {"t_end": 100.0},
+        "sph": {"beta_bc": 6.5e6},
+    }
+    return scenes.Scene.from_dict(data)

@@ -1,0 +1,73 @@
+"""Free drift, determinism and the step contract of the SPH Simulation."""
+
+import numpy as np
+import pytest
+
+import scenes
+import sph
+from comparisons import metrics, runner
+
+
+def test_free_drift_scene_reaches_analytic_balance():
+    result = runner.execute(scenes.load("free_drift"), "sph")
+    s = metrics.summarize(result)
+    assert s["status"] == "ok" and s["drift_rel_error"] < 0.01
+
+
+def _straight(hours=3, **over):
+    o = [f"time.t_end={hours * 3600}"] + [f"sph.{k}={v}" for k, v in over.items()]
+    return scenes.load("straight_coast", o)
+
+
+def test_bit_identical_on_one_and_two_threads():
+    a = runner.execute(_straight(threads=1), "sph")
+    b = runner.execute(_straight(threads=2), "sph")
+    for k in ("x", "y", "u", "v", "rho", "p"):
+        assert np.array_equal(a.fields[k], b.fields[k]), k
+
+
+def test_bit_identical_run_to_run_and_whatever_the_chunking():
+    scene = _straight(hours=2)
+    ref = sph.Simulation(scene)
+    ref.advance(7200.0, 10**9)
+    other = sph.Simulation(scene)
+    rng = np.random.default_rng(0)
+    while other.t < 7200.0:
+        other.advance(7200.0, int(rng.integers(1, 300)))
+    for k in ("x", "y", "u", "v", "rho", "p"):
+        assert np.array_equal(ref.fields()[k], other.fields()[k]), k
+    assert ref.steps == other.steps
+
+
+def test_state_restore_continues_bit_for_bit():
+    scene = _straight(hours=2)
+    ref = sph.Simulation(scene)
+    ref.advance(7200.0, 10**9)
+    first = sph.Simulation(scene)
+    first.advance(7200.0, 1234)
+    saved = {k: np.array(v) for k, v in first.state().items()}
+    second = sph.Simulation(scene)
+    second.restore(saved)
+    second.advance(7200.0, 10**9)
+    for k in ("x", "y", "u", "v", "rho", "p"):
+        assert np.array_equal(ref.fields()[k], second.fields()[k]), k
+
+
+def test_advance_lands_exactly_on_the_target():
+    sim = sph.Simulation(_straight(hours=1))
+    assert sim.advance(1000.0, 10**9) and sim.t == 1000.0
+
+
+@pytest.mark.parametrize("key,value", [("C", -1), ("C", "big"), ("dt", "sometimes"), ("dt", 0), ("eta_max", 0),
+                                       ("gamma", float("nan")), ("rho_max_over_rho0", 1.0), ("cutoff", 1.0),
+                                       ("threads", -1), ("wall_friction", "sticky"), ("nonsense", 1)])
+def test_bad_numerics_are_refused_naming_the_field(key, value):
+    with pytest.raises(scenes.SceneError) as err:
+        sph.Simulation(scenes.load("straight_coast"), {key: value})
+    assert err.value.field == f"sph.{key}"
+
+
+def test_scene_without_walls_or_forcing_computes_no_such_terms():
+    scene = scenes.load("two_floes")
+    sim = sph.Simulation(scene)
+    assert not (sim.prm.has_walls or sim.prm.has_coriolis or sim.prm.has_wind or sim.prm.has_drag)
