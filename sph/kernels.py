@@ -50,7 +50,7 @@ class Params(NamedTuple):
     cut2: float            # (cut-off / h)^2
     w0: float              # 1 / (pi h^2), m^-2
     h: float               # smoothing length, m
-    cell: float            # cell size = rc + skin, m
+    reach: float           # rc + skin, m: the search radius between sorts
     skin: float            # m
     mass: float            # rho_0 Delta^2, kg m^-1
     gamma: float           # Pa
@@ -88,10 +88,13 @@ class Params(NamedTuple):
 # -- pass 1: strain rate, continuity, stress --------------------------------------------------
 
 @parallel
-def strain_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_y, prm, drho, p, eta, sxx, syy, txy):
-    """Eq. 24 and Eq. 19 by neighbour sums, then Eqs. 9, 8, 7; stores ``sigma / rho^2``."""
+def strain_pass(x, y, u, v, rho, vol, pcell, cell_start, ncx, ncy, m_x, m_y, prm, drho, p, eta, sxx, syy, txy):
+    """Eq. 24 and Eq. 19 by neighbour sums, then Eqs. 9, 8, 7; stores ``sigma / rho^2``.
+
+    ``vol = m / rho`` per particle (precomputed: a division per pair would cost more than the
+    rest of the pair's arithmetic).
+    """
     n = x.shape[0]
-    mass = prm.mass
     for i in prange(n):
         xi = x[i]
         yi = y[i]
@@ -99,8 +102,8 @@ def strain_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_y, prm, drho, p,
         vi = v[i]
         cx = pcell[i] % ncx
         cy = pcell[i] // ncx
-        lo = max(cx - 1, 0)
-        hi = min(cx + 1, ncx - 1)
+        lo = max(cx - m_x, 0)
+        hi = min(cx + m_x, ncx - 1)
         dudx = 0.0
         dudy = 0.0
         dvdx = 0.0
@@ -120,9 +123,8 @@ def strain_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_y, prm, drho, p,
                 dx = xi - x[j]
                 dy = yi_s - y[j]
                 w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
-                vol = mass / rho[j]
-                du = (u[j] - ui) * vol * g
-                dv = (v[j] - vi) * vol * g
+                du = (u[j] - ui) * vol[j] * g
+                dv = (v[j] - vi) * vol[j] * g
                 dudx += du * dx
                 dudy += du * dy
                 dvdx += dv * dx
@@ -143,7 +145,7 @@ def strain_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_y, prm, drho, p,
 # -- pass 2: the acceleration ------------------------------------------------------------------
 
 @parallel
-def force_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_y, prm, sxx, syy, txy, segs, arcs, dt, ax, ay):
+def force_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_x, m_y, prm, sxx, syy, txy, segs, arcs, dt, ax, ay):
     """``a = stress divergence + Coriolis + wind drag + water drag + walls`` (Eqs. 22-23, 25-26)."""
     n = x.shape[0]
     mass = prm.mass
@@ -155,8 +157,8 @@ def force_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_y, prm, sxx, syy,
         txi = txy[i]
         cx = pcell[i] % ncx
         cy = pcell[i] // ncx
-        lo = max(cx - 1, 0)
-        hi = min(cx + 1, ncx - 1)
+        lo = max(cx - m_x, 0)
+        hi = min(cx + m_x, ncx - 1)
         div_x = 0.0
         div_y = 0.0
         for dy_row in range(-m_y, m_y + 1):
@@ -219,7 +221,7 @@ def resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start
     """
     if prm.periodic:
         wrap_y(y, prm.y0, prm.period)
-    x_o, y_o, cell_x, cell_y, ncx, ncy, m_y = plan_grid(x, y, prm.cell, prm.periodic, prm.y0, prm.period)
+    x_o, y_o, cell_x, cell_y, ncx, ncy, m_x, m_y = plan_grid(x, y, prm.reach, prm.periodic, prm.y0, prm.period)
     ncell = ncx * ncy
     if ncell > MAX_CELLS:
         return False, cell_start_buf
@@ -231,6 +233,7 @@ def resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start
     grid_i[1] = ncy
     grid_i[2] = m_y
     grid_i[3] = ncell
+    grid_i[4] = m_x
     cell_keys(x, y, x_o, y_o, cell_x, cell_y, ncx, ncy, keys)
     if cell_start_buf.shape[0] < ncell + 1:
         cell_start_buf = np.empty(ncell + 1 + ncell // 4, dtype=np.int64)
@@ -329,20 +332,29 @@ def _kick_and_check(x, y, u, v, ax, ay, ax0, ay0, rho, p, eta, segs, arcs, verts
     return n_bad, rho_hi, speed_hi, gap_lo, err_hi, n_capped, n_pressed
 
 
+@parallel_strict
+def _volumes(rho, mass, vol):
+    for i in prange(rho.shape[0]):
+        vol[i] = mass / rho[i]
+
+
 @serial
-def evaluate(x, y, u, v, rho, pcell, cell_start, grid_i, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax, ay):
+def evaluate(x, y, u, v, rho, vol, pcell, cell_start, grid_i, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy,
+             ax, ay):
     """Both passes at the current state (used to prime the loop and by tests)."""
     ncx = grid_i[0]
     ncy = grid_i[1]
     m_y = grid_i[2]
+    m_x = grid_i[4]
     cs = cell_start[: grid_i[3] + 1]
-    strain_pass(x, y, u, v, rho, pcell, cs, ncx, ncy, m_y, prm, drho, p, eta, sxx, syy, txy)
-    force_pass(x, y, u, v, rho, pcell, cs, ncx, ncy, m_y, prm, sxx, syy, txy, segs, arcs, dt, ax, ay)
+    _volumes(rho, prm.mass, vol)
+    strain_pass(x, y, u, v, rho, vol, pcell, cs, ncx, ncy, m_x, m_y, prm, drho, p, eta, sxx, syy, txy)
+    force_pass(x, y, u, v, rho, pcell, cs, ncx, ncy, m_x, m_y, prm, sxx, syy, txy, segs, arcs, dt, ax, ay)
 
 
 @serial
 def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
-            scratch_f, scratch_i, grid_f, grid_i, p, eta, sxx, syy, txy, ax0, ay0, flags, diag,
+            scratch_f, scratch_i, grid_f, grid_i, vol, p, eta, sxx, syy, txy, ax0, ay0, flags, diag,
             segs, arcs, verts, prm, t_target, max_steps):
     """Take up to ``max_steps`` steps towards ``t_target``, landing on it exactly.
 
@@ -377,8 +389,8 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
                 scratch_f[i] = ay0[perm[i]]
             ay0[:] = scratch_f
             ist[1] += 1
-        evaluate(x, y, u, v, rho, pcell, cell_start, grid_i, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy,
-                 ax, ay)
+        evaluate(x, y, u, v, rho, vol, pcell, cell_start, grid_i, prm, segs, arcs, dt, drho, p, eta, sxx, syy,
+                 txy, ax, ay)
         n_bad, rho_hi, speed_hi, gap_lo, err_hi, n_capped, n_pressed = _kick_and_check(
             x, y, u, v, ax, ay, ax0, ay0, rho, p, eta, segs, arcs, verts, prm, dt, flags)
         st[0] = t_target if landing else t + dt

@@ -3,8 +3,10 @@
 Particles are kept sorted by cell (row-major, x fastest), so the three x-adjacent cells of a
 row are one contiguous range of indices and a pair loop streams through memory, which lets
 LLVM vectorise it. Cells are at least ``rc + skin`` wide; particles are re-sorted when one has
-moved more than ``skin / 2`` since the last sort, so between sorts every neighbour within
-``rc`` is still in one of the 3 x (2 m_y + 1) cells around a particle's sort-time cell.
+moved more than ``skin / 2`` since the last sort. Cells are half the reach ``rc + skin`` wide,
+so between sorts every neighbour within ``rc`` is still in the (2 m_x + 1) x (2 m_y + 1) cells
+around a particle's sort-time cell (m = 2): a search area of 6.25 reach^2 against 9 reach^2
+for cells a whole reach wide, 30 % fewer candidates.
 
 Periodic y: the ``n_rows`` rows span exactly one period; a row index outside ``[0, n_rows)``
 wraps with an image shift of a whole period. When the period is shorter than about three
@@ -26,12 +28,15 @@ from .jit import serial
 MAX_CELLS = 50_000_000
 
 
+CELLS_PER_REACH = 2
+
+
 @serial
-def plan_grid(x, y, cell, periodic, y0, period):
+def plan_grid(x, y, reach, periodic, y0, period):
     """Grid geometry for the current positions.
 
-    Returns ``(x_origin, y_origin, cell_x, cell_y, ncx, ncy, m_y)``; ``m_y`` rows are searched
-    on each side of a particle's row. ``ncx * ncy`` may exceed :data:`MAX_CELLS` when the
+    Returns ``(x_origin, y_origin, cell_x, cell_y, ncx, ncy, m_x, m_y)``; ``m_x`` columns and
+    ``m_y`` rows are searched on each side of a particle's cell. ``ncx * ncy`` may exceed :data:`MAX_CELLS` when the
     particles have spread absurdly far; the caller treats that as an instability.
     """
     n = x.shape[0]
@@ -44,19 +49,21 @@ def plan_grid(x, y, cell, periodic, y0, period):
         xmax = max(xmax, x[i])
         ymin = min(ymin, y[i])
         ymax = max(ymax, y[i])
+    cell = reach / CELLS_PER_REACH
+    m_x = CELLS_PER_REACH
     ncx = int((xmax - xmin) / cell) + 1
     x_origin = xmin
     if periodic:
         ncy = max(1, int(period / cell))
         cell_y = period / ncy
         y_origin = y0
-        m_y = int(math.ceil(cell / cell_y))
+        m_y = int(math.ceil(reach / cell_y * (1 - 1e-12)))
     else:
         ncy = int((ymax - ymin) / cell) + 1
         cell_y = cell
         y_origin = ymin
-        m_y = 1
-    return x_origin, y_origin, cell, cell_y, ncx, ncy, m_y
+        m_y = CELLS_PER_REACH
+    return x_origin, y_origin, cell, cell_y, ncx, ncy, m_x, m_y
 
 
 @serial

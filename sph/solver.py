@@ -18,7 +18,7 @@ from . import kernels
 from .kernels import Params
 from .numerics import SPHNumerics
 
-SKIN_FRACTION = 0.1  # of the cut-off radius: re-sort when a particle moved half of it
+SKIN_FRACTION = 0.05  # of the cut-off radius: re-sort when a particle moved half of it
 
 _WHY = {
     kernels.CODE_NAN: "a non-finite position, velocity, density or acceleration",
@@ -68,7 +68,7 @@ class Simulation:
         period = scene.domain.periodic_y
         self.prm = Params(
             inv_h2=1.0 / num.h**2, cut2=num.cutoff**2, w0=1.0 / (math.pi * num.h**2), h=num.h,
-            cell=rc * (1 + SKIN_FRACTION), skin=rc * SKIN_FRACTION, mass=num.mass, gamma=num.gamma,
+            reach=rc * (1 + SKIN_FRACTION), skin=rc * SKIN_FRACTION, mass=num.mass, gamma=num.gamma,
             rho_0=num.rho_0, rho_max=num.rho_max, sin_phi=phys.sin_phi, eta_max=num.eta_max, f=phys.f,
             tau_ax_h=tau_x / phys.h_ice, tau_ay_h=tau_y / phys.h_ice, cw_h=phys.C_w / phys.h_ice,
             cos_b=math.cos(phys.beta), sin_b=math.sin(phys.beta), half_delta=0.5 * num.delta,
@@ -93,8 +93,8 @@ class Simulation:
         self.keys = np.zeros(n, dtype=np.int64)
         self.perm = np.zeros(n, dtype=np.int64)
         self.scratch_f, self.scratch_i = f64(), np.zeros(n, dtype=np.int64)
-        self.grid_f, self.grid_i = np.zeros(4), np.zeros(4, dtype=np.int64)
-        self.p, self.eta, self.sxx, self.syy, self.txy = f64(), f64(), f64(), f64(), f64()
+        self.grid_f, self.grid_i = np.zeros(4), np.zeros(5, dtype=np.int64)
+        self.vol, self.p, self.eta, self.sxx, self.syy, self.txy = f64(), f64(), f64(), f64(), f64(), f64()
         self.ax0, self.ay0 = f64(), f64()
         self.flags = np.zeros(n, dtype=np.int64)
         self.diag = np.array([0.0, 0.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
@@ -123,7 +123,7 @@ class Simulation:
         return num.C * num.h / (c0 + s0)
 
     def _evaluate(self, dt: float) -> None:
-        kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.pcell, self.cell_start, self.grid_i,
+        kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.vol, self.pcell, self.cell_start, self.grid_i,
                          self.prm, self.segs, self.arcs, dt, self.drho, self.p, self.eta, self.sxx, self.syy,
                          self.txy, self.ax, self.ay)
 
@@ -153,7 +153,7 @@ class Simulation:
         taken, code, bad, self.cell_start = kernels.advance(
             self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
             self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f,
-            self.scratch_i, self.grid_f, self.grid_i, self.p, self.eta, self.sxx, self.syy, self.txy, self.ax0,
+            self.scratch_i, self.grid_f, self.grid_i, self.vol, self.p, self.eta, self.sxx, self.syy, self.txy, self.ax0,
             self.ay0, self.flags, self.diag, self.segs, self.arcs, self.verts, self.prm, float(t_target),
             int(max_steps))
         if code != kernels.CODE_OK:
