@@ -5,7 +5,33 @@ from __future__ import annotations
 from pathlib import Path
 
 
+def _cache_args(p) -> None:
+    p.add_argument("--cache", type=Path, default=None, metavar="DIR",
+                   help="run cache folder (default: $BROKEN_ICE_CACHE or .broken-ice-cache)")
+    p.add_argument("--force", action="store_true", help="recompute runs even when the cache has them")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="parallel worker processes (default: all cores)")
+
+
 def register(sub) -> None:
+    p = sub.add_parser("sweep", help="run a grid of cases in parallel and tabulate their summaries",
+                       description="Run the Cartesian product of --grid values of a scene through a "
+                                   "method, in parallel processes, through the run cache, and write "
+                                   "one CSV row per case with every summary key.")
+    p.add_argument("scene", help="a shipped scene name or a scene TOML file")
+    p.add_argument("--method", required=True, choices=("sph", "dem", "pymunk"))
+    p.add_argument("--grid", action="append", default=[], metavar="SECTION.KEY=V1,V2,...",
+                   help="values of one parameter (repeatable; the cases are all combinations)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="a fixed override applied to every case (repeatable)")
+    p.add_argument("--out", type=Path, default=None, metavar="CSV",
+                   help="where to write the table (default: print it)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on a Dask distributed cluster at ADDRESS (extra [distributed])")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _cache_args(p)
+    p.set_defaults(func=cmd_sweep)
+
     p = sub.add_parser("figures", help="draw the figures into a folder, with REPORT.md",
                        description="Draw every figure from cached runs (computing missing runs "
                                    "first) and write REPORT.md beside them.")
@@ -15,13 +41,40 @@ def register(sub) -> None:
                    help="draw only this figure (repeatable)")
     p.add_argument("--quick", action="store_true",
                    help="coarse, short runs for a smoke test (minutes, not the paper's resolution)")
+    _cache_args(p)
     p.set_defaults(func=cmd_figures)
     register_bench(sub)
 
 
+def cmd_sweep(args) -> int:
+    import scenes
+
+    from . import sweep
+    if args.jobs is not None and args.jobs < 1:
+        raise scenes.SceneError("--jobs", args.jobs, "must be an integer >= 1")
+    cases = sweep.grid_cases(args.scene, args.method, args.grid, args.overrides)
+    results = sweep.run_cases(cases, jobs=args.jobs, cache_dir=args.cache, force=args.force,
+                              progress=not args.quiet, scheduler=args.scheduler)
+    df = sweep.table(results)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = args.out.with_name(args.out.name + ".tmp")
+        df.to_csv(tmp, index=False)
+        tmp.replace(args.out)
+        print(f"wrote {len(df)} cases to {args.out}")
+    else:
+        print(df.to_csv(index=False), end="")
+    return 0
+
+
 def cmd_figures(args) -> int:
+    import scenes
+
     from .figures import draw_all
-    draw_all(args.out, only=args.only, quick=args.quick)
+    if args.jobs is not None and args.jobs < 1:
+        raise scenes.SceneError("--jobs", args.jobs, "must be an integer >= 1")
+    draw_all(args.out, only=args.only, quick=args.quick, cache_dir=args.cache, force=args.force,
+             jobs=args.jobs)
     return 0
 
 

@@ -32,11 +32,20 @@ class Outline:
     max_y: float
 
 
-def coverage_grid(x: np.ndarray, y: np.ndarray, area: np.ndarray, h: float, period_y: float | None = None,
-                  y0: float = 0.0):
-    """The coverage field on a regular grid: returns (gx, gy, c) with c of shape (ny, nx)."""
+def smoothed_grids(x: np.ndarray, y: np.ndarray, weights: list[np.ndarray], h: float,
+                   period_y: float | None = None, y0: float = 0.0, bounds=None):
+    """Kernel sums ``sum_j w_j W(x - r_j, h)`` of several weight arrays on one grid.
+
+    Returns ``(gx, gy, [grid, ...])``, each grid of shape (ny, nx). ``bounds`` (x0, x1, y0, y1)
+    fixes the grid; by default it covers the particles with a margin of 4 h.
+    """
     cell = h / GRID_PER_DELTA
     pad = 4 * h
+    if bounds is not None:
+        xmin, xmax, ymin_b, ymax_b = bounds
+    else:
+        xmin, xmax = float(np.min(x)) - pad, float(np.max(x)) + pad
+        ymin_b, ymax_b = float(np.min(y)) - pad, float(np.max(y)) + pad
     if period_y:
         ny = max(4, int(round(period_y / cell)))
         cell_y = period_y / ny
@@ -44,31 +53,60 @@ def coverage_grid(x: np.ndarray, y: np.ndarray, area: np.ndarray, h: float, peri
         yy = np.mod(y - y0, period_y)
     else:
         cell_y = cell
-        ymin = float(np.min(y)) - pad
-        ny = int(np.ceil((float(np.max(y)) + pad - ymin) / cell_y)) + 1
+        ymin = ymin_b
+        ny = int(np.ceil((ymax_b - ymin) / cell_y)) + 1
         yy = y - ymin
-    xmin = float(np.min(x)) - pad
-    nx = int(np.ceil((float(np.max(x)) + pad - xmin) / cell)) + 1
-    # Bilinear deposit of each particle's area onto the four nearest nodes.
+    nx = int(np.ceil((xmax - xmin) / cell)) + 1
+    # Bilinear deposit onto the four nearest nodes, then the Gaussian (sigma = h / sqrt 2).
     fx = (x - xmin) / cell
     fy = yy / cell_y
     i0 = np.floor(fx).astype(int)
     j0 = np.floor(fy).astype(int)
     ax, ay = fx - i0, fy - j0
-    grid = np.zeros((ny, nx))
-    for di, wx in ((0, 1 - ax), (1, ax)):
-        for dj, wy in ((0, 1 - ay), (1, ay)):
-            jj = j0 + dj
-            ii = np.clip(i0 + di, 0, nx - 1)
-            jj = np.mod(jj, ny) if period_y else np.clip(jj, 0, ny - 1)
-            np.add.at(grid, (jj, ii), area * wx * wy)
-    grid /= cell * cell_y
+    grids = []
     sigma = (h / np.sqrt(2.0)) / np.array([cell_y, cell])
     mode = ("wrap", "constant") if period_y else "constant"
-    cov = gaussian_filter(grid, sigma=sigma, mode=mode, truncate=3.0 * np.sqrt(2.0))
+    for w in weights:
+        grid = np.zeros((ny, nx))
+        for di, wx in ((0, 1 - ax), (1, ax)):
+            for dj, wy in ((0, 1 - ay), (1, ay)):
+                ii = i0 + di
+                jj = j0 + dj
+                jj = np.mod(jj, ny) if period_y else jj
+                ok = (ii >= 0) & (ii < nx) & (jj >= 0) & (jj < ny)
+                np.add.at(grid, (jj[ok], ii[ok]), (w * wx * wy)[ok])
+        grid /= cell * cell_y
+        grids.append(gaussian_filter(grid, sigma=sigma, mode=mode, truncate=3.0 * np.sqrt(2.0)))
     gx = xmin + cell * np.arange(nx)
     gy = ymin + cell_y * np.arange(ny)
+    return gx, gy, grids
+
+
+def coverage_grid(x: np.ndarray, y: np.ndarray, area: np.ndarray, h: float, period_y: float | None = None,
+                  y0: float = 0.0, bounds=None):
+    """The coverage field on a regular grid: returns (gx, gy, c) with c of shape (ny, nx)."""
+    gx, gy, (cov,) = smoothed_grids(x, y, [area], h, period_y, y0, bounds)
     return gx, gy, cov
+
+
+def coarse_fields(result, k: int, names=("u", "v", "p"), bounds=None):
+    """Shepard-averaged fields on the coverage grid, NaN where the coverage is below 1/2.
+
+    The same Gaussian and rule as the probes, so a coarse-grained DEM field and an SPH field
+    are directly comparable. Returns ``(gx, gy, coverage, {name: grid})``.
+    """
+    scene = result.scene
+    x, y = result.fields["x"][k], result.fields["y"][k]
+    ok = np.isfinite(x) & np.isfinite(y)
+    area = result.area[ok]
+    present = [n for n in names if n in result.fields]
+    weights = [area] + [area * result.fields[n][k][ok] for n in present]
+    gx, gy, grids = smoothed_grids(x[ok], y[ok], weights, scene.ice.spacing, scene.domain.periodic_y,
+                                   scene.domain.y0, bounds)
+    cov = grids[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = {n: np.where(cov >= 0.5, g / cov, np.nan) for n, g in zip(present, grids[1:])}
+    return gx, gy, cov, out
 
 
 def outline(result, k: int = -1) -> Outline:

@@ -57,7 +57,7 @@ class RunResult:
     status: str
     reason: str
     steps: int
-    wall_time_s: float
+    wall_time_s: float  # stepping only; set-up and compilation are in diagnostics["setup_time_s"]
     diagnostics: dict = field(default_factory=dict)
 
     @property
@@ -119,7 +119,11 @@ def execute(scene: scenes.Scene, method: str, numerics: dict | None = None, *,
         When the checkpoint to resume from is corrupt or belongs to another run.
     """
     numerics = scene.numerics(method) if numerics is None else numerics
+    s0 = time.perf_counter()
     sim = simulation_class(method)(scene, numerics)
+    # A zero-step call compiles the method's loop, so the wall time below is the run's own.
+    sim.advance(0.0, 0)
+    setup = time.perf_counter() - s0
     times = scene.time.output_times()
     recorded: list[dict[str, np.ndarray]] = []
     area = None
@@ -167,7 +171,8 @@ def execute(scene: scenes.Scene, method: str, numerics: dict | None = None, *,
     return RunResult(scene=scene, method=method, params=dict(sim.params),
                      t=np.asarray(times[: len(recorded)], dtype=float), fields=stacked,
                      area=np.asarray(area, dtype=float), status=sim.status, reason=sim.reason,
-                     steps=int(sim.steps), wall_time_s=float(wall), diagnostics=dict(sim.diagnostics()))
+                     steps=int(sim.steps), wall_time_s=float(wall),
+                     diagnostics={**sim.diagnostics(), "setup_time_s": setup})
 
 
 # -- checkpoints ---------------------------------------------------------------------------

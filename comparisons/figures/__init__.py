@@ -1,38 +1,87 @@
 """Figures: each module lists the runs it needs and draws from their results only.
 
-``draw_all(out_dir, only, quick)`` draws every registered figure into ``out_dir``.
+``draw_all(out_dir, only, quick)`` gathers the cases of the selected figures, runs the missing
+ones in parallel through the cache (simulating), then draws every figure (plotting) and writes
+``REPORT.md`` beside them: what each figure shows, its key numbers next to the paper's
+statement or the analytic value, and the wall time of the runs behind it.
 """
 
 from __future__ import annotations
 
+import time
+from importlib import import_module, resources
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 
-from importlib import import_module, resources  # noqa: E402
-
 import matplotlib.pyplot as plt  # noqa: E402
 
-FIGURES = ("analytic_profiles",)
+import scenes  # noqa: E402
+
+from .. import sweep  # noqa: E402
+from .common import Runs, Section  # noqa: E402
+
+# File names are the contract (issue 6); the module of each figure has the same name.
+FIGURES = (
+    "fig05_initial_straight", "fig06a_velocity_vs_x", "fig06b_pressure_vs_x", "fig07_eta_max",
+    "fig08_beta_bc", "fig10_initial_corner", "fig11_corner_9_5_days", "fig12_probe_timeseries",
+    "speed_vs_accuracy", "stability_map", "convergence", "sph_vs_dem_corner", "corners_sharp_vs_rounded",
+    "corner_coast_gif", "analytic_profiles",
+)
 
 
 def style() -> None:
     plt.style.use(str(resources.files("comparisons").joinpath("broken_ice.mplstyle")))
 
 
-def draw_all(out_dir: Path, only=(), quick: bool = False) -> list[Path]:
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    style()
-    names = [n for n in FIGURES if not only or n in only]
+def modules(only=()):
     unknown = set(only) - set(FIGURES)
     if unknown:
-        from scenes import SceneError
-        raise SceneError("--only", sorted(unknown), "unknown figure; known: " + ", ".join(FIGURES))
-    written = []
-    for name in names:
-        module = import_module(f"comparisons.figures.{name}")
-        written.extend(module.draw(out_dir, quick=quick))
-    return written
+        raise scenes.SceneError("--only", sorted(unknown), "unknown figure; known: " + ", ".join(FIGURES))
+    return [import_module(f"comparisons.figures.{n}") for n in FIGURES if not only or n in only]
+
+
+def draw_all(out_dir: Path, only=(), quick: bool = False, cache_dir: Path | None = None, force: bool = False,
+             jobs: int | None = None, progress: bool = True) -> list[Section]:
+    out_dir = Path(out_dir)
+    mods = modules(only)
+    wanted = {m.NAME: m.cases(quick) for m in mods}
+    all_cases = list(dict.fromkeys(c for cs in wanted.values() for c in cs))
+    t0 = time.perf_counter()
+    table = sweep.run_cases(all_cases, jobs=jobs, cache_dir=cache_dir, force=force, progress=progress)
+    t_runs = time.perf_counter() - t0
+    out_dir.mkdir(parents=True, exist_ok=True)
+    style()
+    runs = Runs(table)
+    sections = []
+    for m in mods:
+        section = m.draw(runs, out_dir, quick)
+        section.cases = wanted[m.NAME]
+        sections.append(section)
+        plt.close("all")
+    write_report(out_dir / "REPORT.md", sections, runs, quick, t_runs, time.perf_counter() - t0)
+    return sections
+
+
+def write_report(path: Path, sections: list[Section], runs: Runs, quick: bool, t_runs: float, t_all: float) -> None:
+    lines = ["# broken-ice figures", ""]
+    mode = "quick (coarse, short runs: a smoke test, not the paper's resolution)" if quick else "full (paper resolution)"
+    lines += [f"Mode: {mode}. Runs took {t_runs:.0f} s of wall time in this call (cached runs cost nothing); "
+              f"everything {t_all:.0f} s. Simulated wall times below are those of the runs when they were computed.", ""]
+    for s in sections:
+        lines += [f"## {s.title}", ""]
+        for f in s.files:
+            rel = Path(f).name
+            lines.append(f"![{s.name}]({rel})" if rel.endswith((".png", ".gif")) else f"- `{rel}`")
+        lines += ["", s.what.strip(), ""]
+        if s.numbers:
+            lines += ["| quantity | ours | paper / analytic |", "|---|---|---|"]
+            lines += [f"| {q} | {o} | {r} |" for q, o, r in s.numbers]
+            lines.append("")
+        if s.cases:
+            wall = runs.wall(s.cases)
+            lines.append(f"Runs behind it: {len(s.cases)}, {wall:.1f} s of stepping wall time in all.")
+            lines.append("")
+    path.write_text("\n".join(lines) + "\n")

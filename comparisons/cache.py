@@ -1,0 +1,130 @@
+"""The one way to get a run: from the cache when it is there, computed when it is not.
+
+Key: a hash of the resolved scene's physical sections, the method, the method's numerics
+section (without ``threads``, which never changes a result: SPH and DEM are bit-identical on
+any thread count) and the code version of the method (``comparisons.version``). Changing any
+scene or numerics value therefore re-runs exactly the runs that depend on it, and editing a
+solver re-runs that solver's runs only.
+
+Layout: ``<cache>/<method>/<scene>/<label>-<hash>/`` holding the common run format
+(``params.json``, ``summary.json``, ``run.json``, ``snapshots.npz``, ...). The label is made of
+the overrides that define the case (``C0.05-eta_max5e9``), so a folder says what it holds.
+Entries are written under a temporary name and renamed, so a half-written run is never served;
+an interrupted computation leaves ``.<label>-<hash>.partial/checkpoint.npz`` and the next
+request resumes from it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import scenes
+
+from . import metrics, output, runner
+from .version import code_version
+
+ENV = "BROKEN_ICE_CACHE"
+DEFAULT = Path(".broken-ice-cache")
+IGNORED_NUMERICS = ("threads",)
+
+
+class CacheError(scenes.SceneError):
+    """A cache entry that cannot be read."""
+
+
+def default_dir() -> Path:
+    return Path(os.environ.get(ENV, DEFAULT))
+
+
+@dataclass
+class CachedRun:
+    """A run as read back from the cache."""
+
+    path: Path
+    result: runner.RunResult
+    summary: dict
+    computed: bool  # True when this call computed it
+
+    @property
+    def wall_time_s(self) -> float:
+        return float(self.summary.get("wall_time_s") or 0.0)
+
+
+def key(scene: scenes.Scene, method: str, numerics: dict | None = None) -> str:
+    numerics = scene.numerics(method) if numerics is None else dict(numerics)
+    for k in IGNORED_NUMERICS:
+        numerics.pop(k, None)
+    doc = {"scene": json.loads(scene.physical_key()), "method": method, "numerics": numerics,
+           "code": code_version(method)}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=repr).encode()).hexdigest()
+
+
+def label(overrides) -> str:
+    """A readable folder label from ``section.key=value`` overrides (``default`` for none)."""
+    parts = []
+    for item in overrides or ():
+        k, _, v = item.partition("=")
+        k = k.split(".", 1)[1] if k.split(".")[0] in scenes.scene.METHOD_SECTIONS else k
+        parts.append(f"{k}{v}")
+    text = "-".join(parts) or "default"
+    text = re.sub(r"[^A-Za-z0-9._+-]+", "_", text)
+    return text[:80]
+
+
+def entry_dir(cache_dir: Path, scene: scenes.Scene, method: str, overrides=(), numerics=None) -> Path:
+    return Path(cache_dir) / method / scene.name / f"{label(overrides)}-{key(scene, method, numerics)[:12]}"
+
+
+def get_run(scene: scenes.Scene, method: str, *, overrides=(), numerics: dict | None = None,
+            cache_dir: Path | None = None, force: bool = False, progress=None,
+            checkpoint_every_s: float = 300.0) -> CachedRun:
+    """The run of ``scene`` with ``method``: read from the cache, or computed and stored."""
+    cache_dir = default_dir() if cache_dir is None else Path(cache_dir)
+    path = entry_dir(cache_dir, scene, method, overrides, numerics)
+    if path.exists() and not force:
+        result, summary = load_run(path)
+        return CachedRun(path, result, summary, computed=False)
+    partial = path.parent / f".{path.name}.partial"
+    result = runner.execute(scene, method, numerics, progress=progress, checkpoint_dir=partial,
+                            checkpoint_every_s=checkpoint_every_s, resume=not force)
+    summary = metrics.summarize(result)
+    output.write_run(result, summary, path, code_version(method))
+    if partial.exists():
+        import shutil
+        shutil.rmtree(partial, ignore_errors=True)
+    return CachedRun(path, result, summary, computed=True)
+
+
+def load_run(path: Path) -> tuple[runner.RunResult, dict]:
+    """Read a run folder back into a :class:`runner.RunResult` and its summary."""
+    path = Path(path)
+    try:
+        params = json.loads((path / "params.json").read_text())
+        summary = json.loads((path / "summary.json").read_text())
+        info = json.loads((path / "run.json").read_text())
+        with np.load(path / "snapshots.npz", allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
+        raise CacheError(str(path), "cache entry",
+                         f"is corrupt or incomplete ({type(err).__name__}: {err}); "
+                         "re-run with --force to recompute it") from None
+    method = params.get("method")
+    try:
+        scene = scenes.Scene.from_dict(params["scene"], source=str(path / "params.json"))
+    except (scenes.SceneError, KeyError) as err:
+        raise CacheError(str(path), "cache entry", f"holds an unreadable scene ({err}); re-run with --force") from None
+    t = arrays.pop("t")
+    area = arrays.pop("area")
+    result = runner.RunResult(scene=scene, method=method, params=params.get("numerics", {}), t=t,
+                              fields=arrays, area=area, status=info["status"], reason=info["reason"],
+                              steps=int(info["steps"]), wall_time_s=float(info["wall_time_s"]),
+                              diagnostics=info.get("diagnostics", {}))
+    return result, summary

@@ -1,0 +1,154 @@
+"""What every figure shares: the cases it can ask for, the results it reads, plot helpers.
+
+A figure module defines ``NAME``, ``cases(quick) -> list[Case]`` and
+``draw(runs, out_dir, quick) -> Section``; ``draw`` only reads results. Cases are built here,
+from the shipped scenes and canonical (sorted) overrides, so two figures asking for the same
+run share one cache entry. ``quick`` swaps in coarse, short versions for the CI smoke test.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import analytic
+
+from .. import cache, metrics
+from ..sweep import Case
+
+STRAIGHT = "straight_coast"
+CORNER = "corner_coast"
+
+# Quick mode: the straight coast for 4 h (not steady: a smoke test), the corner coast at twice
+# the spacing and floe size for one day.
+QUICK = {
+    STRAIGHT: {"time.t_end": 14400.0},
+    CORNER: {"ice.spacing": 14200.0, "coast.corner_radius": 14200.0, "ice.floe_diameter": "[8000.0, 20000.0]",
+             "time.t_end": 86400.0, "time.output_interval": 10800.0},
+}
+
+
+def fmt(value) -> str:
+    """The shortest text that reads back as exactly this value (``1e+11``, ``0.005``)."""
+    if isinstance(value, float):
+        for digits in range(1, 18):
+            text = f"{value:.{digits}g}"
+            if float(text) == value:
+                return text
+        return repr(value)
+    return str(value)
+
+
+def case(scene: str, method: str = "sph", quick: bool = False, **sets) -> Case:
+    """A case of a shipped scene with overrides given as ``section__key=value`` keywords."""
+    items = dict(QUICK.get(scene, {})) if quick else {}
+    items.update({k.replace("__", "."): v for k, v in sets.items()})
+    return Case(scene, method, tuple(sorted(f"{k}={fmt(v)}" for k, v in items.items())))
+
+
+@dataclass
+class Section:
+    """A figure's entry in REPORT.md."""
+
+    name: str
+    title: str
+    files: list[Path]
+    what: str
+    numbers: list[tuple[str, str, str]] = field(default_factory=list)  # quantity, ours, reference
+    cases: list[Case] = field(default_factory=list)
+
+
+class Runs:
+    """Results of the cases, read from the cache on first use."""
+
+    def __init__(self, table: dict):
+        self._table = table
+        self._loaded = {}
+
+    def __getitem__(self, c: Case):
+        if c not in self._loaded:
+            path, _ = self._table[c]
+            result, summary = cache.load_run(path)
+            self._loaded[c] = cache.CachedRun(Path(path), result, summary, computed=False)
+        return self._loaded[c]
+
+    def summary(self, c: Case) -> dict:
+        return self._table[c][1]
+
+    def wall(self, cases) -> float:
+        return float(sum(self.summary(c).get("wall_time_s") or 0.0 for c in cases))
+
+
+def save(fig, out_dir: Path, name: str) -> Path:
+    path = Path(out_dir) / f"{name}.png"
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def straight_profile(result, k: int = -1):
+    """Distance from the current free edge (m), along-coast speed (m/s) and pressure (Pa)."""
+    dist, column, interior, width = metrics.straight_coast_frame(result, k)
+    v = metrics.along_speed(result, k)
+    p = result.fields["p"][k] if "p" in result.fields else None
+    return dist, v, p, interior
+
+
+def straight_solution(scene):
+    return analytic.solve(scene.physics, scene.wind, metrics._initial_width(scene), scene.ice.concentration,
+                          metrics._coast_normal_deg(scene))
+
+
+def draw_coast(ax, scene, km: bool = True, **kw) -> None:
+    """The coast line and a hatch of its land side."""
+    if scene.coast is None:
+        return
+    pts = scene.coast.geometry.sample(scene.ice.spacing / 8)
+    s = 1e-3 if km else 1.0
+    ax.plot(pts[:, 0] * s, pts[:, 1] * s, color=kw.get("color", "k"), lw=kw.get("lw", 2.0), zorder=3)
+
+
+def particle_scatter(ax, result, k: int, color_by=None, km: bool = True, **kw):
+    """Particles as disks of their size: SPH particles of diameter Delta, floes of their radius."""
+    from matplotlib.collections import EllipseCollection
+    s = 1e-3 if km else 1.0
+    x, y = result.fields["x"][k] * s, result.fields["y"][k] * s
+    if "r" in result.fields:
+        d = 2 * result.fields["r"][k] * s
+    else:
+        d = np.full_like(x, result.scene.ice.spacing * s)
+    clim = kw.pop("clim", None)
+    coll = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=np.column_stack([x, y]),
+                             offset_transform=ax.transData, **kw)
+    if color_by is not None:
+        coll.set_array(np.asarray(color_by))
+        if clim is not None:
+            coll.set_clim(*clim)
+    ax.add_collection(coll)
+    ax.set_aspect("equal")
+    return coll
+
+
+def set_box(ax, scene, margin_km: float = 30.0, quick: bool = False) -> None:
+    x0, x1, y0, y1 = scene.ice.bounds()
+    ax.set_xlim(x0 / 1e3 - margin_km, x1 / 1e3 + margin_km)
+    ax.set_ylim(y0 / 1e3 - margin_km, y1 / 1e3 + margin_km)
+
+
+@dataclass
+class Reading:
+    """Small helper to pull numbers out of summaries with a default."""
+
+    summary: dict
+
+    def get(self, key, default=float("nan")):
+        v = self.summary.get(key)
+        return default if v is None else v
+
+    @cached_property
+    def ok(self) -> bool:
+        return self.summary.get("status") == "ok"

@@ -1,0 +1,42 @@
+"""Fig. 6b: pressure against distance from the free edge after 20 h, with Eq. 39."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+
+from .common import Reading, Section, save
+from .straight_common import c_cases, profile_panel
+
+NAME = "fig06b_pressure_vs_x"
+
+
+def cases(quick: bool):
+    return c_cases(quick)
+
+
+def draw(runs, out_dir, quick: bool) -> Section:
+    cs = cases(quick)
+    fig, axes = plt.subplots(1, len(cs), figsize=(3.2 * len(cs), 3.6), sharey=True)
+    numbers = []
+    for ax, c, color in zip(axes, cs, ("C0", "C1", "C2", "C3")):
+        run = runs[c]
+        s = Reading(run.summary)
+        C = run.result.params["C"]
+        profile_panel(ax, run, f"C = {C:g}", "p", color)
+        ax.set_title(f"C = {C:g}: slope error {100 * s.get('p_slope_rel_error'):.1f} %", fontsize=9)
+        if ax is not axes[0]:
+            ax.set_ylabel("")
+        numbers.append((f"C = {C:g}: dP/dx (Pa/m), slope error, worst column, odd-even amplitude (Pa)",
+                        f"{s.get('p_slope'):.4f}, {100 * s.get('p_slope_rel_error'):.1f} %, "
+                        f"{100 * s.get('p_rel_error'):.1f} %, {s.get('p_odd_even'):.0f}",
+                        f"Eq. 39: {s.get('p_slope_analytic'):.4f}"))
+    fig.suptitle("Pressure after the run, every particle; the line is Eq. 39")
+    path = save(fig, out_dir, NAME)
+    return Section(NAME, "Fig. 6b: pressure against x for several time steps", [path],
+                   "Pressure rises linearly from the free edge as Eq. 39 says, with no influence of the time "
+                   "step (as in the paper). Column means alternate about the line: an odd-even mode. On a "
+                   "regular lattice the SPH gradient of a field alternating from column to column is exactly "
+                   "zero at the particles (the neighbours at +-n Delta cancel for any symmetric kernel), so "
+                   "neither the momentum nor the continuity equation feels or damps it; the free edge and "
+                   "the wall excite it. It causes the worst-column error; the fitted slope is unaffected.",
+                   numbers)

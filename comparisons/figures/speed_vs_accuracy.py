@@ -1,0 +1,79 @@
+"""Speed against accuracy on the straight coast: error against Eqs. 41 and 39 versus wall time,
+for SPH at several C and resolutions, the DEM at several steps and floe counts, and pymunk."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+
+from .common import STRAIGHT, Reading, Section, case, save
+from .convergence import delta_cases, dt_cases
+
+NAME = "speed_vs_accuracy"
+DEM_FRACTIONS = (0.01, 0.02, 0.05)
+FLOE_SIZES = ("[2000.0, 5000.0]", "[4000.0, 10000.0]", "[8000.0, 20000.0]")
+
+
+def sph_cases(quick):
+    return dt_cases(quick) + delta_cases(quick) + [case(STRAIGHT, quick=quick, sph__dt="auto", sph__eta_max=1e11)]
+
+
+def dem_cases(quick):
+    fr = DEM_FRACTIONS[1:2] if quick else DEM_FRACTIONS
+    sizes = FLOE_SIZES[1:2] if quick else FLOE_SIZES
+    out = [case(STRAIGHT, "dem", quick=quick, dem__dt_fraction=f) for f in fr]
+    out += [case(STRAIGHT, "dem", quick=quick, ice__floe_diameter=s) for s in sizes if s != FLOE_SIZES[1]]
+    return out
+
+
+def pymunk_cases(quick):
+    return [case(STRAIGHT, "pymunk", quick=quick)]
+
+
+def cases(quick: bool):
+    return sph_cases(quick) + dem_cases(quick) + pymunk_cases(quick)
+
+
+def _label(run) -> str:
+    r = run.result
+    p = r.params
+    if r.method == "sph":
+        step = "auto" if p.get("dt_mode") == "auto" else f"C={p['C']:g}"
+        return f"{step}, D={r.scene.ice.spacing / 1e3:g} km"
+    if r.method == "dem":
+        return f"dt={run.summary.get('dt_s', 0):.3g} s, {r.n} floes"
+    return f"pymunk dt={run.summary.get('dt_s', 0):.3g} s, {r.n} floes"
+
+
+def draw(runs, out_dir, quick: bool) -> Section:
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    numbers = []
+    styles = {"sph": ("o", "C0", "SPH"), "dem": ("s", "C1", "DEM (latching spring)"), "pymunk": ("^", "C2", "pymunk (rigid)")}
+    seen = set()
+    for c in cases(quick):
+        run = runs[c]
+        s = Reading(run.summary)
+        if not s.ok:
+            numbers.append((_label(run), f"{s.summary['status']}: {s.summary.get('reason', '')[:60]}", ""))
+            continue
+        marker, color, name = styles[run.result.method]
+        wall = max(s.get("wall_time_s"), 1e-3)
+        for ax, key in zip(axes, ("v_rel_error", "p_slope_rel_error")):
+            err = s.get(key)
+            if err != err:
+                continue
+            ax.loglog(wall, max(err, 1e-5), marker, color=color, label=name if (name, key) not in seen else None)
+            seen.add((name, key))
+            ax.annotate(_label(run), (wall, max(err, 1e-5)), fontsize=6, xytext=(3, 2), textcoords="offset points")
+        numbers.append((_label(run), f"{100 * s.get('v_rel_error'):.2f} % / {100 * s.get('p_slope_rel_error'):.1f} % "
+                        f"in {s.get('wall_time_s'):.2f} s ({s.summary.get('steps')} steps)", "Eq. 41 / Eq. 39"))
+    axes[0].set(xlabel="wall time of the run (s)", ylabel="|v_mean - Eq. 41| / Eq. 41", title="(a) along-coast speed")
+    axes[1].set(xlabel="wall time of the run (s)", ylabel="|dP/dx - Eq. 39| / Eq. 39", title="(b) pressure gradient")
+    for ax in axes:
+        ax.legend(fontsize=8)
+    path = save(fig, out_dir, NAME)
+    return Section(NAME, "Speed against accuracy (straight coast)", [path],
+                   "Each point is one run: its stepping wall time on this machine (compilation excluded) and "
+                   "its departure from the analytic state. For SPH the error is a discretisation error "
+                   "(Eq. 41 is the continuum's limit); for the discrete floes it is also a modelling "
+                   "difference: a pack of disks is not a Mohr-Coulomb continuum with sin(phi) = 0.3, so the "
+                   "floes need not approach Eq. 41 at any cost.", numbers)

@@ -1,0 +1,202 @@
+"""Many runs at once: cases, parallel execution through the cache, and the summary table.
+
+A :class:`Case` is a scene, a method and a tuple of ``section.key=value`` overrides. Cases run
+in worker processes (``concurrent.futures``, the ``spawn`` start method, which is safe with
+numba's threads), each through :func:`comparisons.cache.get_run`, so a case already in the
+cache costs a file read and a sweep interrupted half-way resumes where it stopped. With a
+Dask scheduler address the same function runs on a ``distributed`` cluster instead
+(optional extra ``[distributed]``); the table is the same either way.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import sys
+import time
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+import pandas as pd
+
+import scenes
+
+from . import cache
+
+THREADED_METHODS = ("sph", "dem")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run to make: scene name or path, method, overrides."""
+
+    scene: str
+    method: str
+    overrides: tuple[str, ...] = ()
+
+    def load_scene(self) -> scenes.Scene:
+        return scenes.load(self.scene, list(self.overrides))
+
+    @property
+    def label(self) -> str:
+        return f"{self.method}:{self.scene}:{cache.label(self.overrides)}"
+
+
+def grid_cases(scene: str, method: str, grids: Sequence[str], base: Sequence[str] = ()) -> list[Case]:
+    """The Cartesian product of ``--grid section.key=v1,v2,...`` options."""
+    axes = []
+    for g in grids:
+        if "=" not in g:
+            raise scenes.SceneError("--grid", g, "must look like section.key=v1,v2,... e.g. sph.C=0.01,0.05")
+        k, _, values = g.partition("=")
+        vals = [v.strip() for v in values.split(",") if v.strip()]
+        if not vals:
+            raise scenes.SceneError("--grid", g, "gives no values")
+        axes.append([f"{k.strip()}={v}" for v in vals])
+    combos = itertools.product(*axes) if axes else [()]
+    return [Case(scene, method, tuple(base) + tuple(c)) for c in combos]
+
+
+def _compute(case: Case, cache_dir: str, force: bool, threads: int) -> tuple[Case, str, dict]:
+    """Worker: one case through the cache. Returns the case, its folder and its summary."""
+    scene = case.load_scene()
+    numerics = scene.numerics(case.method)
+    if case.method in THREADED_METHODS and threads:
+        numerics["threads"] = threads
+    run = cache.get_run(scene, case.method, overrides=case.overrides, numerics=numerics,
+                        cache_dir=Path(cache_dir), force=force)
+    return case, str(run.path), run.summary
+
+
+def validate(cases: Iterable[Case]) -> None:
+    """Load every case's scene and numerics before anything runs, so bad input costs nothing."""
+    from .methods import simulation_class
+    for case in cases:
+        scene = case.load_scene()
+        if case.method == "sph":
+            from sph.numerics import SPHNumerics
+            SPHNumerics.from_scene(scene)
+        else:
+            simulation_class(case.method)  # importable
+
+
+def run_cases(cases: Sequence[Case], *, jobs: int | None = None, cache_dir: Path | None = None,
+              force: bool = False, progress: bool = True, scheduler: str | None = None) -> dict[Case, tuple[Path, dict]]:
+    """Run every case (cached ones are only read) and return ``{case: (folder, summary)}``."""
+    cases = list(dict.fromkeys(cases))
+    cache_dir = cache.default_dir() if cache_dir is None else Path(cache_dir)
+    validate(cases)
+    cores = os.cpu_count() or 1
+    jobs = max(1, min(jobs or cores, len(cases) or 1))
+    threads = max(1, cores // jobs)
+    bar = _Bar(len(cases), enabled=progress)
+    out: dict[Case, tuple[Path, dict]] = {}
+    todo = []
+    for case in cases:  # cases already cached are read here, cheaply, in order
+        scene = case.load_scene()
+        path = cache.entry_dir(cache_dir, scene, case.method, case.overrides)
+        if path.exists() and not force:
+            out[case] = (path, json.loads((path / "summary.json").read_text()))
+            bar.tick(case, out[case][1], cached=True)
+        else:
+            todo.append(case)
+    if todo and scheduler:
+        out.update(_run_dask(todo, scheduler, cache_dir, force, bar))
+    elif todo and jobs == 1:
+        for case in todo:
+            c, path, summary = _compute(case, str(cache_dir), force, threads)
+            out[c] = (Path(path), summary)
+            bar.tick(c, summary)
+    elif todo:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+            futures = [pool.submit(_compute, case, str(cache_dir), force, threads) for case in todo]
+            for fut in as_completed(futures):
+                c, path, summary = fut.result()
+                out[c] = (Path(path), summary)
+                bar.tick(c, summary)
+    bar.close()
+    return {case: out[case] for case in cases}
+
+
+def _run_dask(cases, address, cache_dir, force, bar):
+    try:
+        from distributed import Client, as_completed as dask_completed
+    except ImportError:
+        raise scenes.SceneError("--scheduler", address, "needs the optional extra: pip install 'broken-ice[distributed]'") from None
+    out = {}
+    with Client(address) as client:
+        threads = 1
+        futures = [client.submit(_compute, case, str(cache_dir), force, threads, pure=False) for case in cases]
+        for fut in dask_completed(futures):
+            c, path, summary = fut.result()
+            out[c] = (Path(path), summary)
+            bar.tick(c, summary)
+    return out
+
+
+def table(results: dict[Case, tuple[Path, dict]]) -> pd.DataFrame:
+    """One row per case: its overrides as columns, then every scalar summary key."""
+    rows = []
+    for case, (path, summary) in results.items():
+        row = {"scene": case.scene, "method": case.method}
+        for item in case.overrides:
+            k, _, v = item.partition("=")
+            row[k] = _number(v)
+        row.update(_flatten(summary))
+        row["folder"] = str(path)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _number(text: str):
+    try:
+        x = float(text)
+        return int(x) if x.is_integer() and "." not in text and "e" not in text.lower() else x
+    except ValueError:
+        return text
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, name + "."))
+        elif isinstance(v, list):
+            out[name] = json.dumps(v)
+        else:
+            out[name] = v
+    return out
+
+
+class _Bar:
+    """Cases done out of all, with an estimate of the time left, on stderr."""
+
+    def __init__(self, total: int, enabled: bool = True):
+        self.total = total
+        self.done = 0
+        self.enabled = enabled and total > 0
+        self.start = time.perf_counter()
+        self.tty = sys.stderr.isatty()
+
+    def tick(self, case: Case, summary: dict, cached: bool = False) -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        wall = time.perf_counter() - self.start
+        left = wall / self.done * (self.total - self.done)
+        status = "cached" if cached else f"{summary.get('status')} in {summary.get('wall_time_s') or 0:.1f} s"
+        filled = int(20 * self.done / self.total)
+        line = (f"[{'#' * filled}{'.' * (20 - filled)}] {self.done}/{self.total}  {case.label}: {status}"
+                f"  (elapsed {wall:.0f} s, left ~{left:.0f} s)")
+        sys.stderr.write(("\r\033[K" + line) if self.tty else line + "\n")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled and self.tty:
+            sys.stderr.write("\n")
+
