@@ -1,0 +1,242 @@
+"""Numerics of the discrete methods: the ``[dem]`` and ``[pymunk]`` sections, validated.
+
+The physical constants (rho, h_ice, C_a, C_w, f, the turning angles, the coast friction
+``coast.mu``) come from the scene; these sections hold only how the floes are simulated.
+
+``[dem]`` (defaults in brackets; Section 5 of Gutfraind & Savage 1997 and physics-notes.md):
+
+* ``K1`` [2.5e5 N/m]: loading stiffness of the latching spring (Walton & Braun 1986). The
+  unloading stiffness is ``K2 = K1 / e^2`` so that the restitution is ``e = sqrt(K1/K2)``.
+* ``e`` [0.7]: coefficient of restitution, in (0, 1].
+* ``mu`` [0.3]: floe-floe Coulomb friction coefficient of the incrementally slipping model.
+  Floe-coast contacts use the scene's ``coast.mu``.
+* ``KT0_over_K1`` [1/3]: initial tangential stiffness over K1. Not given anywhere we found;
+  1/3 gives equal normal (loading) and tangential periods for equal disks with I = m r^2/2.
+* ``gamma_t`` [1/3]: exponent of the tangential stiffness decay (Mindlin & Deresiewicz).
+* ``dt`` ["auto"]: "auto" is ``dt_fraction`` times the smallest contact period (below), or a
+  fixed step in seconds.
+* ``dt_fraction`` [0.02]: the auto step over the contact period, at most 0.1.
+* ``max_fill`` [0.8]: the largest area fraction the random disk packing is asked to reach.
+  The floe field is filled to ``min(ice.concentration, max_fill)``; the achieved value is
+  reported (disks cannot fill a concentration of 1).
+* ``coast_particle_diameter`` [half the smallest floe diameter]: diameter of the fixed
+  particles that model the coast (Fig. 10b), m.
+* ``coast_particle_spacing`` [a quarter of that diameter]: distance between their centres
+  along the coast, m. Overlapping neighbours make the wall smooth: the dip between two
+  particles is ``r_c - sqrt(r_c^2 - (s/2)^2)``, 32 m for the defaults with 4 km floes.
+* ``max_speed`` [5 m/s]: a floe faster than this (or whose rim turns faster) stops the run.
+* ``max_contacts`` [32]: contact slots per floe (the run stops, saying so, if they overflow).
+* ``threads`` [0]: numba threads for the kernels (0: numba's default). The kernels are serial
+  loops, so the value never changes a result.
+
+Contact period and time step: a contact with reduced mass ``m*`` and stiffness K oscillates
+with period ``2 pi sqrt(m*/K)``; the smallest is the unloading (stiffer, K2) branch of the
+lightest pair, ``m* = m1 m2 / (m1 + m2)`` of the two lightest floes (or the lightest floe
+against a fixed coast particle when there is one floe). ``dt = dt_fraction`` times that
+period, rounded down to a whole number of steps per output interval. Modes of a jammed pack (several contacts per floe, several coast particles at once)
+are up to about sqrt(5) faster than a lone pair; at ``dt_fraction = 0.02`` their
+``omega dt`` is still below 0.3, far inside the velocity-Verlet limit of 2.
+
+``[pymunk]``: see :class:`PymunkNumerics`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+
+from scenes import Scene, SceneError
+from scenes.errors import check_keys, integer, number
+
+DEM_KEYS = ("K1", "e", "mu", "KT0_over_K1", "gamma_t", "dt", "dt_fraction", "max_fill",
+            "coast_particle_diameter", "coast_particle_spacing", "max_speed", "max_contacts",
+            "threads")
+PYMUNK_KEYS = ("dt", "iterations", "collision_slop", "slop_fraction", "e", "mu", "max_fill",
+               "max_speed", "periodic_copies", "arc_segment_deg")
+
+
+def _step(value, field: str) -> tuple[str, float]:
+    """``"auto"`` or a step in seconds."""
+    if isinstance(value, str):
+        if value != "auto":
+            raise SceneError(field, value, 'must be "auto" or a time step in seconds > 0')
+        return "auto", 0.0
+    return "fixed", number(value, field, lo=0, lo_open=True, hi=1e5, unit="s")
+
+
+@dataclass(frozen=True)
+class DEMNumerics:
+    """Resolved ``[dem]`` numerics (SI units); see the module docstring for each key.
+
+    Attributes
+    ----------
+    K1, K2 : float
+        Loading and unloading stiffness of the latching spring, N m^-1; ``K2 = K1 / e^2``.
+    e : float
+        Coefficient of restitution, ``sqrt(K1 / K2)``.
+    mu : float
+        Floe-floe friction coefficient.
+    KT0 : float
+        Initial tangential stiffness ``KT0_over_K1 * K1``, N m^-1.
+    gamma_t : float
+        Exponent of the tangential stiffness law.
+    dt_mode : {"auto", "fixed"}
+    dt_fixed : float
+        The step when fixed, s.
+    dt_fraction : float
+        Auto step over the smallest contact period.
+    max_fill : float
+        Largest packing fraction asked of the floe generator.
+    coast_particle_diameter, coast_particle_spacing : float
+        Fixed coast particles, m.
+    max_speed : float
+        Instability bound, m s^-1.
+    max_contacts : int
+        Contact slots per floe.
+    threads : int
+        Numba threads (0: default).
+    """
+
+    K1: float
+    K2: float
+    e: float
+    mu: float
+    KT0_over_K1: float
+    KT0: float
+    gamma_t: float
+    dt_mode: str
+    dt_fixed: float
+    dt_fraction: float
+    max_fill: float
+    coast_particle_diameter: float
+    coast_particle_spacing: float
+    max_speed: float
+    max_contacts: int
+    threads: int
+
+    @classmethod
+    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> "DEMNumerics":
+        """Validate ``table`` (default: the scene's ``[dem]`` section).
+
+        Raises
+        ------
+        SceneError
+            Naming ``dem.<key>``, the value and the allowed range.
+        """
+        table = scene.numerics("dem") if table is None else dict(table)
+        check_keys(table, set(DEM_KEYS), "dem")
+        K1 = number(table.get("K1", 2.5e5), "dem.K1", lo=0, lo_open=True, hi=1e15, unit="N m^-1")
+        e = number(table.get("e", 0.7), "dem.e", lo=0, lo_open=True, hi=1.0)
+        mu = number(table.get("mu", 0.3), "dem.mu", lo=0, hi=10)
+        kt_ratio = number(table.get("KT0_over_K1", 1.0 / 3.0), "dem.KT0_over_K1", lo=0, hi=10)
+        gamma_t = number(table.get("gamma_t", 1.0 / 3.0), "dem.gamma_t", lo=0, hi=10)
+        mode, dt_fixed = _step(table.get("dt", "auto"), "dem.dt")
+        dt_fraction = number(table.get("dt_fraction", 0.02), "dem.dt_fraction", lo=0, lo_open=True,
+                             hi=0.1)
+        max_fill = number(table.get("max_fill", 0.8), "dem.max_fill", lo=0, lo_open=True, hi=0.85)
+        d_min = min(scene.ice.floe_diameter[0],
+                    min((f.diameter for f in scene.ice.floes), default=math.inf))
+        d_c = number(table.get("coast_particle_diameter", 0.5 * d_min),
+                     "dem.coast_particle_diameter", lo=0, lo_open=True, hi=1e6, unit="m")
+        s_c = number(table.get("coast_particle_spacing", 0.25 * d_c), "dem.coast_particle_spacing",
+                     lo=0, lo_open=True, hi=d_c, unit="m")
+        return cls(
+            K1=K1, K2=K1 / e**2, e=e, mu=mu, KT0_over_K1=kt_ratio, KT0=kt_ratio * K1, gamma_t=gamma_t,
+            dt_mode=mode, dt_fixed=dt_fixed, dt_fraction=dt_fraction, max_fill=max_fill,
+            coast_particle_diameter=d_c, coast_particle_spacing=s_c,
+            max_speed=number(table.get("max_speed", 5.0), "dem.max_speed", lo=0, lo_open=True,
+                             hi=1e4, unit="m s^-1"),
+            max_contacts=integer(table.get("max_contacts", 32), "dem.max_contacts", lo=4, hi=256),
+            threads=integer(table.get("threads", 0), "dem.threads", lo=0, hi=1024),
+        )
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["dt"] = self.dt_fixed if self.dt_mode == "fixed" else self.dt_mode
+        return d
+
+
+@dataclass(frozen=True)
+class PymunkNumerics:
+    """Resolved ``[pymunk]`` numerics of the rigid-body baseline (SI units).
+
+    Keys (defaults in brackets):
+
+    * ``dt`` [10 s]: fixed step. It resolves the drag and Coriolis time scales (the drag
+      e-folding time rho h / (C_w cos beta) is about 1500 s) and keeps the distance a floe
+      travels in one step at 1 m/s (10 m) below the collision slop of 20 m for 4 km floes, so
+      contacts are found before they overlap by more than the slop.
+    * ``iterations`` [20]: solver iterations per step (pymunk's default is 10).
+    * ``collision_slop`` ["auto"]: allowed overlap, m; "auto" is ``slop_fraction`` times the
+      smallest floe radius. pymunk's default (0.1) is in length units and would be 10 cm.
+    * ``slop_fraction`` [0.01].
+    * ``e`` [0.7], ``mu`` [0.3]: restitution and floe-floe friction. pymunk multiplies the
+      two shapes' values, so each floe gets ``sqrt(e)`` and ``sqrt(mu)``; the coast shapes get
+      ``sqrt(e)`` and ``coast.mu / sqrt(mu)``, so floe-coast products are e and coast.mu.
+    * ``max_fill`` [0.8]: as in ``[dem]``; keep the two equal to get the same floes.
+    * ``max_speed`` [5 m/s]: instability bound.
+    * ``periodic_copies`` [5]: pymunk has no periodic boundaries; a periodic scene is run
+      as this many copies of the strip end to end (odd, at least 3) and the middle copy is
+      reported.
+    * ``arc_segment_deg`` [5]: rounded corners become chords spanning at most this angle.
+    """
+
+    dt: float
+    iterations: int
+    collision_slop_mode: str
+    collision_slop: float
+    slop_fraction: float
+    e: float
+    mu: float
+    max_fill: float
+    max_speed: float
+    periodic_copies: int
+    arc_segment_deg: float
+
+    @classmethod
+    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> "PymunkNumerics":
+        """Validate ``table`` (default: the scene's ``[pymunk]`` section).
+
+        Raises
+        ------
+        SceneError
+            Naming ``pymunk.<key>``, the value and the allowed range.
+        """
+        table = scene.numerics("pymunk") if table is None else dict(table)
+        check_keys(table, set(PYMUNK_KEYS), "pymunk")
+        slop = table.get("collision_slop", "auto")
+        if isinstance(slop, str):
+            if slop != "auto":
+                raise SceneError("pymunk.collision_slop", slop, 'must be "auto" or a length in m >= 0')
+            slop_mode, slop_m = "auto", 0.0
+        else:
+            slop_mode, slop_m = "fixed", number(slop, "pymunk.collision_slop", lo=0, hi=1e5, unit="m")
+        copies = integer(table.get("periodic_copies", 5), "pymunk.periodic_copies", lo=3, hi=21)
+        if copies % 2 == 0:
+            raise SceneError("pymunk.periodic_copies", copies, "must be odd (3, 5, 7, ...) so a middle copy exists")
+        return cls(
+            dt=number(table.get("dt", 10.0), "pymunk.dt", lo=0, lo_open=True, hi=1e5, unit="s"),
+            iterations=integer(table.get("iterations", 20), "pymunk.iterations", lo=1, hi=1000),
+            collision_slop_mode=slop_mode, collision_slop=slop_m,
+            slop_fraction=number(table.get("slop_fraction", 0.01), "pymunk.slop_fraction", lo=0,
+                                 hi=1.0),
+            e=number(table.get("e", 0.7), "pymunk.e", lo=0, hi=1.0),
+            mu=number(table.get("mu", 0.3), "pymunk.mu", lo=0, lo_open=True, hi=10),
+            max_fill=number(table.get("max_fill", 0.8), "pymunk.max_fill", lo=0, lo_open=True, hi=0.85),
+            max_speed=number(table.get("max_speed", 5.0), "pymunk.max_speed", lo=0, lo_open=True,
+                             hi=1e4, unit="m s^-1"),
+            periodic_copies=copies,
+            arc_segment_deg=number(table.get("arc_segment_deg", 5.0), "pymunk.arc_segment_deg",
+                                   lo=0, lo_open=True, hi=45),
+        )
+
+    def slop_for(self, r_min: float) -> float:
+        """The collision slop in metres for floes whose smallest radius is ``r_min``."""
+        return self.slop_fraction * r_min if self.collision_slop_mode == "auto" else self.collision_slop
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        if self.collision_slop_mode == "auto":
+            d["collision_slop"] = "auto"
+        return d

@@ -1,0 +1,275 @@
+"""The DEM method: floes as disks with latching-spring and incrementally slipping contacts.
+
+Gutfraind & Savage (1997), Section 5: each floe obeys Eq. 35 (with the signs of Eqs. 4-5)
+and Eq. 36; contacts follow Walton & Braun (1986). The kernels and their equations are in
+:mod:`dem.contacts`; the floe field and the coast particles in :mod:`dem.floes`; the numerics
+in :mod:`dem.numerics`. This class validates, sets up and orchestrates; the time loop runs in
+compiled code (:func:`dem.contacts.advance`), so Python is called once per ``advance``.
+
+Floe pressure: in a granular assembly the mean stress over an area A is
+``sigma = (1/A) sum_c f_c (x) l_c``, l_c the branch vector from the centre to the contact;
+its 2D pressure, the half trace, is ``sum_c N_c |l_c| / (2 A)`` per unit thickness. Each floe
+contributes ``p_j = sum_c r_j N_c / (2 h_ice A_rep)`` (Pa), with ``A_rep = pi r_j^2 / c`` the
+sea area it stands for (c the achieved concentration), so an area-weighted (Shepard) average
+of p over floes is the pack pressure, comparable with the SPH pressure P.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from scenes import Scene, SceneError, wind_drag
+
+from . import contacts as k
+from . import floes as floe_mod
+from .numerics import DEMNumerics
+
+OVERLAP_NOTE_THRESHOLD = 0.1
+
+
+class Simulation:
+    """A DEM run of a scene (the interface of ``comparisons.methods``).
+
+    Parameters
+    ----------
+    scene : Scene
+    numerics : mapping, optional
+        The ``[dem]`` section with overrides applied (default: the scene's own).
+
+    Raises
+    ------
+    SceneError
+        For bad ``[dem]`` values, or a floe field that cannot be built.
+    """
+
+    method = "dem"
+
+    def __init__(self, scene: Scene, numerics=None):
+        self.scene = scene
+        self.num = num = DEMNumerics.from_scene(scene, numerics)
+        ph = scene.physics
+        field = floe_mod.generate(scene, num.max_fill)
+        self.field = field
+        n = field.n
+        self.period = float(scene.domain.periodic_y or 0.0)
+        self.y0 = float(scene.domain.y0)
+
+        r = field.r.copy()
+        area = np.pi * r * r
+        m = ph.rho * ph.h_ice * area
+        self.props = (r, m, 0.5 * m * r * r, area)
+        self.concentration = field.concentration
+        self.area_rep = area / self.concentration
+
+        cx, cy, cr = floe_mod.coast_particles(scene, num.coast_particle_diameter,
+                                              num.coast_particle_spacing)
+        self.coast = (cx, cy, cr)
+        if self.period:
+            reach = 2 * float(r.max()) + (2 * float(cr.max()) if len(cr) else 0.0)
+            if reach >= self.period / 2:
+                raise SceneError("domain.periodic_y", self.period,
+                                 f"must exceed twice the largest contact distance ({2 * reach:g} m) "
+                                 "for the minimum image")
+        c_cell = (float(r.max()) + (float(cr.max()) if len(cr) else 0.0)) * (1 + 1e-12)
+        self.cgrid = k.cell_list(cx, cy, c_cell, self.period, self.y0, 4 * len(cx) + 64)
+
+        mu_coast = scene.coast.mu if scene.coast is not None else 0.0
+        self.law = k.ContactLaw(num.K1, num.K2, num.KT0, num.gamma_t, num.mu, mu_coast)
+        tau_ax, tau_ay = wind_drag(ph, scene.wind)
+        self.forcing = k.Forcing(tau_ax, tau_ay, ph.C_w, math.cos(ph.beta), math.sin(ph.beta), ph.f,
+                                 bool(tau_ax != 0.0 or tau_ay != 0.0), bool(ph.C_w > 0.0),
+                                 bool(ph.f != 0.0))
+
+        # The contact period of the lightest pair on the stiffer (unloading) branch.
+        ms = np.sort(m)
+        m_red = ms[0] * ms[1] / (ms[0] + ms[1]) if n >= 2 else ms[0]
+        self.contact_period = 2.0 * math.pi * math.sqrt(m_red / num.K2)
+        if num.dt_mode == "auto":
+            # Rounded down to a whole number of steps per output interval, so outputs fall on
+            # steps and no step is shortened.
+            raw = num.dt_fraction * self.contact_period
+            interval = scene.time.output_interval
+            self.dt = interval / math.ceil(interval / raw * (1 - 1e-12))
+        else:
+            self.dt = num.dt_fixed
+
+        S = num.max_contacts
+        self.kin = (field.x.copy(), field.y.copy(), field.u.copy(), field.v.copy(), np.zeros(n))
+        self.load = tuple(np.zeros(n) for _ in range(4))
+        self.partner = np.full((n, S), -1, dtype=np.int64)
+        self.n_used = np.zeros(n, dtype=np.int64)
+        self.direction = np.zeros((n, S), dtype=np.int8)
+        self.hist = tuple(np.zeros((n, S)) for _ in range(4))
+        self.scratch = tuple(np.zeros((n, S)) for _ in range(5))
+        self.maxima = np.zeros(4)
+        self.t = 0.0
+        self.steps = 0
+        self.status = "ok"
+        self.reason = ""
+        self._set_threads()
+        self.refresh_forces()
+
+        self.params = num.to_dict()
+        self.params.update({
+            "dt_s": self.dt, "contact_period_s": self.contact_period,
+            "dt_over_contact_period": self.dt / self.contact_period,
+            "n_floes": n, "n_floes_target": field.n_target, "concentration": self.concentration,
+            "target_concentration": field.target_concentration,
+            "n_coast_particles": int(len(cx)), "seed": scene.ice.seed,
+            "mu_coast": mu_coast,
+        })
+
+    # -- the interface ---------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return int(self.kin[0].shape[0])
+
+    def advance(self, t_target: float, max_steps: int) -> bool:
+        """Run compiled steps until ``t == t_target``, ``max_steps`` more steps, or instability.
+
+        Returns whether ``t_target`` was reached.
+        """
+        if self.status != "ok":
+            return False
+        if self.t >= t_target:
+            return self.t == t_target
+        self._set_threads()
+        code, i, j, taken, t = k.advance(
+            self.kin, self.load, self.props, self.partner, self.n_used, self.direction, self.hist,
+            self.scratch,
+            self.coast, self.cgrid, self.law, self.forcing, self.period, self.y0,
+            self.num.max_speed, self.maxima, float(self.t), float(t_target), float(self.dt),
+            int(max_steps))
+        self.steps += int(taken)
+        self.t = float(t)
+        if code not in (k.REACHED, k.MAX_STEPS):
+            self._fail(code, i, j)
+            return False
+        return code == k.REACHED
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Per-floe arrays in the initial order (SI units); ``p`` and ``area`` as in the
+        module docstring."""
+        x, y, u, v, w = self.kin
+        r = self.props[0]
+        pn = self.load[3]
+        return {"x": x.copy(), "y": y.copy(), "u": u.copy(), "v": v.copy(), "r": r.copy(),
+                "omega": w.copy(), "p": pn / (2.0 * self.scene.physics.h_ice * self.area_rep),
+                "area": self.area_rep.copy()}
+
+    _KIN = ("x", "y", "u", "v", "omega")
+    _LOAD = ("fx", "fy", "torque", "rN_sum")
+    _HIST = ("a_max", "T", "T_star", "N_old")
+
+    def state(self) -> dict:
+        """Everything the next step needs: positions, velocities, spins, the forces of the last
+        evaluation, contact slots and histories, time, steps, running maxima and status."""
+        out = {name: a.copy() for name, a in zip(self._KIN, self.kin)}
+        out.update({name: a.copy() for name, a in zip(self._LOAD, self.load)})
+        out.update({name: a.copy() for name, a in zip(self._HIST, self.hist)})
+        out.update({"partner": self.partner.copy(), "n_used": self.n_used.copy(),
+                    "direction": self.direction.copy(),
+                    "maxima": self.maxima.copy(), "t": np.float64(self.t),
+                    "steps": np.int64(self.steps), "dt": np.float64(self.dt),
+                    "status": np.str_(self.status), "reason": np.str_(self.reason)})
+        return out
+
+    def restore(self, state: dict) -> None:
+        """Continue from :meth:`state`; raises ValueError if it belongs to another setup."""
+        if float(state["dt"]) != self.dt:
+            raise ValueError(f"the state's dt {float(state['dt'])} s is not this run's {self.dt} s")
+        for name, a in zip(self._KIN + self._LOAD + self._HIST,
+                           self.kin + self.load + self.hist):
+            _copy_into(a, state[name], name)
+        _copy_into(self.partner, state["partner"], "partner")
+        _copy_into(self.n_used, state["n_used"], "n_used")
+        _copy_into(self.direction, state["direction"], "direction")
+        _copy_into(self.maxima, state["maxima"], "maxima")
+        self.t = float(state["t"])
+        self.steps = int(state["steps"])
+        self.status = str(state["status"])
+        self.reason = str(state["reason"])
+
+    def diagnostics(self) -> dict:
+        """Run statistics over all steps so far, and the current contact network."""
+        mx = self.maxima
+        ratio = float(max(mx[k.MAX_FLOE_OVERLAP], mx[k.MAX_COAST_OVERLAP]))
+        now = self.contact_stats()
+        out = {
+            "max_overlap_ratio": ratio,
+            "max_floe_overlap_ratio": float(mx[k.MAX_FLOE_OVERLAP]),
+            "max_coast_overlap_ratio": float(mx[k.MAX_COAST_OVERLAP]),
+            "n_floes": self.n, "dt_s": self.dt, "contact_period_s": self.contact_period,
+            "concentration": self.concentration, "n_coast_particles": int(len(self.coast[0])),
+            "K1": self.num.K1, "K2": self.num.K2, "max_speed_seen": float(mx[k.MAX_SPEED]),
+            "max_contacts_per_floe": int(mx[k.MAX_CONTACTS]),
+            **now,
+        }
+        if ratio > OVERLAP_NOTE_THRESHOLD:
+            out["note"] = (
+                f"max_overlap_ratio = {ratio:.3g} exceeds {OVERLAP_NOTE_THRESHOLD:g}: with "
+                f"K1 = {self.num.K1:.3g} N/m the floes overlap by more than a soft-contact model "
+                "allows. The paper's K1 = 2.5e5 N/m may be per metre of thickness or for smaller "
+                "floes; a stiffer dem.K1 (10x, 100x) reduces the overlap (physics-notes.md).")
+        return out
+
+    def contact_stats(self) -> dict:
+        """Contacts now: their number and mean overlap over the smaller radius (floe-floe)."""
+        x, y = self.kin[0], self.kin[1]
+        r = self.props[0]
+        i, s = np.nonzero((self.partner >= 0) & (self.partner < self.n))
+        j = self.partner[i, s]
+        dx, dy = x[j] - x[i], y[j] - y[i]
+        if self.period:
+            dy -= self.period * np.floor(dy / self.period + 0.5)
+        ratio = (r[i] + r[j] - np.hypot(dx, dy)) / np.minimum(r[i], r[j])
+        n_coast = int(np.sum(self.partner >= self.n))
+        return {"n_contacts": int(len(i)), "n_coast_contacts": n_coast,
+                "mean_overlap_ratio_now": float(ratio.mean()) if len(ratio) else 0.0}
+
+    def refresh_forces(self) -> None:
+        """Recompute the stored forces at the current state without moving (no slip).
+
+        Called at t = 0; a test that edits velocities or spins calls it so the first half
+        kick uses forces consistent with them.
+        """
+        code, i, j = k.compute_forces(self.kin, self.load, self.props, self.partner, self.n_used,
+                                      self.direction, self.hist, self.scratch, self.coast,
+                                      self.cgrid, self.law, self.forcing, self.period, self.y0,
+                                      self.maxima, 0.0)
+        if code != 0:
+            self._fail(code, i, j)
+
+    # -- helpers -----------------------------------------------------------------------------
+    def _set_threads(self) -> None:
+        if self.num.threads:
+            numba.set_num_threads(min(self.num.threads, numba.config.NUMBA_NUM_THREADS))
+
+    def _fail(self, code: int, i: int, j: int) -> None:
+        self.status = "unstable"
+        n = self.n
+        if code == k.TOO_FAST:
+            u, v, w = self.kin[2][i], self.kin[3][i], self.kin[4][i]
+            what = (f"floe {i} moves at {math.hypot(u, v):.3g} m/s (rim {abs(w) * self.props[0][i]:.3g} m/s), "
+                    f"faster than dem.max_speed = {self.num.max_speed:g} m/s")
+        elif code == k.NON_FINITE:
+            what = f"floe {i} has a non-finite position or velocity"
+        elif code == k.CROSSED_COAST:
+            what = f"floe {i} crossed the coast (its centre passed coast particle {j - n})"
+        elif code == k.INTERPENETRATION:
+            what = f"floes {i} and {j} overlap by more than the smaller radius"
+        elif code == k.SLOTS_FULL:
+            what = (f"floe {i} has more than dem.max_contacts = {self.num.max_contacts} contacts")
+        else:
+            what = f"kernel code {code}"
+        self.reason = f"step {self.steps}, t = {self.t:.6g} s, dt = {self.dt:.4g} s: {what}"
+
+
+def _copy_into(dst: np.ndarray, src, name: str) -> None:
+    src = np.asarray(src)
+    if src.shape != dst.shape:
+        raise ValueError(f"state field {name!r} has shape {src.shape}, this run needs {dst.shape}")
+    dst[...] = src
