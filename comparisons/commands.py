@@ -44,6 +44,7 @@ def register(sub) -> None:
     _cache_args(p)
     p.set_defaults(func=cmd_figures)
     register_bench(sub)
+    register_soak(sub)
 
 
 def cmd_sweep(args) -> int:
@@ -92,3 +93,60 @@ def register_bench(sub) -> None:
 def cmd_bench(args) -> int:
     from .bench import main as bench_main
     return bench_main(args)
+
+
+def register_soak(sub) -> None:
+    p = sub.add_parser("soak", help="long corner-coast runs: do SPH and DEM stay bounded?",
+                       description="Run the corner coast for many days at the default numerics (SPH and "
+                                   "DEM, in parallel, through the cache) and check that every run stays "
+                                   "bounded: status ok, no particle through the coast, density below "
+                                   "rho_max, kinetic energy below that of the whole field in free drift. "
+                                   "Exit status 3 if any run is not bounded.")
+    p.add_argument("--days", type=float, default=30.0, help="simulated days (default 30)")
+    p.add_argument("--methods", default="sph,dem", help="comma-separated methods (default sph,dem)")
+    p.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the checks as JSON")
+    _cache_args(p)
+    p.set_defaults(func=cmd_soak)
+
+
+def soak_checks(summary: dict) -> dict:
+    """The boundedness checks of one soak run."""
+    gap = summary.get("min_coast_gap_seen_m", summary.get("min_coast_gap_m"))
+    checks = {
+        "status_ok": summary.get("status") == "ok",
+        "never_through_coast": gap is not None and gap > 0,
+        "density_below_rho_max": summary.get("rho_max_ratio") is None or summary["rho_max_ratio"] < 1.0,
+        "energy_bounded": (summary.get("ke_max_over_free_drift") or 0.0) < 1.0,
+    }
+    checks["bounded"] = all(checks.values())
+    return checks
+
+
+def cmd_soak(args) -> int:
+    import json
+
+    import scenes
+
+    from . import sweep
+    if not (args.days > 0):
+        raise scenes.SceneError("--days", args.days, "must be > 0")
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    for m in methods:
+        if m not in ("sph", "dem", "pymunk"):
+            raise scenes.SceneError("--methods", m, "must be sph, dem or pymunk")
+    cases = [sweep.Case("corner_coast", m, (f"time.t_end={args.days * 86400:g}",)) for m in methods]
+    results = sweep.run_cases(cases, jobs=args.jobs, cache_dir=args.cache, force=args.force)
+    report = {}
+    for case, (path, s) in results.items():
+        report[case.method] = {"folder": str(path), **soak_checks(s),
+                               **{k: s.get(k) for k in ("status", "reason", "steps", "wall_time_s",
+                                                          "min_coast_gap_seen_m", "min_coast_gap_m",
+                                                          "rho_max_ratio", "ke_max_over_free_drift",
+                                                          "max_overlap_ratio")}}
+    for m, r in report.items():
+        print(f"{m:7s} bounded={r['bounded']}  " + "  ".join(f"{k}={r[k]}" for k in
+              ("status", "min_coast_gap_seen_m", "min_coast_gap_m", "rho_max_ratio", "ke_max_over_free_drift",
+               "max_overlap_ratio") if r.get(k) is not None))
+    if args.json is not None:
+        args.json.write_text(json.dumps(report, indent=2) + "\n")
+    return 0 if all(r["bounded"] for r in report.values()) else 3

@@ -51,6 +51,7 @@ def summarize(result) -> dict:
         # A method must never call a run with NaN inside "ok"; say so loudly if one does.
         out["status"] = "unstable"
         out["reason"] = (out["reason"] + "; " if out["reason"] else "") + "non-finite values in the outputs"
+    out.update(energy(result))
     if scene.coast is not None:
         gaps = coast_gaps(result)
         out["min_coast_gap_m"] = float(np.nanmin(gaps)) if gaps.size else None
@@ -77,6 +78,24 @@ def coast_gaps(result) -> np.ndarray:
     g = result.scene.coast.geometry
     x, y = result.fields["x"], result.fields["y"]
     return g.signed_distance(x.ravel(), y.ravel()).reshape(x.shape)
+
+
+def energy(result) -> dict:
+    """Kinetic energy of the ice over the outputs, against that of the whole field in free drift.
+
+    Particle masses are ``rho * concentration * h_ice * area`` (area: the sea a particle stands
+    for), which is the SPH particle mass and the floe mass alike. A ratio ``ke_max_over_free_drift``
+    well below 1 says the motion stayed bounded by what the wind can drive.
+    """
+    scene = result.scene
+    mass = scene.rho_pack * scene.physics.h_ice * np.asarray(result.area, dtype=float)
+    ke = 0.5 * np.sum(mass * (result.fields["u"] ** 2 + result.fields["v"] ** 2), axis=1)
+    u_fd, v_fd = analytic.free_drift_velocity(scene.physics, scene.wind, scene.ice.concentration)
+    ke_fd = 0.5 * mass.sum() * (u_fd * u_fd + v_fd * v_fd)
+    finite = ke[np.isfinite(ke)]
+    return {"ke_max_J": float(finite.max()) if finite.size else None,
+            "ke_final_J": float(ke[-1]) if np.isfinite(ke[-1]) else None,
+            "ke_max_over_free_drift": float(finite.max() / ke_fd) if finite.size and ke_fd > 0 else None}
 
 
 # -- straight coast --------------------------------------------------------------------

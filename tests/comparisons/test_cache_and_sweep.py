@@ -1,0 +1,94 @@
+"""The run cache and sweeps: computed once, keyed by what matters, never serving a partial run."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import scenes
+from comparisons import cache, sweep
+
+SHORT = ["time.t_end=3600", "time.output_interval=1800"]
+
+
+def _scene(*extra):
+    return scenes.load("straight_coast", SHORT + list(extra))
+
+
+def test_second_request_is_served_from_the_cache(tmp_path):
+    a = cache.get_run(_scene(), "sph", cache_dir=tmp_path)
+    b = cache.get_run(_scene(), "sph", cache_dir=tmp_path)
+    assert a.computed and not b.computed and a.path == b.path
+    for k in ("x", "v", "p"):
+        assert np.array_equal(a.result.fields[k], b.result.fields[k])
+    assert b.summary == json.loads((a.path / "summary.json").read_text())
+    c = cache.get_run(_scene(), "sph", cache_dir=tmp_path, force=True)
+    assert c.computed
+
+
+def test_key_depends_on_exactly_what_changes_the_run():
+    base = cache.key(_scene(), "sph")
+    assert cache.key(_scene("sph.C=0.03"), "sph") != base             # the method's numerics
+    assert cache.key(_scene("wind.speed=5.0"), "sph") != base         # the physics
+    assert cache.key(_scene("time.t_end=7200"), "sph") != base        # the times
+    assert cache.key(_scene("dem.K1=1e6"), "sph") == base              # another method's numerics
+    assert cache.key(_scene("sph.threads=1"), "sph") == base          # thread count never changes results
+    assert cache.key(_scene(), "dem") != base                          # the method
+
+
+def test_folder_names_are_readable(tmp_path):
+    path = cache.entry_dir(tmp_path, _scene("sph.C=0.05"), "sph", ["sph.C=0.05"])
+    assert path.parent == tmp_path / "sph" / "straight_coast"
+    assert path.name.startswith("C0.05-")
+
+
+def test_partial_and_corrupt_entries_are_never_served(tmp_path):
+    scene = _scene()
+    path = cache.entry_dir(tmp_path, scene, "sph")
+    # A temporary or partial folder beside the entry is not the entry.
+    (path.parent / f".{path.name}.tmp-123").mkdir(parents=True)
+    run = cache.get_run(scene, "sph", cache_dir=tmp_path)
+    assert run.computed
+    # A damaged entry is refused by name and left in place for the user to inspect.
+    (path / "snapshots.npz").write_bytes(b"not a zip")
+    with pytest.raises(cache.CacheError, match="corrupt") as err:
+        cache.get_run(scene, "sph", cache_dir=tmp_path)
+    assert str(path) in str(err.value)
+    assert (path / "snapshots.npz").exists()
+
+
+def test_sweep_grid_is_the_cartesian_product():
+    cases = sweep.grid_cases("straight_coast", "sph", ["sph.C=0.05,0.1", "sph.eta_max=5e9,1e11"], SHORT)
+    assert len(cases) == 4 and all(c.overrides[:2] == tuple(SHORT) for c in cases)
+    with pytest.raises(scenes.SceneError, match="--grid"):
+        sweep.grid_cases("straight_coast", "sph", ["sph.C"])
+
+
+def test_sweep_runs_in_parallel_and_tabulates(tmp_path):
+    cases = sweep.grid_cases("straight_coast", "sph", ["sph.C=0.05,0.1"], SHORT)
+    results = sweep.run_cases(cases, jobs=2, cache_dir=tmp_path, progress=False)
+    df = sweep.table(results)
+    assert list(df["sph.C"]) == [0.05, 0.1]
+    assert set(df["status"]) == {"ok"} and "v_mean" in df
+    # Every case is cached now: the same table comes back without running anything.
+    again = sweep.table(sweep.run_cases(cases, jobs=2, cache_dir=tmp_path, progress=False))
+    pd.testing.assert_frame_equal(df, again)
+
+
+def test_sweep_refuses_bad_cases_before_running_any(tmp_path):
+    cases = sweep.grid_cases("straight_coast", "sph", ["sph.C=0.05,-1"], SHORT)
+    with pytest.raises(scenes.SceneError, match="sph.C"):
+        sweep.run_cases(cases, jobs=1, cache_dir=tmp_path, progress=False)
+    assert not any(tmp_path.rglob("summary.json"))
+
+
+def test_dask_cluster_gives_the_same_table(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    cases = sweep.grid_cases("straight_coast", "sph", ["sph.C=0.05,0.1"], SHORT)
+    local = sweep.table(sweep.run_cases(cases, jobs=1, cache_dir=tmp_path / "local", progress=False))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        remote = sweep.table(sweep.run_cases(cases, cache_dir=tmp_path / "dask", progress=False,
+                                             scheduler=cl.scheduler_address))
+    drop = [c for c in local.columns if "wall_time" in c or "setup_time" in c or c == "folder"]
+    pd.testing.assert_frame_equal(local.drop(columns=drop), remote.drop(columns=drop))
