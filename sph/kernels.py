@@ -28,9 +28,9 @@ import numpy as np
 from numba import prange
 
 from . import eos, forcing, rheology, walls
-from .jit import parallel, parallel_strict, serial
+from .jit import inline, parallel, parallel_strict, serial
 from .kernel import kernel_and_gradient_factor
-from .neighbours import MAX_CELLS, cell_keys, counting_sort, permute, plan_grid, wrap_y
+from .neighbours import MAX_CELLS, build_lists, cell_keys, counting_sort, permute, plan_grid, wrap_y
 
 CODE_OK = 0
 CODE_NAN = 1
@@ -88,47 +88,35 @@ class Params(NamedTuple):
 # -- pass 1: strain rate, continuity, stress --------------------------------------------------
 
 @parallel
-def strain_pass(x, y, u, v, rho, vol, pcell, cell_start, ncx, ncy, m_x, m_y, prm, drho, p, eta, sxx, syy, txy):
+def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy):
     """Eq. 24 and Eq. 19 by neighbour sums, then Eqs. 9, 8, 7; stores ``sigma / rho^2``.
 
     ``vol = m / rho`` per particle (precomputed: a division per pair would cost more than the
-    rest of the pair's arithmetic).
+    rest of the pair's arithmetic). The neighbours of ``i`` are the run
+    ``nl[nl_start[i] : nl_start[i + 1]]`` of ``sph.neighbours.build_lists``.
     """
     n = x.shape[0]
+    period = prm.period
     for i in prange(n):
         xi = x[i]
         yi = y[i]
         ui = u[i]
         vi = v[i]
-        cx = pcell[i] % ncx
-        cy = pcell[i] // ncx
-        lo = max(cx - m_x, 0)
-        hi = min(cx + m_x, ncx - 1)
         dudx = 0.0
         dudy = 0.0
         dvdx = 0.0
         dvdy = 0.0
-        for dy_row in range(-m_y, m_y + 1):
-            ry = cy + dy_row
-            shift = 0.0
-            if prm.periodic:
-                wraps = ry // ncy
-                ry -= wraps * ncy
-                shift = wraps * prm.period
-            elif ry < 0 or ry >= ncy:
-                continue
-            row = ry * ncx
-            yi_s = yi - shift
-            for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
-                dx = xi - x[j]
-                dy = yi_s - y[j]
-                w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
-                du = (u[j] - ui) * vol[j] * g
-                dv = (v[j] - vi) * vol[j] * g
-                dudx += du * dx
-                dudy += du * dy
-                dvdx += dv * dx
-                dvdy += dv * dy
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl[k]
+            dx = xi - x[j]
+            dy = yi - (y[j] + nl_img[k] * period)
+            w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
+            du = (u[j] - ui) * vol[j] * g
+            dv = (v[j] - vi) * vol[j] * g
+            dudx += du * dx
+            dudy += du * dy
+            dvdx += dv * dx
+            dvdy += dv * dy
         exy = 0.5 * (dvdx + dudy)
         drho[i] = -rho[i] * (dudx + dvdy)
         pi_ = eos.pressure(rho[i], prm.gamma, prm.rho_0, prm.rho_max)
@@ -144,69 +132,59 @@ def strain_pass(x, y, u, v, rho, vol, pcell, cell_start, ncx, ncy, m_x, m_y, prm
 
 # -- pass 2: the acceleration ------------------------------------------------------------------
 
+@inline
+def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt):
+    """``a_i = stress divergence + Coriolis + wind drag + water drag + walls`` (Eqs. 22-23, 25-26)."""
+    period = prm.period
+    xi = x[i]
+    yi = y[i]
+    sxi = sxx[i]
+    syi = syy[i]
+    txi = txy[i]
+    div_x = 0.0
+    div_y = 0.0
+    for k in range(nl_start[i], nl_start[i + 1]):
+        j = nl[k]
+        dx = xi - x[j]
+        dy = yi - (y[j] + nl_img[k] * period)
+        w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
+        gx = g * dx
+        gy = g * dy
+        a_s = sxx[j] + sxi
+        a_t = txy[j] + txi
+        a_y = syy[j] + syi
+        div_x += a_s * gx + a_t * gy
+        div_y += a_t * gx + a_y * gy
+    # Eqs. 22-23: stress divergence (symmetric form, Eq. 21) ...
+    axi = -prm.mass * div_x
+    ayi = -prm.mass * div_y
+    # ... + Coriolis + wind drag + water drag ...
+    if prm.has_coriolis:
+        cxa, cya = forcing.coriolis(u[i], v[i], prm.f)
+        axi += cxa
+        ayi += cya
+    if prm.has_wind:
+        wxa, wya = forcing.wind_drag(rho[i], prm.tau_ax_h, prm.tau_ay_h)
+        axi += wxa
+        ayi += wya
+    if prm.has_drag:
+        dxa, dya = forcing.water_drag(u[i], v[i], rho[i], prm.cw_h, prm.cos_b, prm.sin_b)
+        axi += dxa
+        ayi += dya
+    # ... + walls (Eqs. 25-26).
+    if prm.has_walls:
+        wax, way = walls.wall_acceleration(xi, yi, u[i], v[i], segs, arcs, prm.half_delta,
+                                           prm.beta_over_m, prm.mu, dt, prm.capped)
+        axi += wax
+        ayi += way
+    return axi, ayi
+
+
 @parallel
-def force_pass(x, y, u, v, rho, pcell, cell_start, ncx, ncy, m_x, m_y, prm, sxx, syy, txy, segs, arcs, dt, ax, ay):
-    """``a = stress divergence + Coriolis + wind drag + water drag + walls`` (Eqs. 22-23, 25-26)."""
-    n = x.shape[0]
-    mass = prm.mass
-    for i in prange(n):
-        xi = x[i]
-        yi = y[i]
-        sxi = sxx[i]
-        syi = syy[i]
-        txi = txy[i]
-        cx = pcell[i] % ncx
-        cy = pcell[i] // ncx
-        lo = max(cx - m_x, 0)
-        hi = min(cx + m_x, ncx - 1)
-        div_x = 0.0
-        div_y = 0.0
-        for dy_row in range(-m_y, m_y + 1):
-            ry = cy + dy_row
-            shift = 0.0
-            if prm.periodic:
-                wraps = ry // ncy
-                ry -= wraps * ncy
-                shift = wraps * prm.period
-            elif ry < 0 or ry >= ncy:
-                continue
-            row = ry * ncx
-            yi_s = yi - shift
-            for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
-                dx = xi - x[j]
-                dy = yi_s - y[j]
-                w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
-                gx = g * dx
-                gy = g * dy
-                a_s = sxx[j] + sxi
-                a_t = txy[j] + txi
-                a_y = syy[j] + syi
-                div_x += a_s * gx + a_t * gy
-                div_y += a_t * gx + a_y * gy
-        # Eqs. 22-23: stress divergence (symmetric form, Eq. 21) ...
-        axi = -mass * div_x
-        ayi = -mass * div_y
-        # ... + Coriolis + wind drag + water drag ...
-        if prm.has_coriolis:
-            cxa, cya = forcing.coriolis(u[i], v[i], prm.f)
-            axi += cxa
-            ayi += cya
-        if prm.has_wind:
-            wxa, wya = forcing.wind_drag(rho[i], prm.tau_ax_h, prm.tau_ay_h)
-            axi += wxa
-            ayi += wya
-        if prm.has_drag:
-            dxa, dya = forcing.water_drag(u[i], v[i], rho[i], prm.cw_h, prm.cos_b, prm.sin_b)
-            axi += dxa
-            ayi += dya
-        # ... + walls (Eqs. 25-26).
-        if prm.has_walls:
-            wax, way = walls.wall_acceleration(xi, yi, u[i], v[i], segs, arcs, prm.half_delta,
-                                               prm.beta_over_m, prm.mu, dt, prm.capped)
-            axi += wax
-            ayi += way
-        ax[i] = axi
-        ay[i] = ayi
+def force_pass(x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt, ax, ay):
+    """The acceleration of every particle (see ``_acceleration``)."""
+    for i in prange(x.shape[0]):
+        ax[i], ay[i] = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt)
 
 
 # -- sorting -----------------------------------------------------------------------------------
@@ -252,84 +230,126 @@ def resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start
 
 # -- step size -----------------------------------------------------------------------------------
 
-@parallel_strict
-def cfl_step(rho, u, v, prm, C):
-    """Eq. 29 with the corrected sound speed: ``C h / max_i (c_i + |v_i|)``, s."""
+@inline
+def _signal_speed(rho, u, v, prm):
+    """``c + |v|`` of Eq. 29 with the corrected sound speed, m s^-1."""
+    return eos.sound_speed(rho, prm.gamma, prm.rho_0, prm.rho_max) + math.sqrt(u * u + v * v)
+
+
+@parallel
+def max_signal_speed(rho, u, v, prm):
+    """``max_i (c_i + |v_i|)``, m s^-1 (the fused loop computes the same number, bit for bit,
+    from the same inlined function and the same options)."""
     fastest = 0.0
     for i in prange(rho.shape[0]):
-        c = eos.sound_speed(rho[i], prm.gamma, prm.rho_0, prm.rho_max) + math.sqrt(u[i] * u[i] + v[i] * v[i])
-        fastest = max(fastest, c)
-    return C * prm.h / fastest
+        fastest = max(fastest, _signal_speed(rho[i], u[i], v[i], prm))
+    return fastest
+
+
+@serial
+def cfl_step(rho, u, v, prm, C):
+    """Eq. 29 with the corrected sound speed: ``C h / max_i (c_i + |v_i|)``, s."""
+    return C * prm.h / max_signal_speed(rho, u, v, prm)
 
 
 # -- the time loop -------------------------------------------------------------------------------
+# Three parallel regions per step: (1) Verlet drift and kick, density, volumes, displacement since
+# the last sort; (2) pass 1; (3) pass 2 fused with the closing kick, the checks and the signal
+# speed of the next step's CFL limit. Pass 2 reads only its own particle's velocity, so the kick
+# can follow it in the same loop; pass 1 reads its neighbours' velocities, so it cannot.
 
 @parallel
-def _kick_drift(x, y, u, v, ax, ay, rho, drho, ax0, ay0, dt):
-    """Eq. 27 and the forward-Euler density update."""
+def _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, mass, dt):
+    """Eq. 27 and the forward-Euler density update; returns the largest squared displacement
+    since the last sort, m^2."""
     half = 0.5 * dt
+    moved = 0.0
     for i in prange(x.shape[0]):
         x[i] += dt * u[i] + half * dt * ax[i]
         y[i] += dt * v[i] + half * dt * ay[i]
         u[i] += half * ax[i]
         v[i] += half * ay[i]
         rho[i] += dt * drho[i]
-        ax0[i] = ax[i]
-        ay0[i] = ay[i]
-
-
-@parallel_strict
-def _max_displacement2(x, y, x_ref, y_ref):
-    m = 0.0
-    for i in prange(x.shape[0]):
+        vol[i] = mass / rho[i]
         dx = x[i] - x_ref[i]
         dy = y[i] - y_ref[i]
-        m = max(m, dx * dx + dy * dy)
-    return m
+        moved = max(moved, dx * dx + dy * dy)
+    return moved
 
 
-@parallel_strict
-def _kick_and_check(x, y, u, v, ax, ay, ax0, ay0, rho, p, eta, segs, arcs, verts, prm, dt, flags):
-    """Eq. 28, then per-particle checks; returns reductions for diagnostics and dt control."""
+#: chunks of the fused pass-2 loop; its reductions (maxima, minima, counts) are exact, so the
+#: result does not depend on how the chunks fall to threads
+N_CHUNKS = 64
+R_BAD, R_RHO, R_SPEED, R_GAP, R_ERR, R_CAPPED, R_PRESSED, R_FASTEST = range(8)
+
+
+@parallel
+def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, segs, arcs, verts, prm,
+                      dt, flags, red):
+    """Pass 2, then Eq. 28 and per-particle checks.
+
+    Writes per-chunk reductions for diagnostics and dt control, and ``max (c + |v|)`` for the
+    next step, to ``red`` (N_CHUNKS, 8). The local error estimate ``dt/2 |a_{n+1} - a_n|`` uses
+    ``ax`` before it is overwritten. The reductions are by hand over chunks rather than by
+    prange: numba's parfor reduction analysis fails on a prange body that inlines a loop with
+    reductions of its own.
+    """
     half = 0.5 * dt
-    rho_hi = 0.0
-    speed_hi = 0.0
-    gap_lo = 1e300
-    err_hi = 0.0
-    n_capped = 0
-    n_pressed = 0
-    n_bad = 0
-    for i in prange(x.shape[0]):
-        u[i] += half * ax[i]
-        v[i] += half * ay[i]
-        s = math.sqrt(u[i] * u[i] + v[i] * v[i])
-        dax = ax[i] - ax0[i]
-        day = ay[i] - ay0[i]
-        err = half * math.sqrt(dax * dax + day * day)
-        code = CODE_OK
-        if not (math.isfinite(s) and math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(rho[i])
-                and math.isfinite(ax[i]) and math.isfinite(ay[i])):
-            code = CODE_NAN
-        elif rho[i] >= prm.rho_max:
-            code = CODE_RHO_MAX
-        elif s > prm.max_speed:
-            code = CODE_SPEED
-        if prm.has_walls and code == CODE_OK:
-            gap = walls.signed_gap(x[i], y[i], segs, arcs, verts)
-            if gap < 0.0:
-                code = CODE_CROSSED
-            gap_lo = min(gap_lo, gap)
-        flags[i] = code
-        if code != CODE_OK:
-            n_bad += 1
-        rho_hi = max(rho_hi, rho[i])
-        speed_hi = max(speed_hi, s)
-        err_hi = max(err_hi, err)
-        if p[i] > 0.0:
-            n_pressed += 1
-            if eta[i] >= prm.eta_max:
-                n_capped += 1
-    return n_bad, rho_hi, speed_hi, gap_lo, err_hi, n_capped, n_pressed
+    n = x.shape[0]
+    nchunk = red.shape[0]
+    for c in prange(nchunk):
+        rho_hi = 0.0
+        speed_hi = 0.0
+        gap_lo = 1e300
+        err_hi = 0.0
+        fastest = 0.0
+        n_capped = 0
+        n_pressed = 0
+        n_bad = 0
+        for i in range(c * n // nchunk, (c + 1) * n // nchunk):
+            axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt)
+            dax = axi - ax[i]
+            day = ayi - ay[i]
+            ax[i] = axi
+            ay[i] = ayi
+            ui = u[i] + half * axi
+            vi = v[i] + half * ayi
+            u[i] = ui
+            v[i] = vi
+            speed = math.sqrt(ui * ui + vi * vi)
+            err = half * math.sqrt(dax * dax + day * day)
+            code = CODE_OK
+            if not (math.isfinite(speed) and math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(rho[i])
+                    and math.isfinite(axi) and math.isfinite(ayi)):
+                code = CODE_NAN
+            elif rho[i] >= prm.rho_max:
+                code = CODE_RHO_MAX
+            elif speed > prm.max_speed:
+                code = CODE_SPEED
+            if prm.has_walls and code == CODE_OK:
+                gap = walls.signed_gap(x[i], y[i], segs, arcs, verts)
+                if gap < 0.0:
+                    code = CODE_CROSSED
+                gap_lo = min(gap_lo, gap)
+            flags[i] = code
+            if code != CODE_OK:
+                n_bad += 1
+            rho_hi = max(rho_hi, rho[i])
+            speed_hi = max(speed_hi, speed)
+            err_hi = max(err_hi, err)
+            fastest = max(fastest, _signal_speed(rho[i], ui, vi, prm))
+            if p[i] > 0.0:
+                n_pressed += 1
+                if eta[i] >= prm.eta_max:
+                    n_capped += 1
+        red[c, R_BAD] = n_bad
+        red[c, R_RHO] = rho_hi
+        red[c, R_SPEED] = speed_hi
+        red[c, R_GAP] = gap_lo
+        red[c, R_ERR] = err_hi
+        red[c, R_CAPPED] = n_capped
+        red[c, R_PRESSED] = n_pressed
+        red[c, R_FASTEST] = fastest
 
 
 @parallel_strict
@@ -339,60 +359,60 @@ def _volumes(rho, mass, vol):
 
 
 @serial
-def evaluate(x, y, u, v, rho, vol, pcell, cell_start, grid_i, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy,
-             ax, ay):
+def evaluate(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax, ay):
     """Both passes at the current state (used to prime the loop and by tests)."""
-    ncx = grid_i[0]
-    ncy = grid_i[1]
-    m_y = grid_i[2]
-    m_x = grid_i[4]
-    cs = cell_start[: grid_i[3] + 1]
     _volumes(rho, prm.mass, vol)
-    strain_pass(x, y, u, v, rho, vol, pcell, cs, ncx, ncy, m_x, m_y, prm, drho, p, eta, sxx, syy, txy)
-    force_pass(x, y, u, v, rho, pcell, cs, ncx, ncy, m_x, m_y, prm, sxx, syy, txy, segs, arcs, dt, ax, ay)
+    strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy)
+    force_pass(x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt, ax, ay)
 
 
 @serial
 def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
-            scratch_f, scratch_i, grid_f, grid_i, vol, p, eta, sxx, syy, txy, ax0, ay0, flags, diag,
+            scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, vol, p, eta, sxx, syy, txy, flags, diag,
             segs, arcs, verts, prm, t_target, max_steps):
     """Take up to ``max_steps`` steps towards ``t_target``, landing on it exactly.
 
     ``st = [t, dt_next, dt_last]`` and ``ist = [steps, sorts]`` are updated in place; ``diag`` holds
     running statistics ``[rho_max, speed_max, min_gap, dt_min, dt_max, n_capped, n_pressed,
-    err_max]``. Returns ``(steps_taken, code, internal index of the failing particle)``.
+    err_max]``. Returns ``(steps_taken, code, internal index of the failing particle, cell_start,
+    nl, nl_img)``, the last three possibly new, larger buffers.
     """
     taken = 0
+    red = np.zeros((min(N_CHUNKS, max(x.shape[0], 1)), 8))
+    fastest = max_signal_speed(rho, u, v, prm)
     while taken < max_steps and st[0] < t_target:
         t = st[0]
         if prm.dt_mode == DT_CFL:
-            planned = cfl_step(rho, u, v, prm, prm.C)
+            planned = prm.C * prm.h / fastest
         elif prm.dt_mode == DT_FIXED:
             planned = prm.dt_fixed
         else:
-            planned = min(st[1], cfl_step(rho, u, v, prm, prm.C_max), prm.dt_cap)
+            planned = min(st[1], prm.C_max * prm.h / fastest, prm.dt_cap)
         dt = planned
         landing = t + dt >= t_target - 1e-9 * dt
         if landing:
             dt = t_target - t
-        _kick_drift(x, y, u, v, ax, ay, rho, drho, ax0, ay0, dt)
-        if _max_displacement2(x, y, x_ref, y_ref) > 0.25 * prm.skin * prm.skin:
+        moved2 = _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, prm.mass, dt)
+        if moved2 > 0.25 * prm.skin * prm.skin:
             ok, cell_start = resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start,
                                     keys, perm, scratch_f, scratch_i, grid_f, grid_i, prm)
             if not ok:
-                return taken, CODE_GRID, 0, cell_start
-            # ax0/ay0 follow the particles too.
-            for i in range(perm.shape[0]):
-                scratch_f[i] = ax0[perm[i]]
-            ax0[:] = scratch_f
-            for i in range(perm.shape[0]):
-                scratch_f[i] = ay0[perm[i]]
-            ay0[:] = scratch_f
+                return taken, CODE_GRID, 0, cell_start, nl, nl_img
+            permute(vol, perm, scratch_f)
+            nl, nl_img = build_lists(x_ref, y_ref, pcell, cell_start, grid_i, prm.reach, prm.periodic, prm.period,
+                                     nl_start, nl, nl_img)
             ist[1] += 1
-        evaluate(x, y, u, v, rho, vol, pcell, cell_start, grid_i, prm, segs, arcs, dt, drho, p, eta, sxx, syy,
-                 txy, ax, ay)
-        n_bad, rho_hi, speed_hi, gap_lo, err_hi, n_capped, n_pressed = _kick_and_check(
-            x, y, u, v, ax, ay, ax0, ay0, rho, p, eta, segs, arcs, verts, prm, dt, flags)
+        strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy)
+        _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, segs, arcs, verts,
+                          prm, dt, flags, red)
+        n_bad = red[:, R_BAD].sum()
+        rho_hi = red[:, R_RHO].max()
+        speed_hi = red[:, R_SPEED].max()
+        gap_lo = red[:, R_GAP].min()
+        err_hi = red[:, R_ERR].max()
+        n_capped = red[:, R_CAPPED].sum()
+        n_pressed = red[:, R_PRESSED].sum()
+        fastest = red[:, R_FASTEST].max()
         st[0] = t_target if landing else t + dt
         st[2] = dt
         ist[0] += 1
@@ -409,7 +429,7 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
         if n_bad > 0:
             for i in range(flags.shape[0]):
                 if flags[i] != CODE_OK:
-                    return taken, flags[i], i, cell_start
+                    return taken, flags[i], i, cell_start, nl, nl_img
         if prm.dt_mode == DT_AUTO:
             # Error per step: the trapezoidal velocity update differs from forward Euler by
             # dt/2 |a_{n+1} - a_n|, which scales as dt^2; aim it at auto_tol.
@@ -421,5 +441,5 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
             # A step shortened to land on an output says little about the next one.
             st[1] = planned * min(factor, 1.0) if landing else dt * factor
             if st[1] < prm.dt_min:
-                return taken, CODE_DT_MIN, 0, cell_start
-    return taken, CODE_OK, 0, cell_start
+                return taken, CODE_DT_MIN, 0, cell_start, nl, nl_img
+    return taken, CODE_OK, 0, cell_start, nl, nl_img

@@ -15,6 +15,16 @@ narrow strips (a few particle rows) are handled exactly. Positions are wrapped i
 period only when sorting, so a particle never jumps by a period between sorts.
 
 The grid of an open domain is refitted to the particles' bounding box at every sort.
+
+Neighbour lists (Verlet lists). At each sort the cells are scanned once per particle and the
+candidates within the reach ``rc + skin`` are written to a flat list, one contiguous run per
+particle (CSR: ``nl_start``), with the periodic image of each entry in ``nl_img``. The pair
+passes then loop over that run: one long loop per particle (about 34 entries at the default
+cut-off against five rows of about 12 candidates through the cells), 1.1 candidates per real
+neighbour against 2.2 through the cells, at the price of gathered loads. Each run is padded
+with the particle itself up to a multiple of ``LIST_PAD`` so the vectorised loop has no
+scalar remainder; the self term adds exactly zero to every sum of the passes. Entries keep the
+cell-scan order, so each particle's sums always run in the same order.
 """
 
 from __future__ import annotations
@@ -23,12 +33,18 @@ import math
 
 import numpy as np
 
-from .jit import serial
+from numba import prange
+
+from .jit import parallel_strict, serial
 
 MAX_CELLS = 50_000_000
 
 
 CELLS_PER_REACH = 2
+
+#: list runs are padded to a multiple of this: the stride of the vectorised pair loops (4 doubles
+#: per ymm register, interleaved twice by LLVM)
+LIST_PAD = 8
 
 
 @serial
@@ -105,6 +121,97 @@ def permute(a, perm, scratch):
         scratch[i] = a[perm[i]]
     for i in range(perm.shape[0]):
         a[i] = scratch[i]
+
+
+@parallel_strict
+def _count_candidates(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, period, counts):
+    n = x.shape[0]
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        cx = pcell[i] % ncx
+        cy = pcell[i] // ncx
+        lo = max(cx - m_x, 0)
+        hi = min(cx + m_x, ncx - 1)
+        c = 0
+        for dy_row in range(-m_y, m_y + 1):
+            ry = cy + dy_row
+            shift = 0.0
+            if periodic:
+                wraps = ry // ncy
+                ry -= wraps * ncy
+                shift = wraps * period
+            elif ry < 0 or ry >= ncy:
+                continue
+            row = ry * ncx
+            for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
+                dx = xi - x[j]
+                dy = yi - (y[j] + shift)
+                if dx * dx + dy * dy < reach2:
+                    c += 1
+        counts[i] = (c + LIST_PAD - 1) // LIST_PAD * LIST_PAD
+
+
+@parallel_strict
+def _fill_lists(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, period, nl_start, nl, nl_img):
+    n = x.shape[0]
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        cx = pcell[i] % ncx
+        cy = pcell[i] // ncx
+        lo = max(cx - m_x, 0)
+        hi = min(cx + m_x, ncx - 1)
+        k = np.int64(nl_start[i])
+        for dy_row in range(-m_y, m_y + 1):
+            ry = cy + dy_row
+            wraps = 0
+            shift = 0.0
+            if periodic:
+                wraps = ry // ncy
+                ry -= wraps * ncy
+                shift = wraps * period
+            elif ry < 0 or ry >= ncy:
+                continue
+            row = ry * ncx
+            for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
+                dx = xi - x[j]
+                dy = yi - (y[j] + shift)
+                if dx * dx + dy * dy < reach2:
+                    nl[k] = j
+                    nl_img[k] = wraps
+                    k += 1
+        end = np.int64(nl_start[i + 1])
+        while k < end:
+            nl[k] = i
+            nl_img[k] = 0
+            k += 1
+
+
+@serial
+def build_lists(x, y, pcell, cell_start, grid_i, reach, periodic, period, nl_start, nl, nl_img):
+    """Neighbour lists of the sorted particles at positions ``(x, y)`` (the sort-time ones).
+
+    Entry ``k`` of particle ``i``'s run ``nl_start[i] : nl_start[i + 1]`` is a particle ``nl[k]``
+    within ``reach`` of ``i``, seen through the periodic image ``y + nl_img[k] * period``.
+    Returns ``(nl, nl_img)``: new, larger buffers when the lists have outgrown the old ones.
+    """
+    ncx = grid_i[0]
+    ncy = grid_i[1]
+    m_y = grid_i[2]
+    m_x = grid_i[4]
+    n = x.shape[0]
+    reach2 = reach * reach
+    _count_candidates(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, period, nl_start[1:])
+    nl_start[0] = 0
+    for i in range(n):
+        nl_start[i + 1] += nl_start[i]
+    total = nl_start[n]
+    if nl.shape[0] < total:
+        nl = np.empty(total + total // 8, dtype=nl.dtype)
+        nl_img = np.empty(total + total // 8, dtype=nl_img.dtype)
+    _fill_lists(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, period, nl_start, nl, nl_img)
+    return nl, nl_img
 
 
 def neighbour_counts(x, y, rc, period=None):

@@ -14,7 +14,7 @@ import numpy as np
 
 import scenes
 
-from . import kernels
+from . import kernels, neighbours
 from .kernels import Params
 from .numerics import SPHNumerics
 
@@ -95,7 +95,11 @@ class Simulation:
         self.scratch_f, self.scratch_i = f64(), np.zeros(n, dtype=np.int64)
         self.grid_f, self.grid_i = np.zeros(4), np.zeros(5, dtype=np.int64)
         self.vol, self.p, self.eta, self.sxx, self.syy, self.txy = f64(), f64(), f64(), f64(), f64(), f64()
-        self.ax0, self.ay0 = f64(), f64()
+        # Neighbour lists (sph.neighbours.build_lists): unsigned indices, so the compiled loops
+        # need no negative-index wrap-around.
+        self.nl_start = np.zeros(n + 1, dtype=np.uint64)
+        self.nl = np.zeros(0, dtype=np.uint32)
+        self.nl_img = np.zeros(0, dtype=np.int8)
         self.flags = np.zeros(n, dtype=np.int64)
         self.diag = np.array([0.0, 0.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
         dt0 = self._initial_dt()
@@ -122,8 +126,16 @@ class Simulation:
             return min(0.01 * num.h / (c0 + s0), self.prm.dt_cap)
         return num.C * num.h / (c0 + s0)
 
+    def _build_lists(self) -> None:
+        """Neighbour lists from the last sort (a function of the state: positions then, grid)."""
+        self.nl, self.nl_img = neighbours.build_lists(
+            self.x_ref, self.y_ref, self.pcell, self.cell_start, self.grid_i, self.prm.reach, self.prm.periodic,
+            self.prm.period, self.nl_start, self.nl, self.nl_img)
+
     def _evaluate(self, dt: float) -> None:
-        kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.vol, self.pcell, self.cell_start, self.grid_i,
+        """Both passes at the current state, after (re)building the lists from the last sort."""
+        self._build_lists()
+        kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.vol, self.nl_start, self.nl, self.nl_img,
                          self.prm, self.segs, self.arcs, dt, self.drho, self.p, self.eta, self.sxx, self.syy,
                          self.txy, self.ax, self.ay)
 
@@ -150,12 +162,12 @@ class Simulation:
     def advance(self, t_target: float, max_steps: int) -> bool:
         if self.status != "ok":
             return False
-        taken, code, bad, self.cell_start = kernels.advance(
+        taken, code, bad, self.cell_start, self.nl, self.nl_img = kernels.advance(
             self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
             self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f,
-            self.scratch_i, self.grid_f, self.grid_i, self.vol, self.p, self.eta, self.sxx, self.syy, self.txy, self.ax0,
-            self.ay0, self.flags, self.diag, self.segs, self.arcs, self.verts, self.prm, float(t_target),
-            int(max_steps))
+            self.scratch_i, self.grid_f, self.grid_i, self.nl_start, self.nl, self.nl_img, self.vol, self.p,
+            self.eta, self.sxx, self.syy, self.txy, self.flags, self.diag, self.segs, self.arcs, self.verts,
+            self.prm, float(t_target), int(max_steps))
         if code != kernels.CODE_OK:
             self.status = "unstable"
             self.reason = self._explain(code, bad)
@@ -205,6 +217,8 @@ class Simulation:
             if k != "cell_start" and a.shape != cur.shape:
                 raise ValueError(f"{k} has shape {a.shape}, expected {cur.shape}")
             setattr(self, k, np.ascontiguousarray(a, dtype=cur.dtype).copy())
+        # The neighbour lists are a function of the state: rebuild them as the loop had them.
+        self._build_lists()
 
     def diagnostics(self) -> dict:
         capped, pressed = self.diag[5], self.diag[6]
