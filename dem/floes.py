@@ -13,15 +13,17 @@ of the drawn diameters and is reported.
 
 Placement (random sequential placement jams near 0.55, below the 0.8 needed): all N centres
 are drawn uniformly in the region, the radii are shrunk to ``s r`` with s = 0.5, and s grows
-geometrically to 1 over 40 stages. At each stage Gauss-Seidel sweeps push overlapping pairs
-apart (:func:`dem.packing.separate`), disks are moved back inside the region
+geometrically to 1 over 20 stages. At each stage Gauss-Seidel sweeps, over-relaxed by 1.8,
+push overlapping pairs apart (:func:`dem.packing.separate`), move disks back inside the region
 (:func:`dem.packing.confine`) and at least their radius away from the coast
 (:func:`dem.packing.coast_distance`, a port of the scene's signed distance), all within each
-sweep so the constraints do not undo each other. A last phase at s = 1 repeats this until no pair overlaps and every
-disk is inside, so the field starts without contact. Everything is driven by one
-``numpy.random.Generator`` seeded with ``scene.ice.seed``: the field is a function of the
-scene. In a periodic strip distances use the minimum image in y and the region's ends on the
-period boundaries do not confine. Explicit ``scene.ice.floes`` are used as given.
+sweep so the constraints do not undo each other. A last phase at s = 1 pushes pairs to a gap of
+1e-6 of their contact distance until no pair overlaps and every disk is inside, so the field
+starts without contact; it is then checked with the scene's own signed distance. Everything is
+driven by one ``numpy.random.Generator`` seeded with ``scene.ice.seed``: the field is a
+function of the scene. In a periodic strip distances use the minimum image in y and the
+region's ends on the period boundaries do not confine. Explicit ``scene.ice.floes`` are used
+as given.
 
 Coast particles (Fig. 10b, "fixed particles which model the solid surface"): disks of radius
 r_c at points along the coast ``spacing`` apart, their centres moved r_c onto the land side
@@ -157,7 +159,8 @@ def generate(scene: Scene, max_fill: float, field: str = "dem.max_fill") -> Floe
     y0 = scene.domain.y0
     if period and d_max >= period / 2:
         raise SceneError("domain.periodic_y", period,
-                         f"must exceed twice the largest floe diameter ({2 * d_max:g} m) for the minimum image")
+                         f"must exceed twice the largest floe diameter ({2 * d_max:g} m) "
+                         "for the minimum image")
     poly = region_polygon(scene)
     open_edge = _open_edges(poly, period, y0)
     geometry = scene.coast.geometry if scene.coast is not None else None
@@ -288,7 +291,8 @@ def periodic_coast_piece(geometry: CoastGeometry, land: str, y0: float, period: 
     return np.column_stack([px, py]), np.column_stack([nx / nn, ny / nn])
 
 
-def coast_particles(scene: Scene, diameter: float, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def coast_particles(scene: Scene, diameter: float,
+                    spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Fixed particles along the coast (Fig. 10b): centres (x, y) and radii, m.
 
     The centres sit ``diameter / 2`` on the land side of points ``spacing`` apart along the

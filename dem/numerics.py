@@ -33,9 +33,10 @@ Contact period and time step: a contact with reduced mass ``m*`` and stiffness K
 with period ``2 pi sqrt(m*/K)``; the smallest is the unloading (stiffer, K2) branch of the
 lightest pair, ``m* = m1 m2 / (m1 + m2)`` of the two lightest floes (or the lightest floe
 against a fixed coast particle when there is one floe). ``dt = dt_fraction`` times that
-period, rounded down to a whole number of steps per output interval. Modes of a jammed pack (several contacts per floe, several coast particles at once)
-are up to about sqrt(5) faster than a lone pair; at ``dt_fraction = 0.02`` their
-``omega dt`` is still below 0.3, far inside the velocity-Verlet limit of 2.
+period, rounded down to a whole number of steps per output interval. Modes of a jammed pack
+(several contacts per floe, several coast particles at once) are up to about sqrt(5) faster
+than a lone pair; at ``dt_fraction = 0.02`` their ``omega dt`` is still below 0.3, far inside
+the velocity-Verlet limit of 2.
 
 ``[pymunk]``: see :class:`PymunkNumerics`.
 """
@@ -214,7 +215,8 @@ class PymunkNumerics:
             slop_mode, slop_m = "fixed", number(slop, "pymunk.collision_slop", lo=0, hi=1e5, unit="m")
         copies = integer(table.get("periodic_copies", 5), "pymunk.periodic_copies", lo=3, hi=21)
         if copies % 2 == 0:
-            raise SceneError("pymunk.periodic_copies", copies, "must be odd (3, 5, 7, ...) so a middle copy exists")
+            raise SceneError("pymunk.periodic_copies", copies,
+                             "must be odd (3, 5, 7, ...) so a middle copy exists")
         return cls(
             dt=number(table.get("dt", 10.0), "pymunk.dt", lo=0, lo_open=True, hi=1e5, unit="s"),
             iterations=integer(table.get("iterations", 20), "pymunk.iterations", lo=1, hi=1000),

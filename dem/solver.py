@@ -217,7 +217,8 @@ class Simulation:
         return out
 
     def contact_stats(self) -> dict:
-        """Contacts now: their number and mean overlap over the smaller radius (floe-floe)."""
+        """Contacts now: their number, mean overlap over the smaller radius (floe-floe), and
+        ``sum |T| / (mu_coast sum N)`` over coast contacts."""
         x, y = self.kin[0], self.kin[1]
         r = self.props[0]
         i, s = np.nonzero((self.partner >= 0) & (self.partner < self.n))
@@ -226,9 +227,13 @@ class Simulation:
         if self.period:
             dy -= self.period * np.floor(dy / self.period + 0.5)
         ratio = (r[i] + r[j] - np.hypot(dx, dy)) / np.minimum(r[i], r[j])
-        n_coast = int(np.sum(self.partner >= self.n))
-        return {"n_contacts": int(len(i)), "n_coast_contacts": n_coast,
-                "mean_overlap_ratio_now": float(ratio.mean()) if len(ratio) else 0.0}
+        coast = self.partner >= self.n
+        T, N = self.hist[1][coast], self.hist[3][coast]
+        return {"n_contacts": int(len(i)), "n_coast_contacts": int(coast.sum()),
+                "mean_overlap_ratio_now": float(ratio.mean()) if len(ratio) else 0.0,
+                # Friction mobilised at the coast: 1 when every coast contact slides.
+                "coast_friction_ratio_now": (float(np.abs(T).sum() / (self.law.mu_coast * N.sum()))
+                                             if N.sum() > 0 and self.law.mu_coast > 0 else None)}
 
     def refresh_forces(self) -> None:
         """Recompute the stored forces at the current state without moving (no slip).
@@ -253,7 +258,8 @@ class Simulation:
         n = self.n
         if code == k.TOO_FAST:
             u, v, w = self.kin[2][i], self.kin[3][i], self.kin[4][i]
-            what = (f"floe {i} moves at {math.hypot(u, v):.3g} m/s (rim {abs(w) * self.props[0][i]:.3g} m/s), "
+            rim = abs(w) * self.props[0][i]
+            what = (f"floe {i} moves at {math.hypot(u, v):.3g} m/s (rim {rim:.3g} m/s), "
                     f"faster than dem.max_speed = {self.num.max_speed:g} m/s")
         elif code == k.NON_FINITE:
             what = f"floe {i} has a non-finite position or velocity"

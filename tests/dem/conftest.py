@@ -4,9 +4,6 @@ import pytest
 
 import scenes
 
-STILL = {"physics.C_a": 0.0, "physics.C_w": 0.0, "physics.f": 0.0, "wind.speed": 0.0}
-
-
 def lone_floe(overrides=None, diameter=6000.0, u=0.0, v=0.0, t_end=86400.0, interval=None):
     """The free-drift physics with one explicit floe at the origin (no coast)."""
     over = {"ice.floes": [{"x": 0.0, "y": 0.0, "diameter": diameter, "u": u, "v": v}],
