@@ -3,8 +3,8 @@
 Pair loops use ``FASTMATH`` (reassociation and contraction only) so LLVM can vectorise their
 reductions; the results are still deterministic for a given build and independent of the
 thread count, because each particle's sums run on one thread in a fixed neighbour order.
-Checks for NaN and overflow live in functions compiled without fast-math, so they cannot be
-optimised away.
+The flags allow neither ``nnan`` nor ``ninf``, so the NaN and overflow checks fused into the
+closing loop of a step cannot be optimised away.
 """
 
 from __future__ import annotations

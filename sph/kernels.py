@@ -87,47 +87,53 @@ class Params(NamedTuple):
 
 # -- pass 1: strain rate, continuity, stress --------------------------------------------------
 
-@parallel
-def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy):
-    """Eq. 24 and Eq. 19 by neighbour sums, then Eqs. 9, 8, 7; stores ``sigma / rho^2``.
+@inline
+def _strain_rate(i, x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy):
+    """Eq. 24 and Eq. 19 for particle ``i`` by its neighbour sum, then Eqs. 9, 8, 7; stores
+    ``sigma / rho^2``.
 
     ``vol = m / rho`` per particle (precomputed: a division per pair would cost more than the
     rest of the pair's arithmetic). The neighbours of ``i`` are the run
     ``nl[nl_start[i] : nl_start[i + 1]]`` of ``sph.neighbours.build_lists``.
     """
-    n = x.shape[0]
     period = prm.period
-    for i in prange(n):
-        xi = x[i]
-        yi = y[i]
-        ui = u[i]
-        vi = v[i]
-        dudx = 0.0
-        dudy = 0.0
-        dvdx = 0.0
-        dvdy = 0.0
-        for k in range(nl_start[i], nl_start[i + 1]):
-            j = nl[k]
-            dx = xi - x[j]
-            dy = yi - (y[j] + nl_img[k] * period)
-            w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
-            du = (u[j] - ui) * vol[j] * g
-            dv = (v[j] - vi) * vol[j] * g
-            dudx += du * dx
-            dudy += du * dy
-            dvdx += dv * dx
-            dvdy += dv * dy
-        exy = 0.5 * (dvdx + dudy)
-        drho[i] = -rho[i] * (dudx + dvdy)
-        pi_ = eos.pressure(rho[i], prm.gamma, prm.rho_0, prm.rho_max)
-        e = rheology.viscosity(pi_, dudx, dvdy, exy, prm.sin_phi, prm.eta_max)
-        s_xx, s_yy, t_xy = rheology.stress(pi_, e, dudx, dvdy, exy)
-        r2inv = 1.0 / (rho[i] * rho[i])
-        p[i] = pi_
-        eta[i] = e
-        sxx[i] = s_xx * r2inv
-        syy[i] = s_yy * r2inv
-        txy[i] = t_xy * r2inv
+    xi = x[i]
+    yi = y[i]
+    ui = u[i]
+    vi = v[i]
+    dudx = 0.0
+    dudy = 0.0
+    dvdx = 0.0
+    dvdy = 0.0
+    for k in range(nl_start[i], nl_start[i + 1]):
+        j = nl[k]
+        dx = xi - x[j]
+        dy = yi - (y[j] + nl_img[k] * period)
+        w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
+        du = (u[j] - ui) * vol[j] * g
+        dv = (v[j] - vi) * vol[j] * g
+        dudx += du * dx
+        dudy += du * dy
+        dvdx += dv * dx
+        dvdy += dv * dy
+    exy = 0.5 * (dvdx + dudy)
+    drho[i] = -rho[i] * (dudx + dvdy)
+    pi_ = eos.pressure(rho[i], prm.gamma, prm.rho_0, prm.rho_max)
+    e = rheology.viscosity(pi_, dudx, dvdy, exy, prm.sin_phi, prm.eta_max)
+    s_xx, s_yy, t_xy = rheology.stress(pi_, e, dudx, dvdy, exy)
+    r2inv = 1.0 / (rho[i] * rho[i])
+    p[i] = pi_
+    eta[i] = e
+    sxx[i] = s_xx * r2inv
+    syy[i] = s_yy * r2inv
+    txy[i] = t_xy * r2inv
+
+
+@parallel
+def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy):
+    """Pass 1 (``_strain_rate``) over all particles, in parallel."""
+    for i in prange(x.shape[0]):
+        _strain_rate(i, x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy)
 
 
 # -- pass 2: the acceleration ------------------------------------------------------------------
@@ -258,22 +264,28 @@ def cfl_step(rho, u, v, prm, C):
 # speed of the next step's CFL limit. Pass 2 reads only its own particle's velocity, so the kick
 # can follow it in the same loop; pass 1 reads its neighbours' velocities, so it cannot.
 
+@inline
+def _drift(i, x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, mass, dt, half):
+    """Eq. 27 and the forward-Euler density update for particle ``i``; returns its squared
+    displacement since the last sort, m^2."""
+    x[i] += dt * u[i] + half * dt * ax[i]
+    y[i] += dt * v[i] + half * dt * ay[i]
+    u[i] += half * ax[i]
+    v[i] += half * ay[i]
+    rho[i] += dt * drho[i]
+    vol[i] = mass / rho[i]
+    dx = x[i] - x_ref[i]
+    dy = y[i] - y_ref[i]
+    return dx * dx + dy * dy
+
+
 @parallel
 def _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, mass, dt):
-    """Eq. 27 and the forward-Euler density update; returns the largest squared displacement
-    since the last sort, m^2."""
+    """``_drift`` for all particles; returns the largest squared displacement, m^2."""
     half = 0.5 * dt
     moved = 0.0
     for i in prange(x.shape[0]):
-        x[i] += dt * u[i] + half * dt * ax[i]
-        y[i] += dt * v[i] + half * dt * ay[i]
-        u[i] += half * ax[i]
-        v[i] += half * ay[i]
-        rho[i] += dt * drho[i]
-        vol[i] = mass / rho[i]
-        dx = x[i] - x_ref[i]
-        dy = y[i] - y_ref[i]
-        moved = max(moved, dx * dx + dy * dy)
+        moved = max(moved, _drift(i, x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, mass, dt, half))
     return moved
 
 
@@ -283,73 +295,81 @@ N_CHUNKS = 64
 R_BAD, R_RHO, R_SPEED, R_GAP, R_ERR, R_CAPPED, R_PRESSED, R_FASTEST = range(8)
 
 
+@inline
+def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, segs, arcs, verts,
+                 prm, dt, half, flags, red):
+    """Pass 2 for the particles of chunk ``c``, then Eq. 28 and per-particle checks.
+
+    Writes the chunk's reductions for diagnostics and dt control, and ``max (c + |v|)`` for
+    the next step, to ``red[c]``. The local error estimate ``dt/2 |a_{n+1} - a_n|`` uses ``ax``
+    before it is overwritten.
+    """
+    n = x.shape[0]
+    rho_hi = 0.0
+    speed_hi = 0.0
+    gap_lo = 1e300
+    err_hi = 0.0
+    fastest = 0.0
+    n_capped = 0
+    n_pressed = 0
+    n_bad = 0
+    for i in range(c * n // nchunk, (c + 1) * n // nchunk):
+        axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt)
+        dax = axi - ax[i]
+        day = ayi - ay[i]
+        ax[i] = axi
+        ay[i] = ayi
+        ui = u[i] + half * axi
+        vi = v[i] + half * ayi
+        u[i] = ui
+        v[i] = vi
+        speed = math.sqrt(ui * ui + vi * vi)
+        err = half * math.sqrt(dax * dax + day * day)
+        code = CODE_OK
+        if not (math.isfinite(speed) and math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(rho[i])
+                and math.isfinite(axi) and math.isfinite(ayi)):
+            code = CODE_NAN
+        elif rho[i] >= prm.rho_max:
+            code = CODE_RHO_MAX
+        elif speed > prm.max_speed:
+            code = CODE_SPEED
+        if prm.has_walls and code == CODE_OK:
+            gap = walls.signed_gap(x[i], y[i], segs, arcs, verts)
+            if gap < 0.0:
+                code = CODE_CROSSED
+            gap_lo = min(gap_lo, gap)
+        flags[i] = code
+        if code != CODE_OK:
+            n_bad += 1
+        rho_hi = max(rho_hi, rho[i])
+        speed_hi = max(speed_hi, speed)
+        err_hi = max(err_hi, err)
+        fastest = max(fastest, _signal_speed(rho[i], ui, vi, prm))
+        if p[i] > 0.0:
+            n_pressed += 1
+            if eta[i] >= prm.eta_max:
+                n_capped += 1
+    red[c, R_BAD] = n_bad
+    red[c, R_RHO] = rho_hi
+    red[c, R_SPEED] = speed_hi
+    red[c, R_GAP] = gap_lo
+    red[c, R_ERR] = err_hi
+    red[c, R_CAPPED] = n_capped
+    red[c, R_PRESSED] = n_pressed
+    red[c, R_FASTEST] = fastest
+
+
 @parallel
 def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, segs, arcs, verts, prm,
                       dt, flags, red):
-    """Pass 2, then Eq. 28 and per-particle checks.
-
-    Writes per-chunk reductions for diagnostics and dt control, and ``max (c + |v|)`` for the
-    next step, to ``red`` (N_CHUNKS, 8). The local error estimate ``dt/2 |a_{n+1} - a_n|`` uses
-    ``ax`` before it is overwritten. The reductions are by hand over chunks rather than by
-    prange: numba's parfor reduction analysis fails on a prange body that inlines a loop with
-    reductions of its own.
-    """
+    """``_close_chunk`` over chunks in parallel. The reductions are by hand over chunks rather
+    than by prange: numba's parfor reduction analysis fails on a prange body that inlines a loop
+    with reductions of its own."""
     half = 0.5 * dt
-    n = x.shape[0]
     nchunk = red.shape[0]
     for c in prange(nchunk):
-        rho_hi = 0.0
-        speed_hi = 0.0
-        gap_lo = 1e300
-        err_hi = 0.0
-        fastest = 0.0
-        n_capped = 0
-        n_pressed = 0
-        n_bad = 0
-        for i in range(c * n // nchunk, (c + 1) * n // nchunk):
-            axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt)
-            dax = axi - ax[i]
-            day = ayi - ay[i]
-            ax[i] = axi
-            ay[i] = ayi
-            ui = u[i] + half * axi
-            vi = v[i] + half * ayi
-            u[i] = ui
-            v[i] = vi
-            speed = math.sqrt(ui * ui + vi * vi)
-            err = half * math.sqrt(dax * dax + day * day)
-            code = CODE_OK
-            if not (math.isfinite(speed) and math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(rho[i])
-                    and math.isfinite(axi) and math.isfinite(ayi)):
-                code = CODE_NAN
-            elif rho[i] >= prm.rho_max:
-                code = CODE_RHO_MAX
-            elif speed > prm.max_speed:
-                code = CODE_SPEED
-            if prm.has_walls and code == CODE_OK:
-                gap = walls.signed_gap(x[i], y[i], segs, arcs, verts)
-                if gap < 0.0:
-                    code = CODE_CROSSED
-                gap_lo = min(gap_lo, gap)
-            flags[i] = code
-            if code != CODE_OK:
-                n_bad += 1
-            rho_hi = max(rho_hi, rho[i])
-            speed_hi = max(speed_hi, speed)
-            err_hi = max(err_hi, err)
-            fastest = max(fastest, _signal_speed(rho[i], ui, vi, prm))
-            if p[i] > 0.0:
-                n_pressed += 1
-                if eta[i] >= prm.eta_max:
-                    n_capped += 1
-        red[c, R_BAD] = n_bad
-        red[c, R_RHO] = rho_hi
-        red[c, R_SPEED] = speed_hi
-        red[c, R_GAP] = gap_lo
-        red[c, R_ERR] = err_hi
-        red[c, R_CAPPED] = n_capped
-        red[c, R_PRESSED] = n_pressed
-        red[c, R_FASTEST] = fastest
+        _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, segs, arcs,
+                     verts, prm, dt, half, flags, red)
 
 
 @parallel_strict

@@ -19,6 +19,11 @@ from .kernels import Params
 from .numerics import SPHNumerics
 
 SKIN_FRACTION = 0.05  # of the cut-off radius: re-sort when a particle moved half of it
+#: Below this many particles the time loop runs on one thread whatever ``threads`` says (the same
+#: compiled code, so the same bits): a step of the 256-particle straight coast is about 100 us
+#: of work, and on a shared 2-core machine a parallel region waits for its second thread
+#: whenever another job holds that core (measured 13 ms per step instead of 0.13 ms).
+PARALLEL_MIN_PARTICLES = 4096
 
 _WHY = {
     kernels.CODE_NAN: "a non-finite position, velocity, density or acceleration",
@@ -43,10 +48,11 @@ class Simulation:
         self.scene = scene
         self.num = num = SPHNumerics.from_scene(scene, numerics)
         self.threads = num.threads or numba.config.NUMBA_NUM_THREADS
-        numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
         sites = scene.particle_sites()
         vel = scene.particle_velocities()
         n = self.n = len(sites)
+        self._loop_threads = 1 if n < PARALLEL_MIN_PARTICLES else min(self.threads, numba.config.NUMBA_NUM_THREADS)
+        numba.set_num_threads(self._loop_threads)
         phys = scene.physics
         if scene.coast is not None:
             g = scene.coast.geometry
@@ -162,6 +168,7 @@ class Simulation:
     def advance(self, t_target: float, max_steps: int) -> bool:
         if self.status != "ok":
             return False
+        numba.set_num_threads(self._loop_threads)
         taken, code, bad, self.cell_start, self.nl, self.nl_img = kernels.advance(
             self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
             self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f,
