@@ -1,0 +1,476 @@
+"""``broken-ice bench``: speed, scaling and memory of the methods, measured in one run on this machine.
+
+Every figure is a minimum over repetitions (other jobs may share the machine; the load
+averages at the start and the end are recorded beside the figures). Nothing here asserts a
+time. The figures (issue 7):
+
+1. SPH pair interactions per second per core, strain-rate pass and force pass separately, on a
+   100,000-particle patch. A pair interaction is one (i, k) term with |r_i - r_k| < cut-off,
+   k != i, counted once per pass per ordered pair (counted exactly with a k-d tree).
+2. The parallel speed-up of the two passes on all cores against one, and whether the results
+   are the same bits.
+3. Cost per particle-step (one core, and all cores) and peak memory per particle for 1e3 ... 1e6
+   particles, each size in a fresh process: peak RSS above the process's RSS before the
+   simulation was built (``/proc/self/clear_refs``), and tracemalloc's peak of numpy allocations.
+4. The straight coast at C = 0.005 for 16 h: wall time and steps (the paper: 7.5 CPU hours).
+5. DEM steps per second on the 824-floe corner scene against the pymunk backend, same step.
+6. The SPH step against ``comparisons.baselines.sph_numpy`` on the same particles.
+7. The two pair loops against PySPH (``comparisons.baselines.pysph_peer``, extra ``[peers]``).
+8. Time to the answer: steps of ``sph.dt = "auto"`` against C = 0.005 to the same profile.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+import scenes
+
+from . import metrics, runner
+from .methods import simulation_class
+
+FULL_SIZES = (1_000, 10_000, 100_000, 1_000_000)
+QUICK_SIZES = (1_000, 10_000)
+
+
+# -- scenes ------------------------------------------------------------------------------------
+
+def patch_scene(n: int, periodic: bool = False, quiet: bool = False, C: float = 0.05) -> scenes.Scene:
+    """A square patch of about ``n`` SPH particles at Delta = 7 km, free-drift physics (wind,
+    water drag, Coriolis, no coast); periodic in y when asked; ``quiet`` switches the forcing off."""
+    side = max(2, round(math.sqrt(n)))
+    L = side * 7000.0
+    data, label = scenes.read_table("free_drift")
+    data = copy.deepcopy(data)
+    data["ice"]["region"] = {"kind": "rectangle", "x": [0.0, L], "y": [0.0, L]}
+    if periodic:
+        data["domain"] = {"periodic_y": L}
+    if quiet:
+        data["physics"].update({"f": 0.0, "C_a": 0.0, "C_w": 0.0})
+    data["sph"] = {"C": C}
+    return scenes.Scene.from_dict(data, source=label)
+
+
+def disordered_sim(scene, threads: int = 0, seed: int = 0):
+    """An SPH simulation of ``scene`` with jittered positions, random velocities (0.05 m/s) and
+    densities 0-3 % above rho_0, so every branch of the passes (pressure, yield) is taken."""
+    import sph
+    from sph import kernels
+
+    sim = sph.Simulation(scene, {**scene.numerics("sph"), "threads": threads})
+    rng = np.random.default_rng(seed)
+    n = sim.n
+    d = scene.ice.spacing
+    sim.x += rng.uniform(-0.15, 0.15, n) * d
+    sim.y += rng.uniform(-0.15, 0.15, n) * d
+    sim.u[:] = rng.normal(0, 0.05, n)
+    sim.v[:] = rng.normal(0, 0.05, n)
+    sim.rho[:] = sim.num.rho_0 * (1 + rng.uniform(0, 0.03, n))
+    ok, sim.cell_start = kernels.resort(sim.x, sim.y, sim.u, sim.v, sim.ax, sim.ay, sim.rho, sim.drho, sim.order,
+                                        sim.x_ref, sim.y_ref, sim.pcell, sim.cell_start, sim.keys, sim.perm,
+                                        sim.scratch_f, sim.scratch_i, sim.grid_f, sim.grid_i, sim.prm)
+    assert ok
+    sim._evaluate(1.0)
+    return sim
+
+
+def count_pairs(sim) -> int:
+    """Ordered pairs (i, k), k != i, closer than the cut-off (open domain), by a k-d tree."""
+    from scipy.spatial import cKDTree
+    rc = math.sqrt(sim.prm.cut2) * sim.prm.h
+    tree = cKDTree(np.column_stack([sim.x, sim.y]))
+    return 2 * len(tree.query_pairs(rc, output_type="ndarray"))
+
+
+# -- timing helpers ----------------------------------------------------------------------------
+
+def best_time(fn, reps: int, min_total: float = 0.0) -> float:
+    """Minimum wall time of ``fn()`` over ``reps`` calls (and at least ``min_total`` s in all)."""
+    best = math.inf
+    t_all = time.perf_counter()
+    k = 0
+    while k < reps or time.perf_counter() - t_all < min_total:
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+        k += 1
+    return best
+
+
+def _set_threads(k: int) -> None:
+    import numba
+    numba.set_num_threads(min(k, numba.config.NUMBA_NUM_THREADS))
+
+
+def _all_threads() -> int:
+    import numba
+    return numba.config.NUMBA_NUM_THREADS
+
+
+# -- 1, 2: pair rates and parallel speed-up ----------------------------------------------------
+
+def _passes(sim):
+    """Closures running pass 1 and pass 2 of ``sim`` at its current state (lists built)."""
+    from sph import kernels
+    prm = sim.prm
+
+    def strain():
+        kernels.strain_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, prm,
+                            sim.drho, sim.p, sim.eta, sim.sxx, sim.syy, sim.txy)
+
+    def force():
+        kernels.force_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.nl_start, sim.nl, sim.nl_img, prm, sim.sxx,
+                           sim.syy, sim.txy, sim.segs, sim.arcs, 1.0, sim.ax, sim.ay)
+
+    return strain, force
+
+
+def bench_pairs(n: int, reps: int) -> dict:
+    sim = disordered_sim(patch_scene(n))
+    pairs = count_pairs(sim)
+    strain, force = _passes(sim)
+    out = {"pairs_patch_n": sim.n, "pairs_per_particle": pairs / sim.n,
+           "list_entries_per_pair": float(sim.nl_start[-1]) / pairs}
+    results = {}
+    for k in sorted({1, _all_threads()}):
+        _set_threads(k)
+        strain()
+        force()
+        ts = best_time(strain, reps, 1.0)
+        tf = best_time(force, reps, 1.0)
+        results[k] = (ts, tf, sim.ax.copy(), sim.ay.copy(), sim.sxx.copy(), sim.drho.copy())
+    ts1, tf1 = results[1][:2]
+    out["sph_strain_pairs_per_s_per_core"] = pairs / ts1
+    out["sph_force_pairs_per_s_per_core"] = pairs / tf1
+    out["sph_pairs_per_s_per_core"] = 2 * pairs / (ts1 + tf1)
+    kmax = max(results)
+    tsk, tfk = results[kmax][:2]
+    out["sph_parallel_threads"] = kmax
+    out["sph_parallel_speedup"] = (ts1 + tf1) / (tsk + tfk)
+    out["sph_parallel_speedup_strain"] = ts1 / tsk
+    out["sph_parallel_speedup_force"] = tf1 / tfk
+    same = all(np.array_equal(a, b) for a, b in zip(results[1][2:], results[kmax][2:]))
+    diff = max(float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-300))
+               for a, b in zip(results[1][2:], results[kmax][2:]))
+    out["sph_parallel_same_bits"] = bool(same)
+    out["sph_parallel_max_rel_diff"] = diff
+    _set_threads(_all_threads())
+    return out
+
+
+def step_time(sim, chunk: int, min_total: float) -> float:
+    """Minimum wall time per step of the compiled loop over chunks of ``chunk`` steps."""
+    sim.advance(sim.t + 1e9, 2)   # warm
+    best = math.inf
+    t_all = time.perf_counter()
+    while time.perf_counter() - t_all < min_total or best == math.inf:
+        t0 = time.perf_counter()
+        sim.advance(sim.t + 1e9, chunk)
+        best = min(best, (time.perf_counter() - t0) / chunk)
+    return best
+
+
+def bench_step_speedup(n: int, min_total: float) -> dict:
+    """Whole steps (the compiled loop) on all cores against one, same particles, same bits."""
+    scene = patch_scene(n, periodic=True)
+    times = {}
+    fields = {}
+    for k in sorted({1, _all_threads()}):
+        sim = disordered_sim(scene, threads=k)
+        times[k] = step_time(sim, 2, min_total)
+        ref = disordered_sim(scene, threads=k)   # a fixed number of steps, for the bits
+        ref.advance(ref.t + 1e9, 10)
+        fields[k] = ref.fields()
+    kmax = max(times)
+    same = all(np.array_equal(fields[1][f], fields[kmax][f]) for f in ("x", "y", "u", "v", "rho"))
+    _set_threads(_all_threads())
+    return {"sph_step_parallel_speedup": times[1] / times[kmax], "sph_step_parallel_same_bits": bool(same),
+            "sph_step_s_1_thread": times[1], "sph_step_s_all_cores": times[kmax], "step_patch_n": n}
+
+
+# -- 3: cost and memory per particle, one fresh process per size ---------------------------------
+
+def _rss_bytes(field: str = "VmRSS") -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+def size_probe(n: int, threads: int, steps: int) -> dict:
+    """Run in a fresh process: cost per particle-step and peak memory of an n-particle run."""
+    warm = disordered_sim(patch_scene(1000, periodic=True), threads=threads)
+    warm.advance(warm.t + 1e9, 3)
+    del warm
+    base = _rss_bytes()
+    try:
+        with open("/proc/self/clear_refs", "w") as f:   # reset the peak RSS to the current RSS
+            f.write("5")
+        hwm_ok = True
+    except OSError:
+        hwm_ok = False
+    tracemalloc.start()
+    sim = disordered_sim(patch_scene(n, periodic=True), threads=threads)
+    sim.advance(sim.t + 1e9, 2)
+    best = math.inf
+    done = 0
+    t_all = time.perf_counter()
+    while done < steps or time.perf_counter() - t_all < 1.0:
+        k = max(1, steps // 4)
+        t0 = time.perf_counter()
+        sim.advance(sim.t + 1e9, k)
+        best = min(best, (time.perf_counter() - t0) / k)
+        done += k
+    _, traced_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    peak = (_rss_bytes("VmHWM") if hwm_ok else _rss_bytes()) - base
+    return {"n": sim.n, "threads": threads, "s_per_particle_step": best / sim.n, "steps": done,
+            "sorts": sim.diagnostics()["sorts"], "status": sim.status, "peak_rss_bytes": peak,
+            "rss_bytes_per_particle": peak / sim.n, "numpy_peak_bytes_per_particle": traced_peak / sim.n,
+            "hwm_reset": hwm_ok}
+
+
+def bench_sizes(sizes, threads_list) -> dict:
+    rows = []
+    for threads in threads_list:
+        for n in sizes:
+            steps = max(3, int(2e6 // n))
+            code = ("import json, sys; from comparisons.bench import size_probe; "
+                    f"print(json.dumps(size_probe({n}, {threads}, {steps})))")
+            proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+            if proc.returncode != 0:
+                rows.append({"n": n, "threads": threads, "error": proc.stderr.strip().splitlines()[-1:]})
+                continue
+            rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    out = {"sizes": rows}
+    for threads, key in ((1, "sph_cost_ratio_1e6_vs_1e3"), (_all_threads(), "sph_cost_ratio_1e6_vs_1e3_all_cores")):
+        by_n = {r["n"]: r for r in rows if r.get("threads") == threads and "error" not in r}
+        if by_n:
+            lo, hi = by_n[min(by_n)], by_n[max(by_n)]
+            out[key] = hi["s_per_particle_step"] / lo["s_per_particle_step"]
+            out[key + "_sizes"] = [lo["n"], hi["n"]]
+    good = [r for r in rows if "error" not in r]
+    if good:
+        largest = max(good, key=lambda r: r["n"])
+        out["sph_bytes_per_particle"] = largest["rss_bytes_per_particle"]
+        out["sph_bytes_per_particle_n"] = largest["n"]
+        out["sph_numpy_bytes_per_particle"] = largest["numpy_peak_bytes_per_particle"]
+    return out
+
+
+# -- 4, 8: the straight coast ----------------------------------------------------------------
+
+def _straight(overrides):
+    result = runner.execute(scenes.load("straight_coast", overrides), "sph")
+    return result, metrics.summarize(result)
+
+
+def bench_straight_coast(quick: bool) -> dict:
+    t_end = 7200.0 if quick else 57600.0
+    result, s = _straight(["sph.C=0.005", f"time.t_end={t_end}"])
+    out = {"straight_coast_wall_s": result.wall_time_s, "straight_coast_steps": result.steps,
+           "straight_coast_t_end_s": t_end, "straight_coast_status": result.status,
+           "straight_coast_us_per_step": 1e6 * result.wall_time_s / max(result.steps, 1),
+           "straight_coast_threads": result.diagnostics.get("threads")}
+    t_auto = 7200.0 if quick else 72000.0
+    fine_res, fine = _straight(["sph.C=0.005", f"time.t_end={t_auto}"])
+    auto_res, auto = _straight(["sph.dt=auto", f"time.t_end={t_auto}"])
+    out.update({"auto_t_end_s": t_auto, "cfl_0005_steps": fine["steps"], "auto_steps": auto["steps"],
+                "auto_step_ratio": fine["steps"] / max(auto["steps"], 1),
+                "auto_v_rel_diff": abs(auto["v_mean"] - fine["v_mean"]) / abs(fine["v_mean"]),
+                "auto_status": auto["status"], "auto_wall_s": auto_res.wall_time_s,
+                "cfl_0005_wall_s": fine_res.wall_time_s})
+    return out
+
+
+# -- 5: DEM against pymunk -----------------------------------------------------------------------
+
+def bench_dem(quick: bool) -> dict:
+    try:
+        dem_cls = simulation_class("dem")
+        pym_cls = simulation_class("pymunk")
+    except Exception as err:  # the DEM backends are still being written
+        return {"dem_note": f"skipped: the DEM backends are not importable ({type(err).__name__}: {err})"}
+    scene = scenes.load("corner_coast")
+    probe = dem_cls(scene, scene.numerics("dem"))
+    dt = float(probe.params["dt_s"])
+    steps = 20 if quick else 200
+    out = {"dem_dt_s": dt, "dem_n_floes": probe.n}
+    for name, cls in (("dem", dem_cls), ("pymunk", pym_cls)):
+        sim = cls(scene, {**scene.numerics(name), "dt": dt})
+        sim.advance(sim.t + 3 * dt, 3)   # compile / warm up
+        best = math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            sim.advance(sim.t + steps * dt * (1 + 1e-9), steps)
+            best = min(best, (time.perf_counter() - t0) / steps)
+        out[f"{name}_steps_per_s"] = 1.0 / best
+        out[f"{name}_status"] = sim.status
+    out["dem_vs_pymunk_speedup"] = out["dem_steps_per_s"] / out["pymunk_steps_per_s"]
+    return out
+
+
+# -- 6: against the numpy step --------------------------------------------------------------------
+
+def bench_numpy(n: int, reps: int, min_total: float) -> dict:
+    """Our step (the compiled loop, lists reused between sorts) and our evaluation from scratch
+    (lists rebuilt, both passes, every force term) against the numpy step, which builds its
+    k-d tree and evaluates everything each step (its kicks, about 1 % of it, are not timed)."""
+    from comparisons.baselines import sph_numpy
+    scene = patch_scene(n, periodic=True)
+    sim = disordered_sim(scene)
+
+    def ours():
+        sim._evaluate(1.0)
+
+    def theirs():
+        return sph_numpy.evaluate(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.prm, sim.segs, sim.arcs, 1.0)
+
+    ref = theirs()
+    t_np = best_time(theirs, max(2, reps // 4))
+    out = {"numpy_patch_n": sim.n, "numpy_step_s": t_np}
+    for k in sorted({1, _all_threads()}):
+        _set_threads(k)
+        ours()
+        out[f"sph_evaluate_s_{k}_thread"] = best_time(ours, reps, 0.5)
+        out[f"sph_step_s_{k}_thread"] = step_time(disordered_sim(scene, threads=k), 2, min_total)
+    _set_threads(_all_threads())
+    ours()
+    scale = np.abs(ref["ax"]).max() + np.abs(ref["ay"]).max()
+    out["sph_vs_numpy_max_rel_diff"] = float(max(np.abs(sim.ax - ref["ax"]).max(), np.abs(sim.ay - ref["ay"]).max())
+                                             / scale)
+    kmax = _all_threads()
+    out["sph_vs_numpy_speedup"] = t_np / out["sph_step_s_1_thread"]
+    out["sph_vs_numpy_speedup_all_cores"] = t_np / out[f"sph_step_s_{kmax}_thread"]
+    out["sph_vs_numpy_speedup_from_scratch"] = t_np / out["sph_evaluate_s_1_thread"]
+    return out
+
+
+# -- 7: against PySPH -----------------------------------------------------------------------------
+
+def bench_pysph(n: int, reps: int) -> dict:
+    from comparisons.baselines import pysph_peer
+    if not pysph_peer.available():
+        return {"pysph_note": "skipped: PySPH is not installed (pip install '.[peers]')"}
+    sim = disordered_sim(patch_scene(n, quiet=True))
+    pairs = count_pairs(sim)
+    peer = pysph_peer.Peer(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.prm)
+    ref = peer.evaluate()
+    t_peer = best_time(peer.evaluate, max(2, reps // 2), 1.0)
+    strain, force = _passes(sim)
+    _set_threads(1)
+    strain()
+    force()
+    t_ours = best_time(lambda: (strain(), force()), reps, 1.0)
+    _set_threads(_all_threads())
+    scale = np.abs(ref["ax"]).max() + np.abs(ref["ay"]).max()
+    return {"pysph_patch_n": sim.n, "pysph_pairs_per_s_per_core": 2 * pairs / t_peer,
+            "sph_pairs_per_s_per_core_same_run": 2 * pairs / t_ours, "sph_vs_pysph_speedup": t_peer / t_ours,
+            "sph_vs_pysph_max_rel_diff": float(max(np.abs(sim.ax - ref["ax"]).max(),
+                                                   np.abs(sim.ay - ref["ay"]).max()) / scale),
+            "sph_vs_pysph_drho_max_rel_diff": float(np.abs(sim.drho - ref["drho"]).max()
+                                                    / np.abs(ref["drho"]).max())}
+
+
+# -- the table ------------------------------------------------------------------------------------
+
+ROWS = [
+    # key, label, unit, format
+    ("sph_pairs_per_s_per_core", "SPH pair interactions per core (both passes)", "1/s", ".3g"),
+    ("sph_strain_pairs_per_s_per_core", "  strain-rate pass", "1/s", ".3g"),
+    ("sph_force_pairs_per_s_per_core", "  force pass", "1/s", ".3g"),
+    ("list_entries_per_pair", "  list entries per real pair", "", ".3f"),
+    ("sph_parallel_speedup", "parallel speed-up of the passes, all cores vs 1", "x", ".2f"),
+    ("sph_parallel_same_bits", "  same bits as one thread", "", ""),
+    ("sph_step_parallel_speedup", "parallel speed-up of whole steps", "x", ".2f"),
+    ("sph_cost_ratio_1e6_vs_1e3", "cost per particle-step, largest / smallest size, 1 core", "x", ".2f"),
+    ("sph_cost_ratio_1e6_vs_1e3_all_cores", "  the same on all cores", "x", ".2f"),
+    ("sph_bytes_per_particle", "peak memory per particle (RSS), largest size", "B", ".0f"),
+    ("sph_numpy_bytes_per_particle", "  numpy allocations (tracemalloc)", "B", ".0f"),
+    ("straight_coast_wall_s", "straight coast, C = 0.005, 16 h: wall time", "s", ".2f"),
+    ("straight_coast_steps", "  steps", "", "d"),
+    ("straight_coast_us_per_step", "  per step", "us", ".1f"),
+    ("dem_vs_pymunk_speedup", "DEM / pymunk steps per second, corner scene", "x", ".2f"),
+    ("dem_steps_per_s", "  DEM", "1/s", ".1f"),
+    ("pymunk_steps_per_s", "  pymunk", "1/s", ".1f"),
+    ("sph_vs_numpy_speedup", "SPH step / numpy step, 1 core", "x", ".1f"),
+    ("sph_vs_numpy_speedup_all_cores", "  all cores", "x", ".1f"),
+    ("sph_vs_numpy_speedup_from_scratch", "  SPH evaluation from scratch (lists rebuilt), 1 core", "x", ".1f"),
+    ("sph_vs_numpy_max_rel_diff", "  max |a - a_numpy| / max |a|", "", ".1e"),
+    ("sph_vs_pysph_speedup", "SPH pair loops / PySPH's, 1 core", "x", ".1f"),
+    ("pysph_pairs_per_s_per_core", "  PySPH pair interactions per core", "1/s", ".3g"),
+    ("sph_vs_pysph_max_rel_diff", "  max |a - a_pysph| / max |a|", "", ".1e"),
+    ("auto_steps", "dt = auto: steps to the C = 0.005 profile", "", "d"),
+    ("cfl_0005_steps", "  C = 0.005 steps", "", "d"),
+    ("auto_step_ratio", "  ratio", "x", ".1f"),
+    ("auto_v_rel_diff", "  |v_mean(auto) - v_mean(C = 0.005)| / v_mean", "", ".2e"),
+]
+
+
+def table(res: dict) -> str:
+    lines = []
+    for key, label, unit, fmt in ROWS:
+        if key not in res:
+            continue
+        v = res[key]
+        text = format(v, fmt) if fmt and isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+        lines.append(f"{label:58s} {text:>12s} {unit}")
+    for key in sorted(k for k in res if k.endswith("_note")):
+        lines.append(f"note: {res[key]}")
+    if "sizes" in res:
+        lines.append("")
+        lines.append(f"{'n':>9s} {'threads':>7s} {'ns/particle-step':>17s} {'RSS B/particle':>15s} {'numpy B/particle':>17s}")
+        for r in res["sizes"]:
+            if "error" in r:
+                lines.append(f"{r['n']:>9d} {r['threads']:>7d}  failed: {r['error']}")
+                continue
+            lines.append(f"{r['n']:>9d} {r['threads']:>7d} {1e9 * r['s_per_particle_step']:>17.1f} "
+                         f"{r['rss_bytes_per_particle']:>15.0f} {r['numpy_peak_bytes_per_particle']:>17.0f}")
+    return "\n".join(lines)
+
+
+def main(args) -> int:
+    quick = bool(getattr(args, "quick", False))
+    res: dict = {"quick": quick, "machine": {"cpu": platform.processor() or platform.machine(),
+                                              "cores": os.cpu_count(), "numba_threads": _all_threads(),
+                                              "python": platform.python_version()},
+                 "load_average_start": os.getloadavg()}
+    t0 = time.perf_counter()
+    reps = 3 if quick else 15
+    steps = [
+        ("pairs", lambda: bench_pairs(10_000 if quick else 100_000, reps)),
+        ("step_speedup", lambda: bench_step_speedup(10_000 if quick else 100_000, 1.0 if quick else 5.0)),
+        ("sizes", lambda: bench_sizes(QUICK_SIZES if quick else FULL_SIZES, (1,) if quick else (1, _all_threads()))),
+        ("straight_coast", lambda: bench_straight_coast(quick)),
+        ("dem", lambda: bench_dem(quick)),
+        ("numpy", lambda: bench_numpy(2_500 if quick else 100_000, reps, 0.5 if quick else 3.0)),
+        ("pysph", lambda: bench_pysph(2_500 if quick else 100_000, reps)),
+    ]
+    for name, fn in steps:
+        t_part = time.perf_counter()
+        try:
+            res.update(fn())
+        except Exception as err:  # one failing figure must not lose the others
+            res[f"{name}_note"] = f"failed: {type(err).__name__}: {err}"
+        res.setdefault("part_wall_s", {})[name] = time.perf_counter() - t_part
+        print(f"  [{name}: {time.perf_counter() - t_part:.1f} s]", file=sys.stderr, flush=True)
+    res["load_average_end"] = os.getloadavg()
+    res["bench_wall_s"] = time.perf_counter() - t0
+    print(table(res))
+    print(f"\nload averages (1, 5, 15 min): start {res['load_average_start']}, end {res['load_average_end']}; "
+          f"{res['bench_wall_s']:.0f} s in all")
+    if getattr(args, "json", None):
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(res, indent=1, default=float) + "\n")
+    return 0
