@@ -83,14 +83,19 @@ def coast_gaps(result) -> np.ndarray:
 def energy(result) -> dict:
     """Kinetic energy of the ice over the outputs, against that of the whole field in free drift.
 
-    Particle masses are ``rho * concentration * h_ice * area`` (area: the sea a particle stands
-    for), which is the SPH particle mass and the floe mass alike. A ratio ``ke_max_over_free_drift``
-    well below 1 says the motion stayed bounded by what the wind can drive.
+    Particle masses are ``rho * c * h_ice * area`` (area: the sea a particle stands for) with c
+    the concentration the method represents: the scene's for SPH (``m = rho_0 h Delta^2``), the
+    achieved packing for floes (``m = rho h pi r^2``). Floes drift freely as single floes (the
+    balance per unit floe area does not depend on concentration), the SPH continuum with its
+    pack density. A ratio ``ke_max_over_free_drift`` well below 1 says the motion stayed
+    bounded by what the wind can drive.
     """
     scene = result.scene
-    mass = scene.rho_pack * scene.physics.h_ice * np.asarray(result.area, dtype=float)
+    floes = "r" in result.fields
+    c = float(result.diagnostics.get("concentration", scene.ice.concentration)) if floes else scene.ice.concentration
+    mass = scene.physics.rho * c * scene.physics.h_ice * np.asarray(result.area, dtype=float)
     ke = 0.5 * np.sum(mass * (result.fields["u"] ** 2 + result.fields["v"] ** 2), axis=1)
-    u_fd, v_fd = analytic.free_drift_velocity(scene.physics, scene.wind, scene.ice.concentration)
+    u_fd, v_fd = analytic.free_drift_velocity(scene.physics, scene.wind, 1.0 if floes else scene.ice.concentration)
     ke_fd = 0.5 * mass.sum() * (u_fd * u_fd + v_fd * v_fd)
     finite = ke[np.isfinite(ke)]
     return {"ke_max_J": float(finite.max()) if finite.size else None,
@@ -132,7 +137,8 @@ def along_speed(result, k: int = -1) -> np.ndarray:
 def straight_coast(result) -> dict:
     """Profiles at the last output against Eqs. 39 and 41.
 
-    ``v_mean``: mean along-coast speed of interior particles; ``v_dispersion``: mean over
+    ``v_mean``: mean along-coast speed of interior particles (``v_mean_late``: its mean over the
+    outputs of the last quarter of the run, with ``v_late_std``); ``v_dispersion``: mean over
     x-columns of the standard deviation of that speed within the column, over
     ``v_analytic``; ``p_slope``: least-squares slope of pressure against x over interior
     particles; ``p_wall``: that fit at the coast; ``p_rel_error``: largest relative deviation
@@ -149,11 +155,17 @@ def straight_coast(result) -> dict:
     if not np.any(interior):
         return out
     v_mean = float(np.mean(v[interior]))
+    # Discrete floes stick and slip: a mean over the last quarter of the run steadies the number.
+    late = np.nonzero(result.t >= 0.75 * result.t[-1])[0]
+    v_late = [float(np.mean(along_speed(result, k)[straight_coast_frame(result, k)[2]])) for k in late]
     stds = [np.std(v[column == c]) for c in np.unique(column) if np.sum(column == c) > 1]
     out.update({
         "v_mean": v_mean,
         "v_rel_error": abs(v_mean - sol.v) / abs(sol.v) if sol.v else None,
         "v_dispersion": float(np.mean(stds)) / abs(sol.v) if stds and sol.v else None,
+        "v_mean_late": float(np.mean(v_late)),
+        "v_rel_error_late": abs(float(np.mean(v_late)) - sol.v) / abs(sol.v) if sol.v else None,
+        "v_late_std": float(np.std(v_late)),
         "u_mean": float(np.mean(_cross_speed(result)[interior])),
         "width_m": float(width_now),
     })
