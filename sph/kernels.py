@@ -129,11 +129,28 @@ def _strain_rate(i, x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, et
     txy[i] = t_xy * r2inv
 
 
+#: the particle loops run over this many contiguous chunks in parallel (fewer for tiny scenes): a
+#: plain prange over particles measured about 10 % slower per pass, even on one thread. Each
+#: particle's sums are the same whatever the chunks, and the reductions over chunks are exact
+#: (maxima, minima, counts), so nothing depends on how chunks fall to threads.
+N_CHUNKS = 64
+
+
+@inline
+def _chunk(c, nchunk, n):
+    """Particles ``range(*_chunk(c, nchunk, n))`` of chunk ``c``."""
+    return c * n // nchunk, (c + 1) * n // nchunk
+
+
 @parallel
 def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy):
     """Pass 1 (``_strain_rate``) over all particles, in parallel."""
-    for i in prange(x.shape[0]):
-        _strain_rate(i, x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy)
+    n = x.shape[0]
+    nchunk = min(N_CHUNKS, n)
+    for c in prange(nchunk):
+        lo, hi = _chunk(c, nchunk, n)
+        for i in range(lo, hi):
+            _strain_rate(i, x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy)
 
 
 # -- pass 2: the acceleration ------------------------------------------------------------------
@@ -189,8 +206,13 @@ def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, 
 @parallel
 def force_pass(x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt, ax, ay):
     """The acceleration of every particle (see ``_acceleration``)."""
-    for i in prange(x.shape[0]):
-        ax[i], ay[i] = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt)
+    n = x.shape[0]
+    nchunk = min(N_CHUNKS, n)
+    for c in prange(nchunk):
+        lo, hi = _chunk(c, nchunk, n)
+        for i in range(lo, hi):
+            ax[i], ay[i] = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs,
+                                         dt)
 
 
 # -- sorting -----------------------------------------------------------------------------------
@@ -289,9 +311,6 @@ def _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, mass, dt):
     return moved
 
 
-#: chunks of the fused pass-2 loop; its reductions (maxima, minima, counts) are exact, so the
-#: result does not depend on how the chunks fall to threads
-N_CHUNKS = 64
 R_BAD, R_RHO, R_SPEED, R_GAP, R_ERR, R_CAPPED, R_PRESSED, R_FASTEST = range(8)
 
 
@@ -313,7 +332,8 @@ def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_s
     n_capped = 0
     n_pressed = 0
     n_bad = 0
-    for i in range(c * n // nchunk, (c + 1) * n // nchunk):
+    lo, hi = _chunk(c, nchunk, n)
+    for i in range(lo, hi):
         axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt)
         dax = axi - ax[i]
         day = ayi - ay[i]
