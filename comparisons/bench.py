@@ -135,20 +135,28 @@ def _passes(sim):
     return strain, force
 
 
-def bench_pairs(n: int, reps: int) -> dict:
+def bench_pairs(n: int, reps: int, min_total: float) -> dict:
     sim = disordered_sim(patch_scene(n))
     pairs = count_pairs(sim)
     strain, force = _passes(sim)
     out = {"pairs_patch_n": sim.n, "pairs_per_particle": pairs / sim.n,
            "list_entries_per_pair": float(sim.nl_start[-1]) / pairs}
+    # One thread and all threads alternate, so that both see the same quiet and busy spells of
+    # a shared machine; the minimum of each is kept.
+    counts = sorted({1, _all_threads()})
+    best = {k: [math.inf, math.inf] for k in counts}
     results = {}
-    for k in sorted({1, _all_threads()}):
-        _set_threads(k)
-        strain()
-        force()
-        ts = best_time(strain, reps, 1.0)
-        tf = best_time(force, reps, 1.0)
-        results[k] = (ts, tf, sim.ax.copy(), sim.ay.copy(), sim.sxx.copy(), sim.drho.copy())
+    t_all = time.perf_counter()
+    r = 0
+    while r < reps or time.perf_counter() - t_all < min_total:
+        for k in counts:
+            _set_threads(k)
+            for which, fn in enumerate((strain, force)):
+                t0 = time.perf_counter()
+                fn()
+                best[k][which] = min(best[k][which], time.perf_counter() - t0)
+            results[k] = (*best[k], sim.ax.copy(), sim.ay.copy(), sim.sxx.copy(), sim.drho.copy())
+        r += 1
     ts1, tf1 = results[1][:2]
     out["sph_strain_pairs_per_s_per_core"] = pairs / ts1
     out["sph_force_pairs_per_s_per_core"] = pairs / tf1
@@ -168,34 +176,31 @@ def bench_pairs(n: int, reps: int) -> dict:
     return out
 
 
-def step_time(sim, chunk: int, min_total: float) -> float:
-    """Minimum wall time per step of the compiled loop over chunks of ``chunk`` steps."""
-    sim.advance(sim.t + 1e9, 2)   # warm
-    best = math.inf
-    t_all = time.perf_counter()
-    while time.perf_counter() - t_all < min_total or best == math.inf:
-        t0 = time.perf_counter()
-        sim.advance(sim.t + 1e9, chunk)
-        best = min(best, (time.perf_counter() - t0) / chunk)
-    return best
-
-
 def bench_step_speedup(n: int, min_total: float) -> dict:
-    """Whole steps (the compiled loop) on all cores against one, same particles, same bits."""
+    """Whole steps (the compiled loop) on all cores against one, same particles, same bits.
+    The two runs alternate in chunks of two steps (see ``bench_pairs``)."""
     scene = patch_scene(n, periodic=True)
-    times = {}
+    counts = sorted({1, _all_threads()})
+    sims = {k: disordered_sim(scene, threads=k) for k in counts}
+    best = {k: math.inf for k in counts}
+    for sim in sims.values():
+        sim.advance(sim.t + 1e9, 2)
+    t_all = time.perf_counter()
+    while time.perf_counter() - t_all < min_total or math.inf in best.values():
+        for k, sim in sims.items():
+            t0 = time.perf_counter()
+            sim.advance(sim.t + 1e9, 2)
+            best[k] = min(best[k], (time.perf_counter() - t0) / 2)
     fields = {}
-    for k in sorted({1, _all_threads()}):
-        sim = disordered_sim(scene, threads=k)
-        times[k] = step_time(sim, 2, min_total)
-        ref = disordered_sim(scene, threads=k)   # a fixed number of steps, for the bits
+    for k in counts:   # a fixed number of steps, for the bits
+        ref = disordered_sim(scene, threads=k)
         ref.advance(ref.t + 1e9, 10)
         fields[k] = ref.fields()
-    kmax = max(times)
+    kmax = max(counts)
     same = all(np.array_equal(fields[1][f], fields[kmax][f]) for f in ("x", "y", "u", "v", "rho"))
     _set_threads(_all_threads())
-    return {"sph_step_parallel_speedup": times[1] / times[kmax], "sph_step_parallel_same_bits": bool(same),
-            "sph_step_s_1_thread": times[1], "sph_step_s_all_cores": times[kmax], "step_patch_n": n}
+    return {"sph_step_parallel_speedup": best[1] / best[kmax], "sph_step_parallel_same_bits": bool(same),
+            "sph_step_s_1_thread": best[1], "sph_step_s_all_cores": best[kmax], "step_patch_n": n}
 
 
 # -- 3: cost and memory per particle, one fresh process per size ---------------------------------
@@ -323,43 +328,52 @@ def bench_dem(quick: bool) -> dict:
 
 # -- 6: against the numpy step --------------------------------------------------------------------
 
-def bench_numpy(n: int, reps: int, min_total: float) -> dict:
-    """Our step (the compiled loop, lists reused between sorts) and our evaluation from scratch
-    (lists rebuilt, both passes, every force term) against the numpy step, which builds its
-    k-d tree and evaluates everything each step (its kicks, about 1 % of it, are not timed)."""
+def bench_numpy(n: int, reps: int) -> dict:
+    """Our step (the compiled loop, lists reused between sorts, on one core and on all) and our
+    evaluation from scratch (lists rebuilt, both passes, every force term, one core) against the
+    numpy step, which builds its k-d tree and evaluates everything each step (its kicks, about
+    1 % of it, are not timed). All alternate, ``reps`` rounds, minimum of each."""
     from comparisons.baselines import sph_numpy
     scene = patch_scene(n, periodic=True)
     sim = disordered_sim(scene)
-
-    def ours():
-        sim._evaluate(1.0)
+    counts = sorted({1, _all_threads()})
+    steppers = {k: disordered_sim(scene, threads=k) for k in counts}
+    for st in steppers.values():
+        st.advance(st.t + 1e9, 2)
 
     def theirs():
         return sph_numpy.evaluate(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.prm, sim.segs, sim.arcs, 1.0)
 
     ref = theirs()
-    t_np = best_time(theirs, max(2, reps // 4))
-    out = {"numpy_patch_n": sim.n, "numpy_step_s": t_np}
-    for k in sorted({1, _all_threads()}):
-        _set_threads(k)
-        ours()
-        out[f"sph_evaluate_s_{k}_thread"] = best_time(ours, reps, 0.5)
-        out[f"sph_step_s_{k}_thread"] = step_time(disordered_sim(scene, threads=k), 2, min_total)
+    best = {"numpy": math.inf, "scratch": math.inf, **{k: math.inf for k in counts}}
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        theirs()
+        best["numpy"] = min(best["numpy"], time.perf_counter() - t0)
+        _set_threads(1)
+        t0 = time.perf_counter()
+        sim._evaluate(1.0)
+        best["scratch"] = min(best["scratch"], time.perf_counter() - t0)
+        for k, st in steppers.items():
+            t0 = time.perf_counter()
+            st.advance(st.t + 1e9, 2)
+            best[k] = min(best[k], (time.perf_counter() - t0) / 2)
     _set_threads(_all_threads())
-    ours()
+    sim._evaluate(1.0)
     scale = np.abs(ref["ax"]).max() + np.abs(ref["ay"]).max()
-    out["sph_vs_numpy_max_rel_diff"] = float(max(np.abs(sim.ax - ref["ax"]).max(), np.abs(sim.ay - ref["ay"]).max())
-                                             / scale)
-    kmax = _all_threads()
-    out["sph_vs_numpy_speedup"] = t_np / out["sph_step_s_1_thread"]
-    out["sph_vs_numpy_speedup_all_cores"] = t_np / out[f"sph_step_s_{kmax}_thread"]
-    out["sph_vs_numpy_speedup_from_scratch"] = t_np / out["sph_evaluate_s_1_thread"]
-    return out
+    kmax = max(counts)
+    return {"numpy_patch_n": sim.n, "numpy_step_s": best["numpy"], "sph_step_s_1_core": best[1],
+            "sph_step_s_all_cores": best[kmax], "sph_evaluate_from_scratch_s_1_core": best["scratch"],
+            "sph_vs_numpy_max_rel_diff": float(max(np.abs(sim.ax - ref["ax"]).max(),
+                                                   np.abs(sim.ay - ref["ay"]).max()) / scale),
+            "sph_vs_numpy_speedup": best["numpy"] / best[kmax],
+            "sph_vs_numpy_speedup_1_core": best["numpy"] / best[1],
+            "sph_vs_numpy_speedup_from_scratch_1_core": best["numpy"] / best["scratch"]}
 
 
 # -- 7: against PySPH -----------------------------------------------------------------------------
 
-def bench_pysph(n: int, reps: int) -> dict:
+def bench_pysph(n: int, reps: int, min_total: float) -> dict:
     from comparisons.baselines import pysph_peer
     if not pysph_peer.available():
         return {"pysph_note": "skipped: PySPH is not installed (pip install '.[peers]')"}
@@ -367,12 +381,22 @@ def bench_pysph(n: int, reps: int) -> dict:
     pairs = count_pairs(sim)
     peer = pysph_peer.Peer(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.prm)
     ref = peer.evaluate()
-    t_peer = best_time(peer.evaluate, max(2, reps // 2), 1.0)
     strain, force = _passes(sim)
     _set_threads(1)
     strain()
     force()
-    t_ours = best_time(lambda: (strain(), force()), reps, 1.0)
+    t_peer = t_ours = math.inf
+    t_all = time.perf_counter()
+    r = 0
+    while r < reps or time.perf_counter() - t_all < min_total:   # alternate, keep the minima
+        t0 = time.perf_counter()
+        peer.evaluate()
+        t_peer = min(t_peer, time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        strain()
+        force()
+        t_ours = min(t_ours, time.perf_counter() - t0)
+        r += 1
     _set_threads(_all_threads())
     scale = np.abs(ref["ax"]).max() + np.abs(ref["ay"]).max()
     return {"pysph_patch_n": sim.n, "pysph_pairs_per_s_per_core": 2 * pairs / t_peer,
@@ -404,9 +428,9 @@ ROWS = [
     ("dem_vs_pymunk_speedup", "DEM / pymunk steps per second, corner scene", "x", ".2f"),
     ("dem_steps_per_s", "  DEM", "1/s", ".1f"),
     ("pymunk_steps_per_s", "  pymunk", "1/s", ".1f"),
-    ("sph_vs_numpy_speedup", "SPH step / numpy step, 1 core", "x", ".1f"),
-    ("sph_vs_numpy_speedup_all_cores", "  all cores", "x", ".1f"),
-    ("sph_vs_numpy_speedup_from_scratch", "  SPH evaluation from scratch (lists rebuilt), 1 core", "x", ".1f"),
+    ("sph_vs_numpy_speedup", "SPH step (all cores) / numpy step", "x", ".1f"),
+    ("sph_vs_numpy_speedup_1_core", "  SPH on one core", "x", ".1f"),
+    ("sph_vs_numpy_speedup_from_scratch_1_core", "  SPH evaluation from scratch (lists rebuilt), 1 core", "x", ".1f"),
     ("sph_vs_numpy_max_rel_diff", "  max |a - a_numpy| / max |a|", "", ".1e"),
     ("sph_vs_pysph_speedup", "SPH pair loops / PySPH's, 1 core", "x", ".1f"),
     ("pysph_pairs_per_s_per_core", "  PySPH pair interactions per core", "1/s", ".3g"),
@@ -449,13 +473,13 @@ def main(args) -> int:
     t0 = time.perf_counter()
     reps = 3 if quick else 15
     steps = [
-        ("pairs", lambda: bench_pairs(10_000 if quick else 100_000, reps)),
-        ("step_speedup", lambda: bench_step_speedup(10_000 if quick else 100_000, 1.0 if quick else 5.0)),
+        ("pairs", lambda: bench_pairs(10_000 if quick else 100_000, reps, 2.0 if quick else 20.0)),
+        ("step_speedup", lambda: bench_step_speedup(10_000 if quick else 100_000, 1.0 if quick else 20.0)),
         ("sizes", lambda: bench_sizes(QUICK_SIZES if quick else FULL_SIZES, (1,) if quick else (1, _all_threads()))),
         ("straight_coast", lambda: bench_straight_coast(quick)),
         ("dem", lambda: bench_dem(quick)),
-        ("numpy", lambda: bench_numpy(2_500 if quick else 100_000, reps, 0.5 if quick else 3.0)),
-        ("pysph", lambda: bench_pysph(2_500 if quick else 100_000, reps)),
+        ("numpy", lambda: bench_numpy(2_500 if quick else 100_000, reps)),
+        ("pysph", lambda: bench_pysph(2_500 if quick else 100_000, reps, 1.0 if quick else 10.0)),
     ]
     for name, fn in steps:
         t_part = time.perf_counter()
