@@ -88,6 +88,18 @@ class Params(NamedTuple):
 # -- pass 1: strain rate, continuity, stress --------------------------------------------------
 
 @inline
+def _velocity_gradient_term(dx, dy, du, dv, vol_j, prm):
+    """One neighbour's term of Eq. 24, ``vol_j (v_j - v_i) grad_i W_ij``: (du/dx, du/dy, dv/dx, dv/dy).
+
+    ``(dx, dy) = r_i - r_j``, ``(du, dv) = v_j - v_i``.
+    """
+    w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
+    du = du * vol_j * g
+    dv = dv * vol_j * g
+    return du * dx, du * dy, dv * dx, dv * dy
+
+
+@inline
 def _strain_rate(i, x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy):
     """Eq. 24 and Eq. 19 for particle ``i`` by its neighbour sum, then Eqs. 9, 8, 7; stores
     ``sigma / rho^2``.
@@ -105,17 +117,24 @@ def _strain_rate(i, x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, et
     dudy = 0.0
     dvdx = 0.0
     dvdy = 0.0
-    for k in range(nl_start[i], nl_start[i + 1]):
-        j = nl[k]
-        dx = xi - x[j]
-        dy = yi - (y[j] + nl_img[k] * period)
-        w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
-        du = (u[j] - ui) * vol[j] * g
-        dv = (v[j] - vi) * vol[j] * g
-        dudx += du * dx
-        dudy += du * dy
-        dvdx += dv * dx
-        dvdy += dv * dy
+    # Two copies of the loop so that an open scene pays nothing for periodic images.
+    if prm.periodic:
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl[k]
+            a, b, c, d = _velocity_gradient_term(xi - x[j], yi - (y[j] + nl_img[k] * period), u[j] - ui, v[j] - vi,
+                                                 vol[j], prm)
+            dudx += a
+            dudy += b
+            dvdx += c
+            dvdy += d
+    else:
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl[k]
+            a, b, c, d = _velocity_gradient_term(xi - x[j], yi - y[j], u[j] - ui, v[j] - vi, vol[j], prm)
+            dudx += a
+            dudy += b
+            dvdx += c
+            dvdy += d
     exy = 0.5 * (dvdx + dudy)
     drho[i] = -rho[i] * (dudx + dvdy)
     pi_ = eos.pressure(rho[i], prm.gamma, prm.rho_0, prm.rho_max)
@@ -156,6 +175,18 @@ def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, s
 # -- pass 2: the acceleration ------------------------------------------------------------------
 
 @inline
+def _stress_divergence_term(dx, dy, a_s, a_y, a_t, prm):
+    """One neighbour's term of the symmetric stress divergence (Eq. 21): ``(s_i + s_j) . grad_i W_ij``.
+
+    ``(dx, dy) = r_i - r_j``; ``a_s, a_y, a_t`` are ``sigma_xx, sigma_yy, tau_xy`` over rho^2, summed.
+    """
+    w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
+    gx = g * dx
+    gy = g * dy
+    return a_s * gx + a_t * gy, a_t * gx + a_y * gy
+
+
+@inline
 def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt):
     """``a_i = stress divergence + Coriolis + wind drag + water drag + walls`` (Eqs. 22-23, 25-26)."""
     period = prm.period
@@ -166,18 +197,19 @@ def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, 
     txi = txy[i]
     div_x = 0.0
     div_y = 0.0
-    for k in range(nl_start[i], nl_start[i + 1]):
-        j = nl[k]
-        dx = xi - x[j]
-        dy = yi - (y[j] + nl_img[k] * period)
-        w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
-        gx = g * dx
-        gy = g * dy
-        a_s = sxx[j] + sxi
-        a_t = txy[j] + txi
-        a_y = syy[j] + syi
-        div_x += a_s * gx + a_t * gy
-        div_y += a_t * gx + a_y * gy
+    if prm.periodic:
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl[k]
+            a, b = _stress_divergence_term(xi - x[j], yi - (y[j] + nl_img[k] * period), sxx[j] + sxi, syy[j] + syi,
+                                           txy[j] + txi, prm)
+            div_x += a
+            div_y += b
+    else:
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl[k]
+            a, b = _stress_divergence_term(xi - x[j], yi - y[j], sxx[j] + sxi, syy[j] + syi, txy[j] + txi, prm)
+            div_x += a
+            div_y += b
     # Eqs. 22-23: stress divergence (symmetric form, Eq. 21) ...
     axi = -prm.mass * div_x
     ayi = -prm.mass * div_y
