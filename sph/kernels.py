@@ -12,9 +12,12 @@ One step, exactly as Section 4.2:
    ``a = stress divergence + Coriolis + wind drag + water drag + walls``;
 4. ``v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}`` (Eq. 28).
 
-Both passes are gathers (each particle sums over its neighbours and writes only itself), so
-they run in parallel without races and give the same bits on any number of threads. The
-stress divergence is the symmetric form of Eq. 21, which conserves momentum exactly.
+Both passes are gathers (each particle sums over its neighbour list, built at each sort by
+``sph.neighbours.build_lists``, in a fixed order, and writes only itself), so they run in
+parallel without races and give the same bits on any number of threads. The stress divergence
+is the symmetric form of Eq. 21, which conserves momentum exactly. A step is three parallel
+regions: the drift (step 1), pass 1, and pass 2 fused with step 4 and the checks (see the
+comment above ``_drift``). ``docs/performance.md`` has the measured rates and what limits them.
 
 The loop stops at the first sign of instability and says why (``CODE_*``).
 """
