@@ -287,7 +287,7 @@ def bench_straight_coast(quick: bool) -> dict:
     out = {"straight_coast_wall_s": result.wall_time_s, "straight_coast_steps": result.steps,
            "straight_coast_t_end_s": t_end, "straight_coast_status": result.status,
            "straight_coast_us_per_step": 1e6 * result.wall_time_s / max(result.steps, 1),
-           "straight_coast_threads": result.diagnostics.get("threads")}
+           "straight_coast_threads": result.diagnostics.get("loop_threads")}
     t_auto = 7200.0 if quick else 72000.0
     fine_res, fine = _straight(["sph.C=0.005", f"time.t_end={t_auto}"])
     auto_res, auto = _straight(["sph.dt=auto", f"time.t_end={t_auto}"])

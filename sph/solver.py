@@ -149,7 +149,8 @@ class Simulation:
         num = self.num
         d = num.to_dict()
         d.update({
-            "n_particles": self.n, "threads": self.threads, "rc_m": num.cutoff * num.h,
+            "n_particles": self.n, "threads": self.threads, "loop_threads": self._loop_threads,
+            "rc_m": num.cutoff * num.h,
             "skin_m": self.prm.skin, "dt_initial_s": dt0, "dt_cap_auto_s": self.prm.dt_cap,
             "beta_bc_N_per_m": num.beta_bc, "real_mass_kg": num.mass * self.scene.physics.h_ice,
             "n_dropped_sites": self.scene.n_dropped,
@@ -240,4 +241,5 @@ class Simulation:
             "eta_capped_fraction": float(capped / pressed) if pressed else None,
             "sorts": int(self.ist[1]),
             "threads": self.threads,
+            "loop_threads": self._loop_threads,   # 1 below PARALLEL_MIN_PARTICLES
         }
