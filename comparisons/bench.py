@@ -125,11 +125,11 @@ def _passes(sim):
     prm = sim.prm
 
     def strain():
-        kernels.strain_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, prm,
+        kernels.strain_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, prm,
                             sim.drho, sim.p, sim.eta, sim.sxx, sim.syy, sim.txy)
 
     def force():
-        kernels.force_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.nl_start, sim.nl, sim.nl_img, prm, sim.sxx,
+        kernels.force_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, prm, sim.sxx,
                            sim.syy, sim.txy, sim.segs, sim.arcs, 1.0, sim.ax, sim.ay)
 
     return strain, force

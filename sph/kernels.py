@@ -92,63 +92,15 @@ class Params(NamedTuple):
 
 @inline
 def _velocity_gradient_term(dx, dy, du, dv, vol_j, prm):
-    """One neighbour's term of Eq. 24, ``vol_j (v_j - v_i) grad_i W_ij``: (du/dx, du/dy, dv/dx, dv/dy).
+    """One neighbour's term of Eq. 24, ``vol_j (v_j - v_i) grad_i W_ij``: (du/dx, du/dy, dv/dx, dv/dy),
+    and the kernel's gradient factor ``G`` (``grad_i W_ij = G (r_i - r_j)``).
 
     ``(dx, dy) = r_i - r_j``, ``(du, dv) = v_j - v_i``.
     """
     w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
     du = du * vol_j * g
     dv = dv * vol_j * g
-    return du * dx, du * dy, dv * dx, dv * dy
-
-
-@inline
-def _strain_rate(i, x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy):
-    """Eq. 24 and Eq. 19 for particle ``i`` by its neighbour sum, then Eqs. 9, 8, 7; stores
-    ``sigma / rho^2``.
-
-    ``vol = m / rho`` per particle (precomputed: a division per pair would cost more than the
-    rest of the pair's arithmetic). The neighbours of ``i`` are the run
-    ``nl[nl_start[i] : nl_start[i + 1]]`` of ``sph.neighbours.build_lists``.
-    """
-    period = prm.period
-    xi = x[i]
-    yi = y[i]
-    ui = u[i]
-    vi = v[i]
-    dudx = 0.0
-    dudy = 0.0
-    dvdx = 0.0
-    dvdy = 0.0
-    # Two copies of the loop so that an open scene pays nothing for periodic images.
-    if prm.periodic:
-        for k in range(nl_start[i], nl_start[i + 1]):
-            j = nl[k]
-            a, b, c, d = _velocity_gradient_term(xi - x[j], yi - (y[j] + nl_img[k] * period), u[j] - ui, v[j] - vi,
-                                                 vol[j], prm)
-            dudx += a
-            dudy += b
-            dvdx += c
-            dvdy += d
-    else:
-        for k in range(nl_start[i], nl_start[i + 1]):
-            j = nl[k]
-            a, b, c, d = _velocity_gradient_term(xi - x[j], yi - y[j], u[j] - ui, v[j] - vi, vol[j], prm)
-            dudx += a
-            dudy += b
-            dvdx += c
-            dvdy += d
-    exy = 0.5 * (dvdx + dudy)
-    drho[i] = -rho[i] * (dudx + dvdy)
-    pi_ = eos.pressure(rho[i], prm.gamma, prm.rho_0, prm.rho_max)
-    e = rheology.viscosity(pi_, dudx, dvdy, exy, prm.sin_phi, prm.eta_max)
-    s_xx, s_yy, t_xy = rheology.stress(pi_, e, dudx, dvdy, exy)
-    r2inv = 1.0 / (rho[i] * rho[i])
-    p[i] = pi_
-    eta[i] = e
-    sxx[i] = s_xx * r2inv
-    syy[i] = s_yy * r2inv
-    txy[i] = t_xy * r2inv
+    return du * dx, du * dy, dv * dx, dv * dy, g
 
 
 #: the particle loops run over this many contiguous chunks in parallel (fewer for tiny scenes): a
@@ -165,32 +117,81 @@ def _chunk(c, nchunk, n):
 
 
 @parallel
-def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy):
-    """Pass 1 (``_strain_rate``) over all particles, in parallel."""
+def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy):
+    """Eq. 24 and Eq. 19 for every particle by its neighbour sum, then Eqs. 9, 8, 7; stores
+    ``sigma / rho^2``, and each list entry's kernel gradient factor in ``nl_g`` for pass 2, which
+    runs at the same positions: one exp per pair per step instead of two.
+
+    ``vol = m / rho`` per particle (precomputed: a division per pair would cost more than the
+    rest of the pair's arithmetic). The neighbours of ``i`` are the run
+    ``nl[nl_start[i] : nl_start[i + 1]]`` of ``sph.neighbours.build_lists``.
+
+    The body is written out here, not inlined from a helper taking the arrays: numba then finds
+    no aliases among the arrays and marks them ``noalias``, without which LLVM does not vectorise
+    a loop that stores ``nl_g[k]`` beside gathered loads (measured 1.6x slower).
+    """
     n = x.shape[0]
     nchunk = min(N_CHUNKS, n)
+    period = prm.period
     for c in prange(nchunk):
         lo, hi = _chunk(c, nchunk, n)
         for i in range(lo, hi):
-            _strain_rate(i, x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy)
+            xi = x[i]
+            yi = y[i]
+            ui = u[i]
+            vi = v[i]
+            dudx = 0.0
+            dudy = 0.0
+            dvdx = 0.0
+            dvdy = 0.0
+            # Two copies of the loop so that an open scene pays nothing for periodic images.
+            if prm.periodic:
+                for k in range(nl_start[i], nl_start[i + 1]):
+                    j = nl[k]
+                    a, b, cc, d, nl_g[k] = _velocity_gradient_term(xi - x[j], yi - (y[j] + nl_img[k] * period),
+                                                                   u[j] - ui, v[j] - vi, vol[j], prm)
+                    dudx += a
+                    dudy += b
+                    dvdx += cc
+                    dvdy += d
+            else:
+                for k in range(nl_start[i], nl_start[i + 1]):
+                    j = nl[k]
+                    a, b, cc, d, nl_g[k] = _velocity_gradient_term(xi - x[j], yi - y[j], u[j] - ui, v[j] - vi,
+                                                                   vol[j], prm)
+                    dudx += a
+                    dudy += b
+                    dvdx += cc
+                    dvdy += d
+            exy = 0.5 * (dvdx + dudy)
+            drho[i] = -rho[i] * (dudx + dvdy)
+            pi_ = eos.pressure(rho[i], prm.gamma, prm.rho_0, prm.rho_max)
+            e = rheology.viscosity(pi_, dudx, dvdy, exy, prm.sin_phi, prm.eta_max)
+            s_xx, s_yy, t_xy = rheology.stress(pi_, e, dudx, dvdy, exy)
+            r2inv = 1.0 / (rho[i] * rho[i])
+            p[i] = pi_
+            eta[i] = e
+            sxx[i] = s_xx * r2inv
+            syy[i] = s_yy * r2inv
+            txy[i] = t_xy * r2inv
 
 
 # -- pass 2: the acceleration ------------------------------------------------------------------
 
 @inline
-def _stress_divergence_term(dx, dy, a_s, a_y, a_t, prm):
+def _stress_divergence_term(dx, dy, g, a_s, a_y, a_t):
     """One neighbour's term of the symmetric stress divergence (Eq. 21): ``(s_i + s_j) . grad_i W_ij``.
 
-    ``(dx, dy) = r_i - r_j``; ``a_s, a_y, a_t`` are ``sigma_xx, sigma_yy, tau_xy`` over rho^2, summed.
+    ``(dx, dy) = r_i - r_j``; ``g`` the kernel's gradient factor that pass 1 stored; ``a_s, a_y,
+    a_t`` are ``sigma_xx, sigma_yy, tau_xy`` over rho^2, summed.
     """
-    w, g = kernel_and_gradient_factor(dx * dx + dy * dy, prm.inv_h2, prm.cut2, prm.w0)
     gx = g * dx
     gy = g * dy
     return a_s * gx + a_t * gy, a_t * gx + a_y * gy
 
 
 @inline
-def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt):
+def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt):
     """``a_i = stress divergence + Coriolis + wind drag + water drag + walls`` (Eqs. 22-23, 25-26)."""
     period = prm.period
     xi = x[i]
@@ -203,14 +204,14 @@ def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, 
     if prm.periodic:
         for k in range(nl_start[i], nl_start[i + 1]):
             j = nl[k]
-            a, b = _stress_divergence_term(xi - x[j], yi - (y[j] + nl_img[k] * period), sxx[j] + sxi, syy[j] + syi,
-                                           txy[j] + txi, prm)
+            a, b = _stress_divergence_term(xi - x[j], yi - (y[j] + nl_img[k] * period), nl_g[k], sxx[j] + sxi,
+                                           syy[j] + syi, txy[j] + txi)
             div_x += a
             div_y += b
     else:
         for k in range(nl_start[i], nl_start[i + 1]):
             j = nl[k]
-            a, b = _stress_divergence_term(xi - x[j], yi - y[j], sxx[j] + sxi, syy[j] + syi, txy[j] + txi, prm)
+            a, b = _stress_divergence_term(xi - x[j], yi - y[j], nl_g[k], sxx[j] + sxi, syy[j] + syi, txy[j] + txi)
             div_x += a
             div_y += b
     # Eqs. 22-23: stress divergence (symmetric form, Eq. 21) ...
@@ -239,14 +240,14 @@ def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, 
 
 
 @parallel
-def force_pass(x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt, ax, ay):
+def force_pass(x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt, ax, ay):
     """The acceleration of every particle (see ``_acceleration``)."""
     n = x.shape[0]
     nchunk = min(N_CHUNKS, n)
     for c in prange(nchunk):
         lo, hi = _chunk(c, nchunk, n)
         for i in range(lo, hi):
-            ax[i], ay[i] = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs,
+            ax[i], ay[i] = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs,
                                          dt)
 
 
@@ -350,7 +351,7 @@ R_BAD, R_RHO, R_SPEED, R_GAP, R_ERR, R_CAPPED, R_PRESSED, R_FASTEST = range(8)
 
 
 @inline
-def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, segs, arcs, verts,
+def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts,
                  prm, dt, half, flags, red):
     """Pass 2 for the particles of chunk ``c``, then Eq. 28 and per-particle checks.
 
@@ -369,7 +370,7 @@ def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_s
     n_bad = 0
     lo, hi = _chunk(c, nchunk, n)
     for i in range(lo, hi):
-        axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt)
+        axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt)
         dax = axi - ax[i]
         day = ayi - ay[i]
         ax[i] = axi
@@ -415,7 +416,7 @@ def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_s
 
 
 @parallel
-def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, segs, arcs, verts, prm,
+def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts, prm,
                       dt, flags, red):
     """``_close_chunk`` over chunks in parallel. The reductions are by hand over chunks rather
     than by prange: numba's parfor reduction analysis fails on a prange body that inlines a loop
@@ -423,7 +424,7 @@ def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, 
     half = 0.5 * dt
     nchunk = red.shape[0]
     for c in prange(nchunk):
-        _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, segs, arcs,
+        _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs,
                      verts, prm, dt, half, flags, red)
 
 
@@ -434,23 +435,23 @@ def _volumes(rho, mass, vol):
 
 
 @serial
-def evaluate(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax, ay):
+def evaluate(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax, ay):
     """Both passes at the current state (used to prime the loop and by tests)."""
     _volumes(rho, prm.mass, vol)
-    strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy)
-    force_pass(x, y, u, v, rho, nl_start, nl, nl_img, prm, sxx, syy, txy, segs, arcs, dt, ax, ay)
+    strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)
+    force_pass(x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt, ax, ay)
 
 
 @serial
 def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
-            scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, vol, p, eta, sxx, syy, txy, flags, diag,
+            scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, vol, p, eta, sxx, syy, txy, flags, diag,
             segs, arcs, verts, prm, t_target, max_steps):
     """Take up to ``max_steps`` steps towards ``t_target``, landing on it exactly.
 
     ``st = [t, dt_next, dt_last]`` and ``ist = [steps, sorts]`` are updated in place; ``diag`` holds
     running statistics ``[rho_max, speed_max, min_gap, dt_min, dt_max, n_capped, n_pressed,
     err_max]``. Returns ``(steps_taken, code, internal index of the failing particle, cell_start,
-    nl, nl_img)``, the last three possibly new, larger buffers.
+    nl, nl_img, nl_g)``, the last four possibly new, larger buffers.
     """
     taken = 0
     red = np.zeros((min(N_CHUNKS, max(x.shape[0], 1)), 8))
@@ -472,13 +473,13 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
             ok, cell_start = resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start,
                                     keys, perm, scratch_f, scratch_i, grid_f, grid_i, prm)
             if not ok:
-                return taken, CODE_GRID, 0, cell_start, nl, nl_img
+                return taken, CODE_GRID, 0, cell_start, nl, nl_img, nl_g
             permute(vol, perm, scratch_f)
-            nl, nl_img = build_lists(x_ref, y_ref, pcell, cell_start, grid_i, prm.reach, prm.periodic, prm.period,
-                                     nl_start, nl, nl_img)
+            nl, nl_img, nl_g = build_lists(x_ref, y_ref, pcell, cell_start, grid_i, prm.reach, prm.periodic,
+                                           prm.period, nl_start, nl, nl_img, nl_g)
             ist[1] += 1
-        strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, prm, drho, p, eta, sxx, syy, txy)
-        _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, segs, arcs, verts,
+        strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)
+        _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts,
                           prm, dt, flags, red)
         n_bad = red[:, R_BAD].sum()
         rho_hi = red[:, R_RHO].max()
@@ -504,7 +505,7 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
         if n_bad > 0:
             for i in range(flags.shape[0]):
                 if flags[i] != CODE_OK:
-                    return taken, flags[i], i, cell_start, nl, nl_img
+                    return taken, flags[i], i, cell_start, nl, nl_img, nl_g
         if prm.dt_mode == DT_AUTO:
             # Error per step: the trapezoidal velocity update differs from forward Euler by
             # dt/2 |a_{n+1} - a_n|, which scales as dt^2; aim it at auto_tol.
@@ -516,5 +517,5 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
             # A step shortened to land on an output says little about the next one.
             st[1] = planned * min(factor, 1.0) if landing else dt * factor
             if st[1] < prm.dt_min:
-                return taken, CODE_DT_MIN, 0, cell_start, nl, nl_img
-    return taken, CODE_OK, 0, cell_start, nl, nl_img
+                return taken, CODE_DT_MIN, 0, cell_start, nl, nl_img, nl_g
+    return taken, CODE_OK, 0, cell_start, nl, nl_img, nl_g

@@ -189,12 +189,13 @@ def _fill_lists(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, p
 
 
 @serial
-def build_lists(x, y, pcell, cell_start, grid_i, reach, periodic, period, nl_start, nl, nl_img):
+def build_lists(x, y, pcell, cell_start, grid_i, reach, periodic, period, nl_start, nl, nl_img, nl_g):
     """Neighbour lists of the sorted particles at positions ``(x, y)`` (the sort-time ones).
 
     Entry ``k`` of particle ``i``'s run ``nl_start[i] : nl_start[i + 1]`` is a particle ``nl[k]``
-    within ``reach`` of ``i``, seen through the periodic image ``y + nl_img[k] * period``.
-    Returns ``(nl, nl_img)``: new, larger buffers when the lists have outgrown the old ones.
+    within ``reach`` of ``i``, seen through the periodic image ``y + nl_img[k] * period``;
+    ``nl_g`` (float64, same length) is room for the passes' per-entry kernel gradient factor.
+    Returns ``(nl, nl_img, nl_g)``: new, larger buffers when the lists have outgrown the old ones.
     """
     ncx = grid_i[0]
     ncy = grid_i[1]
@@ -210,8 +211,9 @@ def build_lists(x, y, pcell, cell_start, grid_i, reach, periodic, period, nl_sta
     if nl.shape[0] < total:
         nl = np.empty(total + total // 8, dtype=nl.dtype)
         nl_img = np.empty(total + total // 8, dtype=nl_img.dtype)
+        nl_g = np.empty(total + total // 8, dtype=nl_g.dtype)
     _fill_lists(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, period, nl_start, nl, nl_img)
-    return nl, nl_img
+    return nl, nl_img, nl_g
 
 
 def neighbour_counts(x, y, rc, period=None):

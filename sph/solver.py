@@ -106,6 +106,7 @@ class Simulation:
         self.nl_start = np.zeros(n + 1, dtype=np.uint64)
         self.nl = np.zeros(0, dtype=np.uint32)
         self.nl_img = np.zeros(0, dtype=np.int8)
+        self.nl_g = np.zeros(0)   # pass 1's kernel gradient factor per entry, read by pass 2
         self.flags = np.zeros(n, dtype=np.int64)
         self.diag = np.array([0.0, 0.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
         dt0 = self._initial_dt()
@@ -134,15 +135,15 @@ class Simulation:
 
     def _build_lists(self) -> None:
         """Neighbour lists from the last sort (a function of the state: positions then, grid)."""
-        self.nl, self.nl_img = neighbours.build_lists(
+        self.nl, self.nl_img, self.nl_g = neighbours.build_lists(
             self.x_ref, self.y_ref, self.pcell, self.cell_start, self.grid_i, self.prm.reach, self.prm.periodic,
-            self.prm.period, self.nl_start, self.nl, self.nl_img)
+            self.prm.period, self.nl_start, self.nl, self.nl_img, self.nl_g)
 
     def _evaluate(self, dt: float) -> None:
         """Both passes at the current state, after (re)building the lists from the last sort."""
         self._build_lists()
         kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.vol, self.nl_start, self.nl, self.nl_img,
-                         self.prm, self.segs, self.arcs, dt, self.drho, self.p, self.eta, self.sxx, self.syy,
+                         self.nl_g, self.prm, self.segs, self.arcs, dt, self.drho, self.p, self.eta, self.sxx, self.syy,
                          self.txy, self.ax, self.ay)
 
     def _resolved_params(self, dt0: float) -> dict:
@@ -170,10 +171,10 @@ class Simulation:
         if self.status != "ok":
             return False
         numba.set_num_threads(self._loop_threads)
-        taken, code, bad, self.cell_start, self.nl, self.nl_img = kernels.advance(
+        taken, code, bad, self.cell_start, self.nl, self.nl_img, self.nl_g = kernels.advance(
             self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
             self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f,
-            self.scratch_i, self.grid_f, self.grid_i, self.nl_start, self.nl, self.nl_img, self.vol, self.p,
+            self.scratch_i, self.grid_f, self.grid_i, self.nl_start, self.nl, self.nl_img, self.nl_g, self.vol, self.p,
             self.eta, self.sxx, self.syy, self.txy, self.flags, self.diag, self.segs, self.arcs, self.verts,
             self.prm, float(t_target), int(max_steps))
         if code != kernels.CODE_OK:
