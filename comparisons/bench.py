@@ -407,6 +407,75 @@ def bench_pysph(n: int, reps: int, min_total: float) -> dict:
                                                     / np.abs(ref["drho"]).max())}
 
 
+# -- before / after: the same measurement on another checkout -----------------------------------
+
+_TREE_PROBE = r"""
+import json, math, sys, time
+import numba, numpy as np
+from comparisons import bench
+from sph import kernels
+sim = bench.disordered_sim(bench.patch_scene(100_000))
+pairs = bench.count_pairs(sim)
+prm = sim.prm
+if hasattr(sim, "nl"):                      # neighbour lists (this tree)
+    lists = (sim.nl_start, sim.nl, sim.nl_img) + ((sim.nl_g,) if hasattr(sim, "nl_g") else ())
+    strain = lambda: kernels.strain_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, *lists, prm, sim.drho,
+                                         sim.p, sim.eta, sim.sxx, sim.syy, sim.txy)
+    force = lambda: kernels.force_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, *lists, prm, sim.sxx, sim.syy, sim.txy,
+                                       sim.segs, sim.arcs, 1.0, sim.ax, sim.ay)
+else:                                       # cell ranges (b3fbcd0)
+    g = sim.grid_i
+    cs = sim.cell_start[: g[3] + 1]
+    strain = lambda: kernels.strain_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.pcell, cs, g[0], g[1],
+                                         g[4], g[2], prm, sim.drho, sim.p, sim.eta, sim.sxx, sim.syy, sim.txy)
+    force = lambda: kernels.force_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.pcell, cs, g[0], g[1], g[4], g[2],
+                                       prm, sim.sxx, sim.syy, sim.txy, sim.segs, sim.arcs, 1.0, sim.ax, sim.ay)
+best = {}
+for _ in range(20):
+    for k in (1, 2):
+        numba.set_num_threads(k)
+        for name, fn in (("strain", strain), ("force", force)):
+            t0 = time.perf_counter()
+            fn()
+            best[f"{name}_{k}"] = min(best.get(f"{name}_{k}", math.inf), time.perf_counter() - t0)
+import scenes, sph
+for k in (1, 2):
+    s = sph.Simulation(scenes.load("straight_coast", [f"sph.threads={k}"]))
+    s.advance(60.0, 10**9)
+    t = math.inf
+    for _ in range(3):
+        n0, t0 = s.steps, time.perf_counter()
+        s.advance(s.t + 600.0, 10**9)
+        t = min(t, (time.perf_counter() - t0) / (s.steps - n0))
+    best[f"straight_coast_s_per_step_{k}"] = t
+print(json.dumps({"pairs": pairs, **best}))
+"""
+
+
+def before_after(old_root: str, rounds: int = 3) -> dict:
+    """Pass rates (100k open patch) and straight-coast step times of the checkout at
+    ``old_root`` (for example ``git worktree add /tmp/before b3fbcd0``) and of this one, each in
+    its own process, alternating ``rounds`` times; minima. Not part of ``main``."""
+    import tempfile
+    here = str(Path(__file__).resolve().parents[1])
+    out: dict = {}
+    for _ in range(rounds):
+        for label, root in (("before", old_root), ("after", here)):
+            env = {**os.environ, "PYTHONPATH": root,
+                   "NUMBA_CACHE_DIR": os.path.join(tempfile.gettempdir(), f"numba-cache-{label}")}
+            proc = subprocess.run([sys.executable, "-c", _TREE_PROBE], cwd=root, env=env, capture_output=True,
+                                  text=True, check=True)
+            res = json.loads(proc.stdout.strip().splitlines()[-1])
+            for k, v in res.items():
+                key = f"{label}_{k}"
+                out[key] = v if k == "pairs" else min(out.get(key, math.inf), v)
+    for label in ("before", "after"):
+        for k in (1, 2):
+            for name in ("strain", "force"):
+                out[f"{label}_{name}_pairs_per_s_{k}"] = out[f"{label}_pairs"] / out[f"{label}_{name}_{k}"]
+    return out
+
+
 # -- the table ------------------------------------------------------------------------------------
 
 ROWS = [
