@@ -125,12 +125,12 @@ def _passes(sim):
     prm = sim.prm
 
     def strain():
-        kernels.strain_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, prm,
-                            sim.drho, sim.p, sim.eta, sim.sxx, sim.syy, sim.txy)
+        kernels.strain_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g,
+                            prm, sim.drho, sim.p, sim.eta, sim.sxx, sim.syy, sim.txy)
 
     def force():
-        kernels.force_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, prm, sim.sxx,
-                           sim.syy, sim.txy, sim.segs, sim.arcs, 1.0, sim.ax, sim.ay)
+        kernels.force_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, prm,
+                           sim.sxx, sim.syy, sim.txy, sim.segs, sim.arcs, 1.0, sim.ax, sim.ay)
 
     return strain, force
 
@@ -523,7 +523,8 @@ def table(res: dict) -> str:
         lines.append(f"note: {res[key]}")
     if "sizes" in res:
         lines.append("")
-        lines.append(f"{'n':>9s} {'threads':>7s} {'ns/particle-step':>17s} {'RSS B/particle':>15s} {'numpy B/particle':>17s}")
+        lines.append(f"{'n':>9s} {'threads':>7s} {'ns/particle-step':>17s} {'RSS B/particle':>15s} "
+                     f"{'numpy B/particle':>17s}")
         for r in res["sizes"]:
             if "error" in r:
                 lines.append(f"{r['n']:>9d} {r['threads']:>7d}  failed: {r['error']}")

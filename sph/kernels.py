@@ -351,8 +351,8 @@ R_BAD, R_RHO, R_SPEED, R_GAP, R_ERR, R_CAPPED, R_PRESSED, R_FASTEST = range(8)
 
 
 @inline
-def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts,
-                 prm, dt, half, flags, red):
+def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs,
+                 verts, prm, dt, half, flags, red):
     """Pass 2 for the particles of chunk ``c``, then Eq. 28 and per-particle checks.
 
     Writes the chunk's reductions for diagnostics and dt control, and ``max (c + |v|)`` for
@@ -416,8 +416,8 @@ def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_s
 
 
 @parallel
-def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts, prm,
-                      dt, flags, red):
+def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts,
+                      prm, dt, flags, red):
     """``_close_chunk`` over chunks in parallel. The reductions are by hand over chunks rather
     than by prange: numba's parfor reduction analysis fails on a prange body that inlines a loop
     with reductions of its own."""
@@ -435,7 +435,8 @@ def _volumes(rho, mass, vol):
 
 
 @serial
-def evaluate(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax, ay):
+def evaluate(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax,
+             ay):
     """Both passes at the current state (used to prime the loop and by tests)."""
     _volumes(rho, prm.mass, vol)
     strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)

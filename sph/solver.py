@@ -7,6 +7,7 @@ sorted by cell internally; every output is returned in the initial particle orde
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numba
@@ -35,6 +36,17 @@ _WHY = {
 }
 
 
+@contextlib.contextmanager
+def _threads(k: int):
+    """Run numba's parallel loops on ``k`` threads, then give the caller back its own count."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(k)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
 def _empty(cols: int) -> np.ndarray:
     return np.zeros((0, cols), dtype=float)
 
@@ -52,7 +64,6 @@ class Simulation:
         vel = scene.particle_velocities()
         n = self.n = len(sites)
         self._loop_threads = 1 if n < PARALLEL_MIN_PARTICLES else min(self.threads, numba.config.NUMBA_NUM_THREADS)
-        numba.set_num_threads(self._loop_threads)
         phys = scene.physics
         if scene.coast is not None:
             g = scene.coast.geometry
@@ -141,7 +152,11 @@ class Simulation:
 
     def _evaluate(self, dt: float) -> None:
         """Both passes at the current state, after (re)building the lists from the last sort."""
-        self._build_lists()
+        with _threads(self._loop_threads):
+            self._build_lists()
+            self._evaluate_passes(dt)
+
+    def _evaluate_passes(self, dt: float) -> None:
         kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.vol, self.nl_start, self.nl, self.nl_img,
                          self.nl_g, self.prm, self.segs, self.arcs, dt, self.drho, self.p, self.eta, self.sxx, self.syy,
                          self.txy, self.ax, self.ay)
@@ -170,17 +185,21 @@ class Simulation:
     def advance(self, t_target: float, max_steps: int) -> bool:
         if self.status != "ok":
             return False
-        numba.set_num_threads(self._loop_threads)
+        with _threads(self._loop_threads):
+            taken, code, bad = self._advance(t_target, max_steps)
+        if code != kernels.CODE_OK:
+            self.status = "unstable"
+            self.reason = self._explain(code, bad)
+        return self.status == "ok" and self.t >= t_target
+
+    def _advance(self, t_target: float, max_steps: int):
         taken, code, bad, self.cell_start, self.nl, self.nl_img, self.nl_g = kernels.advance(
             self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
             self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f,
             self.scratch_i, self.grid_f, self.grid_i, self.nl_start, self.nl, self.nl_img, self.nl_g, self.vol, self.p,
             self.eta, self.sxx, self.syy, self.txy, self.flags, self.diag, self.segs, self.arcs, self.verts,
             self.prm, float(t_target), int(max_steps))
-        if code != kernels.CODE_OK:
-            self.status = "unstable"
-            self.reason = self._explain(code, bad)
-        return self.status == "ok" and self.t >= t_target
+        return taken, code, bad
 
     def _explain(self, code: int, i: int) -> str:
         head = f"step {self.steps}, t = {self.t:.6g} s ({self.t / 3600:.3g} h), dt = {self._last_dt():.4g} s: "
