@@ -5,7 +5,10 @@ frictional coast walls (Gutfraind & Savage 1997, Sections 3-4).
 ``sph.numerics`` for the choices the paper leaves open.
 """
 
+from .jit import refresh_stale_caches
 from .numerics import SPHNumerics
 from .solver import Simulation
+
+refresh_stale_caches(__name__)
 
 __all__ = ["SPHNumerics", "Simulation"]

@@ -23,3 +23,42 @@ serial = njit(cache=True, nogil=True)
 parallel = njit(parallel=True, cache=True, fastmath=FASTMATH, nogil=True)
 #: parallel loops with IEEE semantics
 parallel_strict = njit(parallel=True, cache=True, nogil=True)
+
+
+def refresh_stale_caches(package: str) -> None:
+    """Flush the on-disk numba caches of a package when any of its source files changed.
+
+    numba's cache notices edits to the file that defines a jitted function, not to the jitted
+    helpers it calls or inlines from other files: after an edit of ``sph/eos.py`` the cached
+    ``sph/kernels.py`` loops would still run the old equation of state. A digest of all the
+    package's sources is kept beside the cache; when it differs, every cached function of the
+    package is recompiled.
+    """
+    import hashlib
+    import sys
+    from pathlib import Path
+
+    from numba.core.registry import CPUDispatcher
+
+    root = Path(sys.modules[package].__file__).parent
+    digest = hashlib.sha256()
+    for f in sorted(root.glob("*.py")):
+        digest.update(f.name.encode())
+        digest.update(f.read_bytes())
+    dispatchers = []
+    for name, module in list(sys.modules.items()):
+        if name == package or name.startswith(package + "."):
+            dispatchers += [v for v in vars(module).values()
+                            if isinstance(v, CPUDispatcher) and hasattr(v._cache, "cache_path")]
+    if not dispatchers:
+        return
+    stamp = Path(dispatchers[0]._cache.cache_path) / f"{package}.sources.sha256"
+    try:
+        if stamp.exists() and stamp.read_text() == digest.hexdigest():
+            return
+        for d in dispatchers:
+            d._cache.flush()
+        stamp.parent.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:  # a read-only cache: numba itself will then not cache either
+        pass

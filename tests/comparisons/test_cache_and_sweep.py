@@ -90,5 +90,6 @@ def test_dask_cluster_gives_the_same_table(tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
         remote = sweep.table(sweep.run_cases(cases, cache_dir=tmp_path / "dask", progress=False,
                                              scheduler=cl.scheduler_address))
-    drop = [c for c in local.columns if "wall_time" in c or "setup_time" in c or c == "folder"]
+    # Wall times and thread counts describe how a case ran, not what it computed.
+    drop = [c for c in local.columns if "wall_time" in c or "setup_time" in c or "thread" in c or c == "folder"]
     pd.testing.assert_frame_equal(local.drop(columns=drop), remote.drop(columns=drop))
