@@ -13,7 +13,8 @@ DELTAS_FULL = (14000.0, 7000.0, 3500.0)
 DELTAS_QUICK = (14000.0, 7000.0)
 ROWS_FULL = (1, 2, 4, 8, 16)
 ROWS_QUICK = (1, 4)
-WIDTH = 112000.0
+DEFAULT_DELTA = 7000.0  # the straight_coast scene's spacing ...
+DEFAULT_ROWS = 16       # ... and rows
 
 
 def c_list(quick):
@@ -27,16 +28,18 @@ def dt_cases(quick):
 def delta_cases(quick):
     out = []
     for d in (DELTAS_QUICK if quick else DELTAS_FULL):
-        out.append(case(STRAIGHT, quick=quick, sph__C=0.01, sph__eta_max=1e11, ice__spacing=d))
+        # The scene's own spacing is the dt case itself: the same run, one cache entry.
+        extra = {} if d == DEFAULT_DELTA else {"ice__spacing": d}
+        out.append(case(STRAIGHT, quick=quick, sph__C=0.01, sph__eta_max=1e11, **extra))
     return out
 
 
 def row_cases(quick):
     out = []
     for n in (ROWS_QUICK if quick else ROWS_FULL):
-        L = 7000.0 * n
-        out.append(case(STRAIGHT, quick=quick, sph__C=0.01, sph__eta_max=1e11, domain__periodic_y=L,
-                        ice__region__y=f"[0.0, {L!r}]"))
+        L = DEFAULT_DELTA * n
+        extra = {} if n == DEFAULT_ROWS else {"domain__periodic_y": L, "ice__region__y": f"[0.0, {L!r}]"}
+        out.append(case(STRAIGHT, quick=quick, sph__C=0.01, sph__eta_max=1e11, **extra))
     return out
 
 

@@ -16,7 +16,7 @@ def cases(quick: bool):
 
 def draw(runs, out_dir, quick: bool) -> Section:
     cs = cases(quick)
-    fig, axes = plt.subplots(1, len(cs), figsize=(3.2 * len(cs), 3.6), sharey=True)
+    fig, axes = plt.subplots(1, len(cs), figsize=(3.2 * len(cs), 3.9), sharey=True, layout="constrained")
     numbers = []
     for ax, c, color in zip(axes, cs, ("C0", "C1", "C2", "C3")):
         run = runs[c]

@@ -10,6 +10,10 @@ from .convergence import delta_cases, dt_cases
 
 NAME = "speed_vs_accuracy"
 DEM_FRACTIONS = (0.01, 0.02, 0.05)
+# A pack of floes starting at rest takes about a day to compact against the coast (docs/dem.md):
+# the discrete runs go on for three days, and every method is scored on the mean of its last
+# quarter, so stick-slip swings of the floes average out.
+FLOE_DAYS = {"time__t_end": 3 * 86400.0, "time__output_interval": 7200.0}
 FLOE_SIZES = ("[2000.0, 5000.0]", "[4000.0, 10000.0]", "[8000.0, 20000.0]")
 
 
@@ -20,13 +24,14 @@ def sph_cases(quick):
 def dem_cases(quick):
     fr = DEM_FRACTIONS[1:2] if quick else DEM_FRACTIONS
     sizes = FLOE_SIZES[1:2] if quick else FLOE_SIZES
-    out = [case(STRAIGHT, "dem", quick=quick, dem__dt_fraction=f) for f in fr]
-    out += [case(STRAIGHT, "dem", quick=quick, ice__floe_diameter=s) for s in sizes if s != FLOE_SIZES[1]]
+    days = {} if quick else FLOE_DAYS
+    out = [case(STRAIGHT, "dem", quick=quick, dem__dt_fraction=f, **days) for f in fr]
+    out += [case(STRAIGHT, "dem", quick=quick, ice__floe_diameter=s, **days) for s in sizes if s != FLOE_SIZES[1]]
     return out
 
 
 def pymunk_cases(quick):
-    return [case(STRAIGHT, "pymunk", quick=quick)]
+    return [case(STRAIGHT, "pymunk", quick=quick, **({} if quick else FLOE_DAYS))]
 
 
 def cases(quick: bool):
@@ -57,23 +62,25 @@ def draw(runs, out_dir, quick: bool) -> Section:
             continue
         marker, color, name = styles[run.result.method]
         wall = max(s.get("wall_time_s"), 1e-3)
-        for ax, key in zip(axes, ("v_rel_error", "p_slope_rel_error")):
+        for ax, key in zip(axes, ("v_rel_error_late", "p_slope_rel_error")):
             err = s.get(key)
             if err != err:
                 continue
             ax.loglog(wall, max(err, 1e-5), marker, color=color, label=name if (name, key) not in seen else None)
             seen.add((name, key))
             ax.annotate(_label(run), (wall, max(err, 1e-5)), fontsize=6, xytext=(3, 2), textcoords="offset points")
-        numbers.append((_label(run), f"{100 * s.get('v_rel_error'):.2f} % / {100 * s.get('p_slope_rel_error'):.1f} % "
+        numbers.append((_label(run), f"{100 * s.get('v_rel_error_late'):.2f} % / {100 * s.get('p_slope_rel_error'):.1f} % "
                         f"in {s.get('wall_time_s'):.2f} s ({s.summary.get('steps')} steps)", "Eq. 41 / Eq. 39"))
-    axes[0].set(xlabel="wall time of the run (s)", ylabel="|v_mean - Eq. 41| / Eq. 41", title="(a) along-coast speed")
+    axes[0].set(xlabel="wall time of the run (s)", ylabel="|v_mean - Eq. 41| / Eq. 41 (last quarter of the run)",
+                title="(a) along-coast speed")
     axes[1].set(xlabel="wall time of the run (s)", ylabel="|dP/dx - Eq. 39| / Eq. 39", title="(b) pressure gradient")
     for ax in axes:
         ax.legend(fontsize=8)
     path = save(fig, out_dir, NAME)
     return Section(NAME, "Speed against accuracy (straight coast)", [path],
                    "Each point is one run: its stepping wall time on this machine (compilation excluded) and "
-                   "its departure from the analytic state. For SPH the error is a discretisation error "
+                   "its departure from the analytic state (speed: mean over the last quarter of the run; SPH runs "
+                   "20 h, the floes 3 days because a pack at rest takes about a day to compact). For SPH the error is a discretisation error "
                    "(Eq. 41 is the continuum's limit); for the discrete floes it is also a modelling "
                    "difference: a pack of disks is not a Mohr-Coulomb continuum with sin(phi) = 0.3, so the "
                    "floes need not approach Eq. 41 at any cost.", numbers)

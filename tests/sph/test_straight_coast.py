@@ -111,3 +111,16 @@ def test_output_files_hold_the_contract(tmp_path):
     edge = x_last.min() - 3500.0
     interior = (x_last - edge > 7000.0) & (112e3 - x_last > 7000.0)
     assert summary["v_mean"] == pytest.approx(v_last[interior].mean(), rel=1e-12)
+
+
+@pytest.mark.parametrize("C", [1.0, 2.0])
+@pytest.mark.parametrize("eta_max", [5e9, 1e11, 1e12])
+def test_every_unstable_cell_of_the_stability_map_stops_itself(C, eta_max):
+    """The failing cells of the stability map: each stops with status unstable and a reason,
+    keeps finite outputs, and never reports ok with NaN inside."""
+    result, s = _run([f"sph.C={C}", f"sph.eta_max={eta_max}"])
+    assert s["status"] == "unstable" and result.status == "unstable"
+    assert s["reason"].startswith("step ") and "t = " in s["reason"] and "dt = " in s["reason"]
+    assert s["steps"] < 10_000
+    for k in ("x", "y", "u", "v", "rho", "p"):
+        assert np.all(np.isfinite(result.fields[k])), k

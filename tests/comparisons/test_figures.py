@@ -1,0 +1,27 @@
+"""``broken-ice figures --quick`` draws every figure named in the contract (issue 6)."""
+
+import subprocess
+import sys
+
+import pytest
+
+CONTRACT = ("fig05_initial_straight.png", "fig06a_velocity_vs_x.png", "fig06b_pressure_vs_x.png",
+            "fig07_eta_max.png", "fig08_beta_bc.png", "fig10_initial_corner.png", "fig11_corner_9_5_days.png",
+            "fig12_probe_timeseries.png", "speed_vs_accuracy.png", "stability_map.png", "convergence.png",
+            "sph_vs_dem_corner.png", "corners_sharp_vs_rounded.png", "corner_coast.gif", "REPORT.md")
+
+
+@pytest.mark.slow
+def test_quick_figures_produce_every_file(tmp_path):
+    out, cache = tmp_path / "figures", tmp_path / "cache"
+    cmd = [sys.executable, "-m", "comparisons.cli", "figures", "--quick", "--out", str(out), "--cache", str(cache)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for name in CONTRACT:
+        assert (out / name).exists() and (out / name).stat().st_size > 0, name
+    report = (out / "REPORT.md").read_text()
+    assert "Fig. 6a" in report and "Stability map" in report
+    # A second call reads every run from the cache and draws again.
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0
+    assert "cached" in again.stderr and " ok in " not in again.stderr
