@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
-
 from .common import Reading, Section, save
-from .straight_common import c_cases, profile_panel
+from .straight_common import c_cases, profile_row
 
 NAME = "fig06a_velocity_vs_x"
 
@@ -16,17 +14,11 @@ def cases(quick: bool):
 
 def draw(runs, out_dir, quick: bool) -> Section:
     cs = cases(quick)
-    fig, axes = plt.subplots(1, len(cs), figsize=(3.2 * len(cs), 3.9), sharey=True, layout="constrained")
+    fig, rows = profile_row(runs, cs, "v")
     numbers = []
-    for ax, c, color in zip(axes, cs, ("C0", "C1", "C2", "C3")):
-        run = runs[c]
-        s = Reading(run.summary)
-        C = run.result.params["C"]
-        profile_panel(ax, run, f"C = {C:g}", "v", color)
+    for ax, C, s in rows:
         ax.set_title(f"C = {C:g} (dt ~ {s.get('dt_s'):.2g} s)\ndispersion {100 * s.get('v_dispersion'):.2f} %",
                      fontsize=9)
-        if ax is not axes[0]:
-            ax.set_ylabel("")
         numbers.append((f"C = {C:g}: v_mean (m/s), error vs Eq. 41, dispersion",
                         f"{s.get('v_mean'):.5f}, {100 * s.get('v_rel_error'):.2f} %, {100 * s.get('v_dispersion'):.2f} %",
                         f"Eq. 41: {s.get('v_analytic'):.5f}"))

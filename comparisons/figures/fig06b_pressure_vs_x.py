@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
-
-from .common import Reading, Section, save
-from .straight_common import c_cases, profile_panel
+from .common import Section, save
+from .straight_common import c_cases, profile_row
 
 NAME = "fig06b_pressure_vs_x"
 
@@ -15,17 +13,10 @@ def cases(quick: bool):
 
 
 def draw(runs, out_dir, quick: bool) -> Section:
-    cs = cases(quick)
-    fig, axes = plt.subplots(1, len(cs), figsize=(3.2 * len(cs), 3.9), sharey=True, layout="constrained")
+    fig, rows = profile_row(runs, cases(quick), "p")
     numbers = []
-    for ax, c, color in zip(axes, cs, ("C0", "C1", "C2", "C3")):
-        run = runs[c]
-        s = Reading(run.summary)
-        C = run.result.params["C"]
-        profile_panel(ax, run, f"C = {C:g}", "p", color)
+    for ax, C, s in rows:
         ax.set_title(f"C = {C:g}: slope error {100 * s.get('p_slope_rel_error'):.1f} %", fontsize=9)
-        if ax is not axes[0]:
-            ax.set_ylabel("")
         numbers.append((f"C = {C:g}: dP/dx (Pa/m), slope error, worst column, odd-even amplitude (Pa)",
                         f"{s.get('p_slope'):.4f}, {100 * s.get('p_slope_rel_error'):.1f} %, "
                         f"{100 * s.get('p_rel_error'):.1f} %, {s.get('p_odd_even'):.0f}",

@@ -32,3 +32,20 @@ def profile_panel(ax, run, label: str, what: str = "v", color="C0", show_analyti
         ax.set_ylabel("pressure P (kPa)")
     ax.set_xlabel("distance from the free edge x (km)")
     ax.legend(loc="best", fontsize=8)
+
+
+def profile_row(runs, cs, what: str):
+    """One panel per case of a C sweep, sharing the y axis; yields ``(ax, C, Reading)`` to label."""
+    import matplotlib.pyplot as plt
+
+    from .common import Reading
+    fig, axes = plt.subplots(1, len(cs), figsize=(3.2 * len(cs), 3.9), sharey=True, layout="constrained")
+    rows = []
+    for ax, c, color in zip(axes, cs, ("C0", "C1", "C2", "C3")):
+        run = runs[c]
+        C = run.result.params["C"]
+        profile_panel(ax, run, f"C = {C:g}", what, color)
+        if ax is not axes[0]:
+            ax.set_ylabel("")
+        rows.append((ax, C, Reading(run.summary)))
+    return fig, rows
