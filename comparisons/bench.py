@@ -302,6 +302,14 @@ def bench_straight_coast(quick: bool) -> dict:
 # -- 5: DEM against pymunk -----------------------------------------------------------------------
 
 def bench_dem(quick: bool) -> dict:
+    """DEM against pymunk steps per second on the 824-floe corner scene, same step for both.
+
+    Both backends are timed in a representative state: after one simulated day (``--quick``:
+    2 h), when the pack has formed its contacts against the coast, not from t = 0, when no floe
+    touches another. The step is the DEM's own (its ``dt = "auto"``), given to both as a fixed
+    step. The timed blocks of the two alternate so that both see the same busy spells of a
+    shared machine; best of three.
+    """
     try:
         dem_cls = simulation_class("dem")
         pym_cls = simulation_class("pymunk")
@@ -312,18 +320,24 @@ def bench_dem(quick: bool) -> dict:
     # The DEM's own step (its "auto" resolves it), given to both backends as a fixed step.
     dt = probe.params.get("dt_s", probe.params.get("dt"))
     dt = float(dt) if isinstance(dt, (int, float)) else 10.0
-    steps = 20 if quick else 200
-    out = {"dem_dt_s": dt, "dem_n_floes": probe.n}
+    warmup = 7200.0 if quick else 86400.0
+    steps = 50 if quick else 500
+    out = {"dem_dt_s": dt, "dem_n_floes": probe.n, "dem_warmup_s": warmup}
+    sims = {}
     for name, cls in (("dem", dem_cls), ("pymunk", pym_cls)):
         sim = cls(scene, {**scene.numerics(name), "dt": dt})
-        sim.advance(sim.t + 3 * dt, 3)   # compile / warm up
-        best = math.inf
-        for _ in range(3):
+        sim.advance(warmup, 10**9)   # compile, then form the contacts of a day's pack
+        sims[name] = sim
+    best = {name: math.inf for name in sims}
+    for _ in range(3):
+        for name, sim in sims.items():
             t0 = time.perf_counter()
             sim.advance(sim.t + steps * dt * (1 + 1e-9), steps)
-            best = min(best, (time.perf_counter() - t0) / steps)
-        out[f"{name}_steps_per_s"] = 1.0 / best
+            best[name] = min(best[name], (time.perf_counter() - t0) / steps)
+    for name, sim in sims.items():
+        out[f"{name}_steps_per_s"] = 1.0 / best[name]
         out[f"{name}_status"] = sim.status
+    out["dem_contacts"] = sims["dem"].diagnostics().get("n_contacts")
     out["dem_vs_pymunk_speedup"] = out["dem_steps_per_s"] / out["pymunk_steps_per_s"]
     return out
 
@@ -496,7 +510,8 @@ ROWS = [
     ("straight_coast_wall_s", "straight coast, C = 0.005, 16 h: wall time", "s", ".2f"),
     ("straight_coast_steps", "  steps", "", "d"),
     ("straight_coast_us_per_step", "  per step", "us", ".1f"),
-    ("dem_vs_pymunk_speedup", "DEM / pymunk steps per second, corner scene", "x", ".2f"),
+    ("dem_vs_pymunk_speedup", "DEM / pymunk steps per second, corner scene after warm-up", "x", ".2f"),
+    ("dem_warmup_s", "  warm-up, simulated (1 day; --quick 2 h)", "s", ".0f"),
     ("dem_steps_per_s", "  DEM", "1/s", ".1f"),
     ("pymunk_steps_per_s", "  pymunk", "1/s", ".1f"),
     ("sph_vs_numpy_speedup", "SPH step (all cores) / numpy step", "x", ".1f"),

@@ -59,6 +59,15 @@ velocity-dependent terms (water drag, Coriolis, drag torque) are evaluated with 
 half-step velocities, a first-order lag of dt/2 that changes the drag decay rate by a
 relative ``k dt / 4`` (k = C_w cos b / rho h; 0.2 % at dt = 13 s) and leaves steady states
 exact.
+
+Neighbour search: Verlet lists (:func:`neighbour_lists`). Each floe lists the floes j > i and
+the coast particles within contact distance plus a skin, found through cell lists; the lists
+are rebuilt only once a floe has moved 0.45 skin from where they were built
+(:func:`lists_stale`), so no pair outside them can overlap. Rows are sorted by partner, so a
+step meets its contacts, opens their slots and sums their forces in one order whenever the
+lists were built: results do not depend on the skin or on when lists were rebuilt, and a
+restored run rebuilds them without changing a bit. The hot loop of :func:`compute_forces`
+passes no arrays to helper calls (each such call costs numba reference counting).
 """
 
 from __future__ import annotations
@@ -154,7 +163,15 @@ def tangential_force(T, T_star, direction, ds, N, N_old, KT0, gamma_t, mu):
         den = muN + T_star
         base = 1.0 - (T_star - T) / den if den > 0.0 else 0.0
     base = min(1.0, max(0.0, base))
-    T = T + KT0 * base**gamma_t * ds
+    # pow is the costliest operation of a contact; where its value is exact (1^gamma = 1,
+    # 0^gamma = 0 for gamma > 0) it is not called.
+    if base == 1.0:
+        kt = KT0
+    elif base == 0.0 and gamma_t > 0.0:
+        kt = 0.0
+    else:
+        kt = KT0 * base**gamma_t
+    T = T + kt * ds
     if T > muN:
         T = muN
     elif T < -muN:
@@ -163,54 +180,17 @@ def tangential_force(T, T_star, direction, ds, N, N_old, KT0, gamma_t, mu):
 
 
 @njit(**JIT)
-def _update_contact(i, s, a, vt, h, mu, law, hist, direction):
-    """Advance the contact in slot s of floe i by one step; returns (N, T)."""
-    amax, T_arr, Ts_arr, Nold = hist
-    if a > amax[i, s]:
-        amax[i, s] = a
-    N = normal_force(a, amax[i, s], law.K1, law.K2)
-    T, Ts, dr = tangential_force(T_arr[i, s], Ts_arr[i, s], direction[i, s], vt * h, N,
-                                 Nold[i, s], law.KT0, law.gamma_t, mu)
-    T_arr[i, s] = T
-    Ts_arr[i, s] = Ts
-    direction[i, s] = dr
-    Nold[i, s] = N
-    return N, T
+def _contact_step(a, a_max, T, T_star, direction, N_old, ds, mu, law):
+    """One step of a contact at overlap a (m) with slip increment ds (m): the laws above.
 
-
-@njit(**JIT)
-def _slot(partner, n_used, i, j, hist, direction):
-    """Slot of floe i holding partner j, opened (history zeroed) if new; -1 when full.
-
-    The occupied slots of floe i are ``0 .. n_used[i] - 1``, so a search reads only them.
+    Returns ``(a_max, N, T, T_star, direction)``, the new record and force (N).
     """
-    for s in range(n_used[i]):
-        if partner[i, s] == j:
-            return s
-    s = n_used[i]
-    if s >= partner.shape[1]:
-        return -1
-    n_used[i] = s + 1
-    partner[i, s] = j
-    for arr in hist:
-        arr[i, s] = 0.0
-    direction[i, s] = 0
-    return s
-
-
-@njit(**JIT)
-def _drop(i, s, partner, n_used, direction, hist, scratch):
-    """Close slot s of floe i, moving its last occupied slot into it (slots stay packed)."""
-    last = n_used[i] - 1
-    if s != last:
-        partner[i, s] = partner[i, last]
-        direction[i, s] = direction[i, last]
-        for arr in hist:
-            arr[i, s] = arr[i, last]
-        for arr in scratch:
-            arr[i, s] = arr[i, last]
-    partner[i, last] = -1
-    n_used[i] = last
+    if a > a_max:
+        a_max = a
+    N = normal_force(a, a_max, law.K1, law.K2)
+    T, T_star, direction = tangential_force(T, T_star, direction, ds, N, N_old, law.KT0,
+                                            law.gamma_t, mu)
+    return a_max, N, T, T_star, direction
 
 
 # -- external forces (Eqs. 2-5, 35) ---------------------------------------------------------
@@ -251,16 +231,19 @@ def water_drag_torque(w, r, C_w, cos_b):
 
 
 @njit(**JIT)
-def _external(i, u, v, w, r, m, area, forcing, fcx, fcy, tcz):
-    """Total force and torque on floe i: contacts plus the terms the scene needs."""
+def _external(u, v, w, r, m, area, forcing, fcx, fcy, tcz):
+    """Total force and torque on a floe: contacts plus the terms the scene needs.
+
+    Scalars only (a floe's u, v, w, r, m, area), so the per-floe call passes no arrays.
+    """
     wx = wy = dx = dy = cx = cy = dtq = 0.0
     if forcing.use_wind:
-        wx, wy = wind_drag_force(area[i], forcing.tau_ax, forcing.tau_ay)
+        wx, wy = wind_drag_force(area, forcing.tau_ax, forcing.tau_ay)
     if forcing.use_drag:
-        dx, dy = water_drag_force(u[i], v[i], area[i], forcing.C_w, forcing.cos_b, forcing.sin_b)
-        dtq = water_drag_torque(w[i], r[i], forcing.C_w, forcing.cos_b)
+        dx, dy = water_drag_force(u, v, area, forcing.C_w, forcing.cos_b, forcing.sin_b)
+        dtq = water_drag_torque(w, r, forcing.C_w, forcing.cos_b)
     if forcing.use_coriolis:
-        cx, cy = coriolis_force(u[i], v[i], m[i], forcing.f)
+        cx, cy = coriolis_force(u, v, m, forcing.f)
     # Eq. 35 (signs of Eqs. 4-5) and Eq. 36: one visible sum.
     return fcx + wx + dx + cx, fcy + wy + dy + cy, tcz + dtq
 
@@ -272,7 +255,8 @@ def external_forces(u, v, w, r, m, area, forcing, fx, fy, tq):
     The rigid-body baseline applies these through pymunk; same terms as the DEM.
     """
     for i in range(u.shape[0]):
-        fx[i], fy[i], tq[i] = _external(i, u, v, w, r, m, area, forcing, 0.0, 0.0, 0.0)
+        fx[i], fy[i], tq[i] = _external(u[i], v[i], w[i], r[i], m[i], area[i], forcing,
+                                        0.0, 0.0, 0.0)
 
 
 # -- neighbour search ------------------------------------------------------------------------
@@ -330,22 +314,171 @@ def _row_repeats(oy, ny, periodic):
 
 
 @njit(**JIT)
-def _half_stencil(ny, periodic):
-    """Cell offsets (ox, oy) visiting each pair of neighbouring cells once; in the own cell
-    (0, 0) point p pairs with q > p. A periodic strip of fewer than three rows drops the
-    offsets that would revisit a row."""
-    if periodic and ny == 1:
-        return np.array([[0, 0], [1, 0]])
-    if periodic and ny == 2:
-        return np.array([[0, 0], [0, 1], [1, 0], [1, 1]])
-    return np.array([[0, 0], [0, 1], [1, -1], [1, 0], [1, 1]])
+def _sort_row(a, lo, hi):
+    """Insertion sort of ``a[lo:hi]`` in place (rows are short)."""
+    for p in range(lo + 1, hi):
+        key = a[p]
+        q = p - 1
+        while q >= lo and a[q] > key:
+            a[q + 1] = a[q]
+            q -= 1
+        a[q + 1] = key
+
+
+@njit(**JIT)
+def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
+    """Verlet lists: the partners each floe may touch while no floe moves more than skin/2.
+
+    Floe i lists every floe j > i with ``|x_j - x_i| < r_i + r_j + skin`` and every coast
+    particle k with ``|c_k - x_i| < r_i + r_k + skin``; each row is sorted by partner index, so
+    the order in which :func:`compute_forces` meets contacts (and sums forces) does not depend
+    on where the lists were built. The coast cell list ``cgrid`` must have cells at least
+    ``r_max + r_coast_max + skin`` wide.
+
+    Returns
+    -------
+    (nb_start, nb_j, cb_start, cb_k)
+        Floe partners of i are ``nb_j[nb_start[i]:nb_start[i + 1]]``, coast particles
+        ``cb_k[cb_start[i]:cb_start[i + 1]]``.
+    """
+    n = x.shape[0]
+    periodic = period > 0.0
+    cx, cy, cr = coast
+    c_xlo, c_ylo, c_cell, c_celly, c_nx, c_ny, c_start, c_items = cgrid
+    x_lo, y_lo, cell, cell_y, nx, ny, start, items = cell_list(
+        x, y, (2.0 * r.max() + skin) * (1.0 + 1e-12), period, y0, 4 * n + 64)
+    nb_start = np.zeros(n + 1, np.int64)
+    cb_start = np.zeros(n + 1, np.int64)
+    nb_j = np.empty(0, np.int64)
+    cb_k = np.empty(0, np.int64)
+    # Pass 0 counts, pass 1 fills.
+    for fill in range(2):
+        if fill == 1:
+            for i in range(n):
+                nb_start[i + 1] += nb_start[i]
+                cb_start[i + 1] += cb_start[i]
+            nb_j = np.empty(nb_start[n], np.int64)
+            cb_k = np.empty(cb_start[n], np.int64)
+        for i in range(n):
+            fn = nb_start[i] if fill == 1 else 0
+            fc = cb_start[i] if fill == 1 else 0
+            gxi = min(nx - 1, max(0, int((x[i] - x_lo) / cell)))
+            gyi = min(ny - 1, max(0, int((y[i] - y_lo) / cell_y)))
+            for ox in range(-1, 2):
+                gx = gxi + ox
+                if gx < 0 or gx >= nx:
+                    continue
+                for oy in range(-1, 2):
+                    if _row_repeats(oy, ny, periodic):
+                        continue
+                    gy = gyi + oy
+                    if periodic:
+                        gy = gy % ny
+                    elif gy < 0 or gy >= ny:
+                        continue
+                    c = gx * ny + gy
+                    for kk in range(start[c], start[c + 1]):
+                        j = items[kk]
+                        if j <= i:
+                            continue
+                        dx = x[j] - x[i]
+                        dy = y[j] - y[i]
+                        if periodic:
+                            dy -= period * math.floor(dy / period + 0.5)
+                        reach = r[i] + r[j] + skin
+                        if dx * dx + dy * dy < reach * reach:
+                            if fill == 1:
+                                nb_j[fn] = j
+                            fn += 1
+            if c_nx > 0:
+                gxi = int(math.floor((x[i] - c_xlo) / c_cell))
+                yy = y[i] - c_ylo
+                if periodic:
+                    yy -= period * math.floor(yy / period)
+                gyi = int(math.floor(yy / c_celly))
+                for ox in range(-1, 2):
+                    gx = gxi + ox
+                    if gx < 0 or gx >= c_nx:
+                        continue
+                    for oy in range(-1, 2):
+                        if _row_repeats(oy, c_ny, periodic):
+                            continue
+                        gy = gyi + oy
+                        if periodic:
+                            gy = gy % c_ny
+                        elif gy < 0 or gy >= c_ny:
+                            continue
+                        c = gx * c_ny + gy
+                        for kk in range(c_start[c], c_start[c + 1]):
+                            k = c_items[kk]
+                            dx = cx[k] - x[i]
+                            dy = cy[k] - y[i]
+                            if periodic:
+                                dy -= period * math.floor(dy / period + 0.5)
+                            reach = r[i] + cr[k] + skin
+                            if dx * dx + dy * dy < reach * reach:
+                                if fill == 1:
+                                    cb_k[fc] = k
+                                fc += 1
+            if fill == 0:
+                nb_start[i + 1] = fn
+                cb_start[i + 1] = fc
+            else:
+                _sort_row(nb_j, nb_start[i], fn)
+                _sort_row(cb_k, cb_start[i], fc)
+    return nb_start, nb_j, cb_start, cb_k
+
+
+@njit(**JIT)
+def lists_stale(x, y, ref, period, limit):
+    """Whether a floe has moved more than ``limit`` (m) from where the lists were built.
+
+    With ``limit < skin / 2`` two floes not listed together are still more than
+    ``r_i + r_j`` apart, and a floe is still clear of every coast particle it does not list.
+    """
+    xr, yr = ref
+    lim2 = limit * limit
+    for i in range(x.shape[0]):
+        dx = x[i] - xr[i]
+        dy = y[i] - yr[i]
+        if period > 0.0:
+            dy -= period * math.floor(dy / period + 0.5)
+        if dx * dx + dy * dy > lim2:
+            return True
+    return False
 
 
 # -- forces ------------------------------------------------------------------------------
 
 @njit(**JIT)
-def compute_forces(kin, load, props, partner, n_used, direction, hist, scratch, coast, cgrid,
-                   law, forcing, period, y0, maxima, h):
+def _drop_unseen(partner, n_used, direction, hist, seen, maxima):
+    """Close the slots not seen this step (a <= 0: the floes are apart), moving each floe's
+    last occupied slot into the gap so the slots stay packed."""
+    amax, T_arr, Ts_arr, Nold = hist
+    for i in range(partner.shape[0]):
+        s = 0
+        while s < n_used[i]:
+            if seen[i, s]:
+                s += 1
+                continue
+            last = n_used[i] - 1
+            if s != last:
+                partner[i, s] = partner[i, last]
+                direction[i, s] = direction[i, last]
+                amax[i, s] = amax[i, last]
+                T_arr[i, s] = T_arr[i, last]
+                Ts_arr[i, s] = Ts_arr[i, last]
+                Nold[i, s] = Nold[i, last]
+                seen[i, s] = seen[i, last]
+            partner[i, last] = -1
+            n_used[i] = last
+        if n_used[i] > maxima[MAX_CONTACTS]:
+            maxima[MAX_CONTACTS] = n_used[i]
+
+
+@njit(**JIT)
+def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coast, nbr,
+                   law, forcing, period, maxima, h):
     """Contact and external forces at the current positions; advances contact histories.
 
     Parameters
@@ -364,15 +497,16 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, scratch, 
         Occupied slots per floe; they are packed at the front of each row.
     hist : tuple of ndarray (n, S)
         ``(a_max, T, T_star, N_old)`` of each slot.
-    scratch : tuple of ndarray (n, S)
-        ``(fx, fy, torque_i, torque_j, N)`` of each slot, this step.
+    seen : ndarray (n, S) of bool
+        Work array: whether the slot's contact was met this step.
     coast : tuple of ndarray
         Fixed coast particles ``(cx, cy, cr)``.
-    cgrid : tuple
-        Their cell list, :func:`cell_list` output.
+    nbr : tuple of ndarray
+        :func:`neighbour_lists` output, valid for the current positions (no floe moved more
+        than skin/2 since it was built).
     law, forcing : ContactLaw, Forcing
-    period, y0 : float
-        Periodicity in y (period 0: open).
+    period : float
+        Periodicity in y (0: open).
     maxima : ndarray
         Running maxima, updated (see ``MAX_*``).
     h : float
@@ -387,188 +521,160 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, scratch, 
     x, y, u, v, w = kin
     fx, fy, tq, pn = load
     r, m, inertia, area = props
-    sfx, sfy, sti, stj, sN = scratch
+    amax, T_arr, Ts_arr, Nold = hist
     cx, cy, cr = coast
-    c_xlo, c_ylo, c_cell, c_celly, c_nx, c_ny, c_start, c_items = cgrid
+    nb_start, nb_j, cb_start, cb_k = nbr
     n = x.shape[0]
     periodic = period > 0.0
     code = 0
     bad_i = -1
     bad_j = -1
 
-    x_lo, y_lo, cell, cell_y, nx, ny, start, items = cell_list(
-        x, y, 2.0 * r.max() * (1.0 + 1e-12), period, y0, 4 * n + 64)
-
-    for i in range(n):
-        for s in range(n_used[i]):
-            sN[i, s] = -1.0  # not seen this step
-
-    # Pass 1: each pair once (half stencil); its record lives in the slots of its lower
-    # index i, with n pointing from i to j.
-    stencil = _half_stencil(ny, periodic)
-    for q in range(n):
-        gxq = min(nx - 1, max(0, int((x[q] - x_lo) / cell)))
-        gyq = min(ny - 1, max(0, int((y[q] - y_lo) / cell_y)))
-        for o in range(stencil.shape[0]):
-            gx = gxq + stencil[o, 0]
-            gy = gyq + stencil[o, 1]
-            if gx >= nx:
-                continue
-            if periodic:
-                gy = gy % ny
-            elif gy < 0 or gy >= ny:
-                continue
-            c = gx * ny + gy
-            for kk in range(start[c], start[c + 1]):
-                p = items[kk]
-                if o == 0 and p <= q:
-                    continue
-                i = min(p, q)
-                j = max(p, q)
-                dx = x[j] - x[i]
-                dy = y[j] - y[i]
-                if periodic:
-                    dy -= period * math.floor(dy / period + 0.5)
-                d = math.sqrt(dx * dx + dy * dy)
-                a = r[i] + r[j] - d
-                if a <= 0.0:
-                    continue
-                ratio = a / min(r[i], r[j])
-                if ratio > maxima[MAX_FLOE_OVERLAP]:
-                    maxima[MAX_FLOE_OVERLAP] = ratio
-                if (ratio >= 1.0 or d == 0.0) and code == 0:
-                    code, bad_i, bad_j = INTERPENETRATION, i, j
-                if d == 0.0:
-                    continue
-                s = _slot(partner, n_used, i, j, hist, direction)
-                if s < 0:
-                    if code == 0:
-                        code, bad_i, bad_j = SLOTS_FULL, i, j
-                    continue
-                nxv, nyv = dx / d, dy / d
-                vt = (u[j] - u[i]) * (-nyv) + (v[j] - v[i]) * nxv - (r[i] * w[i] + r[j] * w[j])
-                N, T = _update_contact(i, s, a, vt, h, law.mu, law, hist, direction)
-                sfx[i, s] = -N * nxv - T * nyv
-                sfy[i, s] = -N * nyv + T * nxv
-                sti[i, s] = r[i] * T
-                stj[i, s] = r[j] * T
-                sN[i, s] = N
-
-    for i in range(n):
-        # Fixed coast particles: partner code n + k, same laws with v = w = 0.
-        if c_nx > 0:
-            gxi = int(math.floor((x[i] - c_xlo) / c_cell))
-            yy = y[i] - c_ylo
-            if periodic:
-                yy -= period * math.floor(yy / period)
-            gyi = int(math.floor(yy / c_celly))
-            for ox in range(-1, 2):
-                gx = gxi + ox
-                if gx < 0 or gx >= c_nx:
-                    continue
-                for oy in range(-1, 2):
-                    if _row_repeats(oy, c_ny, periodic):
-                        continue
-                    gy = gyi + oy
-                    if periodic:
-                        gy = gy % c_ny
-                    elif gy < 0 or gy >= c_ny:
-                        continue
-                    c = gx * c_ny + gy
-                    for kk in range(c_start[c], c_start[c + 1]):
-                        k = c_items[kk]
-                        dx = cx[k] - x[i]
-                        dy = cy[k] - y[i]
-                        if periodic:
-                            dy -= period * math.floor(dy / period + 0.5)
-                        d = math.sqrt(dx * dx + dy * dy)
-                        a = r[i] + cr[k] - d
-                        if a <= 0.0:
-                            continue
-                        ratio = a / r[i]
-                        if ratio > maxima[MAX_COAST_OVERLAP]:
-                            maxima[MAX_COAST_OVERLAP] = ratio
-                        if d <= cr[k] and code == 0:
-                            # The centre is past the coast particle's surface: through the coast.
-                            code, bad_i, bad_j = CROSSED_COAST, i, n + k
-                        if d == 0.0:
-                            continue
-                        s = _slot(partner, n_used, i, n + k, hist, direction)
-                        if s < 0:
-                            if code == 0:
-                                code, bad_i, bad_j = SLOTS_FULL, i, n + k
-                            continue
-                        nxv, nyv = dx / d, dy / d
-                        vt = -u[i] * (-nyv) - v[i] * nxv - r[i] * w[i]
-                        N, T = _update_contact(i, s, a, vt, h, law.mu_coast, law, hist, direction)
-                        sfx[i, s] = -N * nxv - T * nyv
-                        sfy[i, s] = -N * nyv + T * nxv
-                        sti[i, s] = r[i] * T
-                        stj[i, s] = 0.0
-                        sN[i, s] = N
-
-    # Contacts not seen this step have a <= 0: the floes are apart, the record goes.
-    for i in range(n):
-        s = 0
-        while s < n_used[i]:
-            if sN[i, s] < 0.0:
-                _drop(i, s, partner, n_used, direction, hist, scratch)
-            else:
-                s += 1
-        if n_used[i] > maxima[MAX_CONTACTS]:
-            maxima[MAX_CONTACTS] = n_used[i]
-
-    # Pass 2: gather pair forces, equal and opposite, in a fixed order.
     for i in range(n):
         fx[i] = 0.0
         fy[i] = 0.0
         tq[i] = 0.0
         pn[i] = 0.0
-    for i in range(n):
         for s in range(n_used[i]):
-            j = partner[i, s]
-            fx[i] += sfx[i, s]
-            fy[i] += sfy[i, s]
-            tq[i] += sti[i, s]
-            pn[i] += r[i] * sN[i, s]
-            if j < n:
-                fx[j] -= sfx[i, s]
-                fy[j] -= sfy[i, s]
-                tq[j] += stj[i, s]
-                pn[j] += r[j] * sN[i, s]
+            seen[i, s] = False
 
-    # Pass 3: external forces.
+    # Each pair once, from its lower index i: its record lives in the slots of i and n points
+    # from i to j. Floe i meets its listed floes, then its listed coast particles (partner
+    # code n + k, the same laws with v = w = 0 and the coast's friction), each in index order.
+    # The pair force goes on i (summed in that order) and, opposite, on floe j.
+    S = partner.shape[1]
     for i in range(n):
-        fx[i], fy[i], tq[i] = _external(i, u, v, w, r, m, area, forcing, fx[i], fy[i], tq[i])
+        xi = x[i]
+        yi = y[i]
+        ri = r[i]
+        ui = u[i]
+        vi = v[i]
+        rwi = ri * w[i]
+        fxi = fyi = tqi = pni = 0.0
+        f0 = nb_start[i]
+        n_floe = nb_start[i + 1] - f0
+        c0 = cb_start[i] - n_floe
+        for e in range(n_floe + cb_start[i + 1] - cb_start[i]):
+            floe = e < n_floe
+            if floe:
+                j = nb_j[f0 + e]
+                px, py, pr = x[j], y[j], r[j]
+                pu, pv, prw = u[j], v[j], r[j] * w[j]
+                mu = law.mu
+            else:
+                kc = cb_k[c0 + e]
+                j = n + kc
+                px, py, pr = cx[kc], cy[kc], cr[kc]
+                pu = pv = prw = 0.0
+                mu = law.mu_coast
+            dx = px - xi
+            dy = py - yi
+            if periodic:
+                dy -= period * math.floor(dy / period + 0.5)
+            d = math.sqrt(dx * dx + dy * dy)
+            a = ri + pr - d
+            if a <= 0.0:
+                continue
+            if floe:
+                ratio = a / min(ri, pr)
+                if ratio > maxima[MAX_FLOE_OVERLAP]:
+                    maxima[MAX_FLOE_OVERLAP] = ratio
+                if (ratio >= 1.0 or d == 0.0) and code == 0:
+                    code, bad_i, bad_j = INTERPENETRATION, i, j
+            else:
+                ratio = a / ri
+                if ratio > maxima[MAX_COAST_OVERLAP]:
+                    maxima[MAX_COAST_OVERLAP] = ratio
+                if d <= pr and code == 0:
+                    # The centre is past the coast particle's surface: through the coast.
+                    code, bad_i, bad_j = CROSSED_COAST, i, j
+            if d == 0.0:
+                continue
+            # The slot of this pair: found among the occupied ones, or opened with a zero
+            # history (written out here: a call passing the arrays costs reference counting).
+            used = n_used[i]
+            s = 0
+            while s < used and partner[i, s] != j:
+                s += 1
+            if s == used:
+                if used == S:
+                    if code == 0:
+                        code, bad_i, bad_j = SLOTS_FULL, i, j
+                    continue
+                n_used[i] = used + 1
+                partner[i, s] = j
+                amax[i, s] = 0.0
+                T_arr[i, s] = 0.0
+                Ts_arr[i, s] = 0.0
+                Nold[i, s] = 0.0
+                direction[i, s] = 0
+            nxv = dx / d
+            nyv = dy / d
+            vt = (pu - ui) * (-nyv) + (pv - vi) * nxv - (rwi + prw)
+            amax[i, s], N, T, Ts_arr[i, s], direction[i, s] = _contact_step(
+                a, amax[i, s], T_arr[i, s], Ts_arr[i, s], direction[i, s], Nold[i, s], vt * h,
+                mu, law)
+            T_arr[i, s] = T
+            Nold[i, s] = N
+            seen[i, s] = True
+            cfx = -N * nxv - T * nyv
+            cfy = -N * nyv + T * nxv
+            fxi += cfx
+            fyi += cfy
+            tqi += ri * T
+            pni += ri * N
+            if floe:
+                fx[j] -= cfx
+                fy[j] -= cfy
+                tq[j] += pr * T
+                pn[j] += pr * N
+        fx[i] += fxi
+        fy[i] += fyi
+        tq[i] += tqi
+        pn[i] += pni
+
+    _drop_unseen(partner, n_used, direction, hist, seen, maxima)
+
+    # External forces.
+    for i in range(n):
+        fx[i], fy[i], tq[i] = _external(u[i], v[i], w[i], r[i], m[i], area[i], forcing,
+                                        fx[i], fy[i], tq[i])
     return code, bad_i, bad_j
 
 
 # -- the time loop ---------------------------------------------------------------------------
 
 @njit(**JIT)
-def advance(kin, load, props, partner, n_used, direction, hist, scratch, coast, cgrid, law,
-            forcing, period, y0, max_speed, maxima, t, t_target, dt, max_steps):
+def advance(kin, load, props, partner, n_used, direction, hist, seen, coast, cgrid, nbr, ref,
+            law, forcing, period, y0, skin, max_speed, maxima, t, t_target, dt, max_steps):
     """Advance by velocity-Verlet steps until ``t == t_target`` or ``max_steps`` were taken.
 
     A step is: half kick with the stored forces, drift, :func:`compute_forces`, half kick.
-    The last step is shortened to land exactly on ``t_target``; a remainder within 1e-9 of
-    dt is taken as a full step of dt (t is set to ``t_target``), so the steps do not depend
-    on which step-grid times were targets. The run stops at the first sign of instability.
+    The neighbour lists ``nbr`` are rebuilt after a drift that leaves a floe more than
+    0.45 skin from its position ``ref`` at the last build (``ref`` is then updated); the
+    forces do not depend on when that happens. The last step is shortened to land exactly on
+    ``t_target``; a remainder within 1e-9 of dt is taken as a full step of dt (t is set to
+    ``t_target``), so the steps do not depend on which step-grid times were targets. The run
+    stops at the first sign of instability.
 
     Returns
     -------
-    (code, i, j, steps, t)
+    (code, i, j, steps, t, nbr, builds)
         ``REACHED`` or ``MAX_STEPS``, else the instability code with the floe (and partner)
-        that caused it; steps taken and the new time (s).
+        that caused it; steps taken, the new time (s), the neighbour lists now and how many
+        times they were rebuilt.
     """
     x, y, u, v, w = kin
     fx, fy, tq, pn = load
     r, m, inertia, area = props
+    xr, yr = ref
     n = x.shape[0]
+    limit = 0.45 * skin
     steps = 0
+    builds = 0
     while t < t_target:
         if steps >= max_steps:
-            return MAX_STEPS, -1, -1, steps, t
+            return MAX_STEPS, -1, -1, steps, t, nbr, builds
         remaining = t_target - t
         last = remaining <= dt * (1.0 + 1e-9)
         # A remainder within round-off of dt is a full step, so runs that stop at targets
@@ -588,9 +694,14 @@ def advance(kin, load, props, partner, n_used, direction, hist, scratch, coast, 
         steps += 1
         t = t_target if last else t + h
         if bad >= 0:
-            return NON_FINITE, bad, -1, steps, t
-        code, bi, bj = compute_forces(kin, load, props, partner, n_used, direction, hist, scratch,
-                                      coast, cgrid, law, forcing, period, y0, maxima, h)
+            return NON_FINITE, bad, -1, steps, t, nbr, builds
+        if lists_stale(x, y, ref, period, limit):
+            nbr = neighbour_lists(x, y, r, coast, cgrid, period, y0, skin)
+            xr[:] = x
+            yr[:] = y
+            builds += 1
+        code, bi, bj = compute_forces(kin, load, props, partner, n_used, direction, hist, seen,
+                                      coast, nbr, law, forcing, period, maxima, h)
         for i in range(n):
             u[i] += 0.5 * h * fx[i] / m[i]
             v[i] += 0.5 * h * fy[i] / m[i]
@@ -605,10 +716,10 @@ def advance(kin, load, props, partner, n_used, direction, hist, scratch, coast, 
             if speed > max_speed and code == 0 and bad < 0:
                 code, bi, bj = TOO_FAST, i, -1
         if bad >= 0:
-            return NON_FINITE, bad, -1, steps, t
+            return NON_FINITE, bad, -1, steps, t, nbr, builds
         if code != 0:
-            return code, bi, bj, steps, t
-    return REACHED, -1, -1, steps, t
+            return code, bi, bj, steps, t, nbr, builds
+    return REACHED, -1, -1, steps, t, nbr, builds
 
 
 # -- overlap statistics of the rigid-body baseline ----------------------------------------
@@ -690,3 +801,4 @@ def rigid_overlaps(x, y, r, period, y0, segments, maxima):
         if gap < 0.0 and crossed < 0:
             crossed = i
     return contacts, crossed
+

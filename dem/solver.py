@@ -28,6 +28,9 @@ from . import floes as floe_mod
 from .numerics import DEMNumerics
 
 OVERLAP_NOTE_THRESHOLD = 0.1
+# Skin of the neighbour lists over the smallest floe radius (200 m for 4-10 km floes): at
+# 0.1-0.7 m/s and dt = 10-13 s the lists last tens of steps. Results do not depend on it.
+SKIN_OVER_MIN_RADIUS = 0.1
 
 
 class Simulation:
@@ -73,7 +76,10 @@ class Simulation:
                 raise SceneError("domain.periodic_y", self.period,
                                  f"must exceed twice the largest contact distance ({2 * reach:g} m) "
                                  "for the minimum image")
-        c_cell = (float(r.max()) + (float(cr.max()) if len(cr) else 0.0)) * (1 + 1e-12)
+        # Verlet-list skin: lists of partners within contact distance plus the skin, rebuilt
+        # once a floe has moved 0.45 skin (:func:`dem.contacts.neighbour_lists`).
+        self.skin = SKIN_OVER_MIN_RADIUS * float(r.min())
+        c_cell = (float(r.max()) + (float(cr.max()) if len(cr) else 0.0) + self.skin) * (1 + 1e-12)
         self.cgrid = k.cell_list(cx, cy, c_cell, self.period, self.y0, 4 * len(cx) + 64)
 
         mu_coast = scene.coast.mu if scene.coast is not None else 0.0
@@ -103,7 +109,9 @@ class Simulation:
         self.n_used = np.zeros(n, dtype=np.int64)
         self.direction = np.zeros((n, S), dtype=np.int8)
         self.hist = tuple(np.zeros((n, S)) for _ in range(4))
-        self.scratch = tuple(np.zeros((n, S)) for _ in range(5))
+        self.seen = np.zeros((n, S), dtype=np.bool_)
+        self.ref = (np.zeros(n), np.zeros(n))
+        self.list_builds = 0
         self.maxima = np.zeros(4)
         self.t = 0.0
         self.steps = 0
@@ -137,12 +145,12 @@ class Simulation:
         if self.t >= t_target:
             return self.t == t_target
         self._set_threads()
-        code, i, j, taken, t = k.advance(
+        code, i, j, taken, t, self.nbr, builds = k.advance(
             self.kin, self.load, self.props, self.partner, self.n_used, self.direction, self.hist,
-            self.scratch,
-            self.coast, self.cgrid, self.law, self.forcing, self.period, self.y0,
-            self.num.max_speed, self.maxima, float(self.t), float(t_target), float(self.dt),
-            int(max_steps))
+            self.seen, self.coast, self.cgrid, self.nbr, self.ref, self.law, self.forcing,
+            self.period, self.y0, self.skin, self.num.max_speed, self.maxima, float(self.t),
+            float(t_target), float(self.dt), int(max_steps))
+        self.list_builds += int(builds)
         self.steps += int(taken)
         self.t = float(t)
         if code not in (k.REACHED, k.MAX_STEPS):
@@ -192,6 +200,8 @@ class Simulation:
         self.steps = int(state["steps"])
         self.status = str(state["status"])
         self.reason = str(state["reason"])
+        # The lists only bound the search (forces do not depend on them): rebuilt here.
+        self._build_lists()
 
     def diagnostics(self) -> dict:
         """Run statistics over all steps so far, and the current contact network."""
@@ -238,15 +248,23 @@ class Simulation:
     def refresh_forces(self) -> None:
         """Recompute the stored forces at the current state without moving (no slip).
 
-        Called at t = 0; a test that edits velocities or spins calls it so the first half
-        kick uses forces consistent with them.
+        Called at t = 0; a test that edits positions, velocities or spins calls it so the
+        first half kick uses forces consistent with them. Rebuilds the neighbour lists.
         """
+        self._build_lists()
         code, i, j = k.compute_forces(self.kin, self.load, self.props, self.partner, self.n_used,
-                                      self.direction, self.hist, self.scratch, self.coast,
-                                      self.cgrid, self.law, self.forcing, self.period, self.y0,
-                                      self.maxima, 0.0)
+                                      self.direction, self.hist, self.seen, self.coast, self.nbr,
+                                      self.law, self.forcing, self.period, self.maxima, 0.0)
         if code != 0:
             self._fail(code, i, j)
+
+    def _build_lists(self) -> None:
+        x, y = self.kin[0], self.kin[1]
+        self.nbr = k.neighbour_lists(x, y, self.props[0], self.coast, self.cgrid, self.period,
+                                     self.y0, self.skin)
+        self.ref[0][:] = x
+        self.ref[1][:] = y
+        self.list_builds += 1
 
     # -- helpers -----------------------------------------------------------------------------
     def _set_threads(self) -> None:
