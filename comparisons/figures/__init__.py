@@ -23,6 +23,8 @@ import scenes  # noqa: E402
 from .. import sweep  # noqa: E402
 from .common import Runs, Section  # noqa: E402
 
+# Each figure's picture is reused when nothing it depends on changed (see _stamp).
+
 # File names are the contract (issue 6); the module of each figure has the same name.
 FIGURES = (
     "fig05_initial_straight", "fig06a_velocity_vs_x", "fig06b_pressure_vs_x", "fig07_eta_max",
@@ -55,14 +57,56 @@ def draw_all(out_dir: Path, only=(), quick: bool = False, cache_dir: Path | None
     out_dir.mkdir(parents=True, exist_ok=True)
     style()
     runs = Runs(table)
+    stamps_path = out_dir / STAMPS
+    stamps = _read_stamps(stamps_path)
     sections = []
     for m in mods:
-        section = m.draw(runs, out_dir, quick)
+        stamp = _stamp(m, wanted[m.NAME], table, quick)
+        old = stamps.get(m.NAME)
+        if old and old["stamp"] == stamp and all((out_dir / f).exists() for f in old["section"]["files"]):
+            section = Section(**{**old["section"], "files": [out_dir / f for f in old["section"]["files"]]})
+        else:
+            section = m.draw(runs, out_dir, quick)
+            plt.close("all")
+            stamps[m.NAME] = {"stamp": stamp, "section": {
+                "name": section.name, "title": section.title, "files": [Path(f).name for f in section.files],
+                "what": section.what, "numbers": [list(n) for n in section.numbers]}}
         section.cases = wanted[m.NAME]
         sections.append(section)
-        plt.close("all")
+    _write_stamps(stamps_path, stamps)
     write_report(out_dir / "REPORT.md", sections, runs, quick, t_runs, time.perf_counter() - t0)
     return sections
+
+
+STAMPS = ".figures.json"
+
+
+def _stamp(module, cases, table, quick: bool) -> str:
+    """What a figure depends on: its module's code, the shared figure code, and its runs' folders
+    (whose names end in the runs' cache keys). The same stamp means the same picture."""
+    import hashlib
+    h = hashlib.sha256(str(quick).encode())
+    here = Path(__file__).parent
+    for f in sorted({Path(module.__file__), *here.glob("*common.py"), Path(__file__)}):
+        h.update(f.read_bytes())
+    for c in cases:
+        h.update(str(table[c][0]).encode())
+    return h.hexdigest()
+
+
+def _read_stamps(path: Path) -> dict:
+    import json
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _write_stamps(path: Path, stamps: dict) -> None:
+    import json
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(stamps, indent=1))
+    tmp.replace(path)
 
 
 def write_report(path: Path, sections: list[Section], runs: Runs, quick: bool, t_runs: float, t_all: float) -> None:
