@@ -140,6 +140,17 @@ def tangential_force(T, T_star, direction, ds, N, N_old, KT0, gamma_t, mu):
     (T, T_star, direction)
         Updated force (N, ``|T| <= mu N``), turning point and slip direction.
     """
+    T_star, direction, base, muN = _slip_base(T, T_star, direction, ds, N, N_old, mu)
+    return _slip_finish(T, _stiffness(base, KT0, gamma_t), ds, muN), T_star, direction
+
+
+@njit(**JIT)
+def _slip_base(T, T_star, direction, ds, N, N_old, mu):
+    """First half of :func:`tangential_force`: turning point and slip direction after this
+    increment, the base of the stiffness law (in [0, 1]) and the Coulomb limit mu N.
+
+    Returns ``(T_star, direction, base, muN)``.
+    """
     if N_old > 0.0:
         T_star *= N / N_old
     else:
@@ -162,35 +173,35 @@ def tangential_force(T, T_star, direction, ds, N, N_old, KT0, gamma_t, mu):
     elif s < 0:
         den = muN + T_star
         base = 1.0 - (T_star - T) / den if den > 0.0 else 0.0
-    base = min(1.0, max(0.0, base))
-    # pow is the costliest operation of a contact; where its value is exact (1^gamma = 1,
-    # 0^gamma = 0 for gamma > 0) it is not called.
+    return T_star, direction, min(1.0, max(0.0, base)), muN
+
+
+@njit(**JIT)
+def _stiffness_exact(base, gamma_t):
+    """Whether ``base**gamma_t`` is exact without pow: 1^gamma = 1, 0^gamma = 0 (gamma > 0)."""
+    return base == 1.0 or (base == 0.0 and gamma_t > 0.0)
+
+
+@njit(**JIT)
+def _stiffness(base, KT0, gamma_t):
+    """Tangential stiffness ``K_T = K_T0 base^gamma``, N m^-1 (pow, the costliest operation
+    of a contact, only where its value is not known exactly)."""
     if base == 1.0:
-        kt = KT0
-    elif base == 0.0 and gamma_t > 0.0:
-        kt = 0.0
-    else:
-        kt = KT0 * base**gamma_t
+        return KT0
+    if base == 0.0 and gamma_t > 0.0:
+        return 0.0
+    return KT0 * base**gamma_t
+
+
+@njit(**JIT)
+def _slip_finish(T, kt, ds, muN):
+    """Second half of :func:`tangential_force`: ``T + K_T ds``, capped at ``|T| <= mu N``."""
     T = T + kt * ds
     if T > muN:
         T = muN
     elif T < -muN:
         T = -muN
-    return T, T_star, direction
-
-
-@njit(**JIT)
-def _contact_step(a, a_max, T, T_star, direction, N_old, ds, mu, law):
-    """One step of a contact at overlap a (m) with slip increment ds (m): the laws above.
-
-    Returns ``(a_max, N, T, T_star, direction)``, the new record and force (N).
-    """
-    if a > a_max:
-        a_max = a
-    N = normal_force(a, a_max, law.K1, law.K2)
-    T, T_star, direction = tangential_force(T, T_star, direction, ds, N, N_old, law.KT0,
-                                            law.gamma_t, mu)
-    return a_max, N, T, T_star, direction
+    return T
 
 
 # -- external forces (Eqs. 2-5, 35) ---------------------------------------------------------
@@ -337,9 +348,12 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
 
     Returns
     -------
-    (nb_start, nb_j, cb_start, cb_k)
-        Floe partners of i are ``nb_j[nb_start[i]:nb_start[i + 1]]``, coast particles
-        ``cb_k[cb_start[i]:cb_start[i + 1]]``.
+    (index, work)
+        ``index = (nb_start, nb_i, nb_j, cb_start, cb_i, cb_k, c_i, c_s, c_e, p_idx)``: the floe
+        partners of i are ``nb_j[nb_start[i]:nb_start[i + 1]]`` and its coast particles
+        ``cb_k[cb_start[i]:cb_start[i + 1]]``; ``nb_i``, ``cb_i`` the owner of each entry. The
+        rest, and ``work`` (float arrays), are per-entry work arrays of
+        :func:`compute_forces`, allocated here so that a step allocates nothing.
     """
     n = x.shape[0]
     periodic = period > 0.0
@@ -349,15 +363,16 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
         x, y, (2.0 * r.max() + skin) * (1.0 + 1e-12), period, y0, 4 * n + 64)
     nb_start = np.zeros(n + 1, np.int64)
     cb_start = np.zeros(n + 1, np.int64)
-    nb_j = np.empty(0, np.int64)
-    cb_k = np.empty(0, np.int64)
+    nb_i = nb_j = cb_i = cb_k = np.empty(0, np.int64)
     # Pass 0 counts, pass 1 fills.
     for fill in range(2):
         if fill == 1:
             for i in range(n):
                 nb_start[i + 1] += nb_start[i]
                 cb_start[i + 1] += cb_start[i]
+            nb_i = np.empty(nb_start[n], np.int64)
             nb_j = np.empty(nb_start[n], np.int64)
+            cb_i = np.empty(cb_start[n], np.int64)
             cb_k = np.empty(cb_start[n], np.int64)
         for i in range(n):
             fn = nb_start[i] if fill == 1 else 0
@@ -388,6 +403,7 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
                         reach = r[i] + r[j] + skin
                         if dx * dx + dy * dy < reach * reach:
                             if fill == 1:
+                                nb_i[fn] = i
                                 nb_j[fn] = j
                             fn += 1
             if c_nx > 0:
@@ -418,6 +434,7 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
                             reach = r[i] + cr[k] + skin
                             if dx * dx + dy * dy < reach * reach:
                                 if fill == 1:
+                                    cb_i[fc] = i
                                     cb_k[fc] = k
                                 fc += 1
             if fill == 0:
@@ -426,7 +443,12 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
             else:
                 _sort_row(nb_j, nb_start[i], fn)
                 _sort_row(cb_k, cb_start[i], fc)
-    return nb_start, nb_j, cb_start, cb_k
+    size = nb_start[n] + cb_start[n]
+    index = (nb_start, nb_i, nb_j, cb_start, cb_i, cb_k, np.empty(size, np.int64),
+             np.empty(size, np.int64), np.empty(size, np.int64), np.empty(size, np.int64))
+    work = (np.empty(size), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
+            np.empty(size), np.empty(size), np.empty(size))
+    return index, work
 
 
 @njit(**JIT)
@@ -523,58 +545,82 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
     r, m, inertia, area = props
     amax, T_arr, Ts_arr, Nold = hist
     cx, cy, cr = coast
-    nb_start, nb_j, cb_start, cb_k = nbr
+    index, work = nbr
+    nb_start, nb_i, nb_j, cb_start, cb_i, cb_k, c_i, c_s, c_e, p_idx = index
+    g_a, g_d, g_nx, g_ny, c_T, c_muN, c_ds, c_kt = work
     n = x.shape[0]
+    S = partner.shape[1]
+    n_fe = nb_j.shape[0]
     periodic = period > 0.0
     code = 0
     bad_i = -1
     bad_j = -1
 
+    # The step runs in four passes so that the independent work of many contacts overlaps
+    # (one contact is a long chain of sqrt, divisions and pow): geometry of every listed
+    # pair (flat loops, vectorised), the contact laws in contact order, the pow of the
+    # stiffness law in one tight loop, then the tangential update and the force sums.
+
+    # 1. Geometry of every listed pair: overlap a, distance d, unit normal n from i to j.
+    for e in range(n_fe):
+        i = nb_i[e]
+        j = nb_j[e]
+        dx = x[j] - x[i]
+        dy = y[j] - y[i]
+        if periodic:
+            dy -= period * math.floor(dy / period + 0.5)
+        d = math.sqrt(dx * dx + dy * dy)
+        g_a[e] = r[i] + r[j] - d
+        g_d[e] = d
+        g_nx[e] = dx / d
+        g_ny[e] = dy / d
+    for e in range(cb_k.shape[0]):
+        i = cb_i[e]
+        kc = cb_k[e]
+        dx = cx[kc] - x[i]
+        dy = cy[kc] - y[i]
+        if periodic:
+            dy -= period * math.floor(dy / period + 0.5)
+        d = math.sqrt(dx * dx + dy * dy)
+        g_a[n_fe + e] = r[i] + cr[kc] - d
+        g_d[n_fe + e] = d
+        g_nx[n_fe + e] = dx / d
+        g_ny[n_fe + e] = dy / d
+
+    # 2. Contact laws. Each pair once, from its lower index i: its record lives in the slots
+    # of i and n points from i to j. Floe i meets its listed floes, then its listed coast
+    # particles (partner code n + k, the same laws with v = w = 0 and the coast's friction),
+    # each in index order. No call here passes an array (that costs reference counting).
     for i in range(n):
-        fx[i] = 0.0
-        fy[i] = 0.0
-        tq[i] = 0.0
-        pn[i] = 0.0
         for s in range(n_used[i]):
             seen[i, s] = False
-
-    # Each pair once, from its lower index i: its record lives in the slots of i and n points
-    # from i to j. Floe i meets its listed floes, then its listed coast particles (partner
-    # code n + k, the same laws with v = w = 0 and the coast's friction), each in index order.
-    # The pair force goes on i (summed in that order) and, opposite, on floe j.
-    S = partner.shape[1]
+    nc = 0
+    npow = 0
     for i in range(n):
-        xi = x[i]
-        yi = y[i]
         ri = r[i]
         ui = u[i]
         vi = v[i]
         rwi = ri * w[i]
-        fxi = fyi = tqi = pni = 0.0
-        f0 = nb_start[i]
-        n_floe = nb_start[i + 1] - f0
-        c0 = cb_start[i] - n_floe
-        for e in range(n_floe + cb_start[i + 1] - cb_start[i]):
-            floe = e < n_floe
+        n_floe = nb_start[i + 1] - nb_start[i]
+        for q in range(n_floe + cb_start[i + 1] - cb_start[i]):
+            floe = q < n_floe
             if floe:
-                j = nb_j[f0 + e]
-                px, py, pr = x[j], y[j], r[j]
+                e = nb_start[i] + q
+                j = nb_j[e]
+                pr = r[j]
                 pu, pv, prw = u[j], v[j], r[j] * w[j]
                 mu = law.mu
             else:
-                kc = cb_k[c0 + e]
+                e = n_fe + cb_start[i] + q - n_floe
+                kc = cb_k[e - n_fe]
                 j = n + kc
-                px, py, pr = cx[kc], cy[kc], cr[kc]
+                pr = cr[kc]
                 pu = pv = prw = 0.0
                 mu = law.mu_coast
-            dx = px - xi
-            dy = py - yi
-            if periodic:
-                dy -= period * math.floor(dy / period + 0.5)
-            d = math.sqrt(dx * dx + dy * dy)
-            a = ri + pr - d
+            a = g_a[e]
             if a <= 0.0:
                 continue
+            d = g_d[e]
             if floe:
                 ratio = a / min(ri, pr)
                 if ratio > maxima[MAX_FLOE_OVERLAP]:
@@ -591,7 +637,7 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
             if d == 0.0:
                 continue
             # The slot of this pair: found among the occupied ones, or opened with a zero
-            # history (written out here: a call passing the arrays costs reference counting).
+            # history.
             used = n_used[i]
             s = 0
             while s < used and partner[i, s] != j:
@@ -608,26 +654,68 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
                 Ts_arr[i, s] = 0.0
                 Nold[i, s] = 0.0
                 direction[i, s] = 0
-            nxv = dx / d
-            nyv = dy / d
+            nxv = g_nx[e]
+            nyv = g_ny[e]
             vt = (pu - ui) * (-nyv) + (pv - vi) * nxv - (rwi + prw)
-            amax[i, s], N, T, Ts_arr[i, s], direction[i, s] = _contact_step(
-                a, amax[i, s], T_arr[i, s], Ts_arr[i, s], direction[i, s], Nold[i, s], vt * h,
-                mu, law)
-            T_arr[i, s] = T
+            ds = vt * h
+            if a > amax[i, s]:
+                amax[i, s] = a
+            N = normal_force(a, amax[i, s], law.K1, law.K2)
+            Ts_arr[i, s], direction[i, s], base, muN = _slip_base(
+                T_arr[i, s], Ts_arr[i, s], direction[i, s], ds, N, Nold[i, s], mu)
             Nold[i, s] = N
             seen[i, s] = True
+            c_i[nc] = i
+            c_s[nc] = s
+            c_e[nc] = e
+            c_T[nc] = T_arr[i, s]
+            c_muN[nc] = muN
+            c_ds[nc] = ds
+            if _stiffness_exact(base, law.gamma_t):
+                c_kt[nc] = _stiffness(base, law.KT0, law.gamma_t)
+            else:
+                c_kt[nc] = base
+                p_idx[npow] = nc
+                npow += 1
+            nc += 1
+
+    # 3. The stiffness law's pow, one tight loop.
+    for q in range(npow):
+        c = p_idx[q]
+        c_kt[c] = _stiffness(c_kt[c], law.KT0, law.gamma_t)
+
+    # 4. Tangential update and forces: the pair force goes on i (summed in contact order)
+    # and, opposite, on floe j.
+    for i in range(n):
+        fx[i] = 0.0
+        fy[i] = 0.0
+        tq[i] = 0.0
+        pn[i] = 0.0
+    c = 0
+    for i in range(n):
+        ri = r[i]
+        fxi = fyi = tqi = pni = 0.0
+        while c < nc and c_i[c] == i:
+            s = c_s[c]
+            e = c_e[c]
+            T = _slip_finish(c_T[c], c_kt[c], c_ds[c], c_muN[c])
+            T_arr[i, s] = T
+            N = Nold[i, s]
+            nxv = g_nx[e]
+            nyv = g_ny[e]
             cfx = -N * nxv - T * nyv
             cfy = -N * nyv + T * nxv
             fxi += cfx
             fyi += cfy
             tqi += ri * T
             pni += ri * N
-            if floe:
+            j = partner[i, s]
+            if j < n:
                 fx[j] -= cfx
                 fy[j] -= cfy
-                tq[j] += pr * T
-                pn[j] += pr * N
+                tq[j] += r[j] * T
+                pn[j] += r[j] * N
+            c += 1
         fx[i] += fxi
         fy[i] += fyi
         tq[i] += tqi
