@@ -156,7 +156,31 @@ class Simulation:
         if code not in (k.REACHED, k.MAX_STEPS):
             self._fail(code, i, j)
             return False
+        if not self._on_water_side():
+            return False
         return code == k.REACHED
+
+    def _on_water_side(self) -> bool:
+        """Whether every floe centre is on the water side of the coast (checked when control
+        returns to Python, at output times and checkpoints).
+
+        The kernel stops a floe whose centre passes a coast particle's surface; this catches,
+        by the coast's signed distance, a floe that left the coast particles' reach, e.g.
+        round the end of a coast that is too short for the run.
+        """
+        if self.scene.coast is None:
+            return True
+        x, y = self.kin[0], self.kin[1]
+        gap = self.scene.coast.geometry.signed_distance(x, y)
+        i = int(np.argmin(gap))
+        if gap[i] >= 0.0:
+            return True
+        self.status = "unstable"
+        self.reason = (f"step {self.steps}, t = {self.t:.6g} s, dt = {self.dt:.4g} s: floe {i} "
+                       f"at ({x[i]:.6g}, {y[i]:.6g}) m crossed the coast: its centre is "
+                       f"{-gap[i]:.4g} m on the land side (detected at this output; the floe "
+                       f"passed beyond the reach of the coast particles)")
+        return False
 
     def fields(self) -> dict[str, np.ndarray]:
         """Per-floe arrays in the initial order (SI units); ``p`` and ``area`` as in the

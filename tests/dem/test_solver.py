@@ -155,6 +155,20 @@ def test_instability_stops_the_run_and_says_why(two_floes):
     assert not sim.advance(two_floes.time.t_end, 10)
 
 
+def test_a_floe_beyond_the_coast_particles_reach_is_caught_on_the_land_side():
+    # A floe far inland (158 km east of the east coast) touches no coast particle, so only
+    # the signed-distance check at output time can see that it is through the coast.
+    scene = short("corner_coast", hours=1.0)
+    sim = dem.Simulation(scene, {})
+    sim.kin[0][0], sim.kin[1][0] = 300e3, 100e3
+    sim.refresh_forces()
+    assert sim.status == "ok"
+    assert not sim.advance(1800.0, 10**6)
+    assert sim.status == "unstable" and "floe 0" in sim.reason
+    assert "crossed the coast" in sim.reason and "on the land side" in sim.reason
+    assert sim.t == 1800.0  # the chunk ran; the output so far is kept by the runner
+
+
 def test_fields_and_diagnostics():
     scene = short("corner_coast", hours=1.0)
     sim = dem.Simulation(scene, {"K1": 2.5e3})
