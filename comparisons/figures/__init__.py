@@ -72,13 +72,39 @@ def draw_all(out_dir: Path, only=(), quick: bool = False, cache_dir: Path | None
                 "name": section.name, "title": section.title, "files": [Path(f).name for f in section.files],
                 "what": section.what, "numbers": [list(n) for n in section.numbers]}}
         section.cases = wanted[m.NAME]
+        section.runs_behind = (len(section.cases), runs.wall(section.cases))
+        stamps[m.NAME]["runs_behind"] = list(section.runs_behind)
+        stamps[m.NAME]["quick"] = quick
         sections.append(section)
+    if only:
+        sections = _with_kept(sections, stamps, out_dir, quick)
     _write_stamps(stamps_path, stamps)
     write_report(out_dir / "REPORT.md", sections, runs, quick, t_runs, time.perf_counter() - t0)
     return sections
 
 
 STAMPS = ".figures.json"
+
+
+def _with_kept(sections: list[Section], stamps: dict, out_dir: Path, quick: bool) -> list[Section]:
+    """The drawn sections together with those an earlier call of the same mode left in
+    ``out_dir`` (files present), in the order of FIGURES, so that ``--only`` does not drop
+    the other figures from REPORT.md."""
+    drawn = {s.name: s for s in sections}
+    out = []
+    for name in FIGURES:
+        if name in drawn:
+            out.append(drawn[name])
+            continue
+        old = stamps.get(name)
+        if not old or old.get("quick") != quick:
+            continue
+        files = [out_dir / f for f in old["section"]["files"]]
+        if not all(f.exists() for f in files):
+            continue
+        runs_behind = tuple(old["runs_behind"]) if old.get("runs_behind") else None
+        out.append(Section(**{**old["section"], "files": files}, kept=True, runs_behind=runs_behind))
+    return out
 
 
 def _stamp(module, cases, table, quick: bool) -> str:
@@ -124,8 +150,11 @@ def write_report(path: Path, sections: list[Section], runs: Runs, quick: bool, t
             lines += ["| quantity | ours | paper / analytic |", "|---|---|---|"]
             lines += [f"| {q} | {o} | {r} |" for q, o, r in s.numbers]
             lines.append("")
-        if s.cases:
-            wall = runs.wall(s.cases)
-            lines.append(f"Runs behind it: {len(s.cases)}, {wall:.1f} s of stepping wall time in all.")
+        if s.runs_behind and s.runs_behind[0]:
+            n, wall = s.runs_behind
+            lines.append(f"Runs behind it: {n}, {wall:.1f} s of stepping wall time in all.")
             lines.append("")
+        if s.kept:
+            lines += ["*Kept from an earlier call: `--only` named other figures, so this one was "
+                      "neither redrawn nor checked against the current runs.*", ""]
     path.write_text("\n".join(lines) + "\n")

@@ -1,4 +1,8 @@
-"""Fig. 12: velocity time series at the probe (140, 220) km for C = 0.1 and 0.05."""
+"""Fig. 12: velocity time series at the probe (140, 220) km for C = 0.1 and 0.05.
+
+A third run at C = 0.025 (not in the paper) tests whether the two agree because the series has
+converged: the creep of the ice jammed at the probe does not, it falls with the step.
+"""
 
 from __future__ import annotations
 
@@ -12,40 +16,76 @@ from .corner_common import sph
 NAME = "fig12_probe_timeseries"
 
 
+STEPS = (0.1, 0.05, 0.025)
+STYLE = {0.1: ("C0", "-"), 0.05: ("C3", "--"), 0.025: ("k", ":")}
+
+
 def cases(quick: bool):
-    return [sph(quick, C=0.1), sph(quick, C=0.05)]
+    return [sph(quick, C=C) for C in STEPS]
 
 
-def draw(runs, out_dir, quick: bool) -> Section:
-    a, b = (runs[c] for c in cases(quick))
-    sa, sb = probes.series(a.result), probes.series(b.result)
-    name = next(iter(sa))
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    for ax, comp in zip(axes, ("u", "v")):
-        ax.plot(sa[name]["t"] / 86400, sa[name][comp], label="C = 0.1", color="C0")
-        ax.plot(sb[name]["t"] / 86400, sb[name][comp], label="C = 0.05", color="C3", ls="--")
-        ax.set_ylabel(f"{comp} (m/s)")
-        ax.legend(fontsize=8)
-    axes[1].set_xlabel("time (days)")
-    probe = a.result.scene.probes[0]
-    axes[0].set_title(f"Velocity at ({probe.x / 1e3:g}, {probe.y / 1e3:g}) km: (a) x, (b) y component")
-    path = save(fig, out_dir, NAME)
+def late_creep(result, series) -> tuple[float, float]:
+    """The probe's mean v over the second half of the run (m/s), and the fraction of
+    particles faster than 1 cm/s at the end."""
+    t, v = series["t"], series["v"]
+    late = (t >= t[-1] / 2) & np.isfinite(v)
+    speed = np.hypot(result.fields["u"][-1], result.fields["v"][-1])
+    return float(np.mean(v[late])), float(np.mean(speed > 0.01))
+
+
+def differences(sa, sb, a, b, name):
+    """Mean |du|, |dv| of two probe series, their joint peak speed, and the mean distance
+    between the same particles at the end (m)."""
     ua, va, ub, vb = sa[name]["u"], sa[name]["v"], sb[name]["u"], sb[name]["v"]
     n = min(len(ua), len(ub))
     both = np.isfinite(ua[:n]) & np.isfinite(ub[:n])
     peak = float(np.nanmax(np.hypot(np.r_[ua, ub], np.r_[va, vb])))
     du = float(np.mean(np.abs(ua[:n] - ub[:n])[both]))
     dv = float(np.mean(np.abs(va[:n] - vb[:n])[both]))
-    xa, ya, xb, yb = (r.fields[k][-1] for r in (a.result, b.result) for k in ("x", "y"))
-    dpos = float(np.mean(np.hypot(xa - xb, ya - yb)))
-    delta = a.result.scene.ice.spacing
-    numbers = [("mean |u(C=0.1) - u(C=0.05)| / peak probe speed", f"{100 * du / peak:.2f} %", "issue 4: within 5 %"),
-               ("mean |v(C=0.1) - v(C=0.05)| / peak probe speed", f"{100 * dv / peak:.2f} %", "issue 4: within 5 %"),
-               ("mean particle-position difference at the end (km)", f"{dpos / 1e3:.2f}", f"issue 4: < Delta/2 = {delta / 2e3:.2f}"),
-               ("peak probe speed (m/s)", f"{peak:.4f}", "")]
-    return Section(NAME, "Fig. 12: probe velocity for C = 0.1 and 0.05", [path],
+    xa, ya, xb, yb = (r.fields[k][-1] for r in (a, b) for k in ("x", "y"))
+    return du, dv, peak, float(np.mean(np.hypot(xa - xb, ya - yb)))
+
+
+def draw(runs, out_dir, quick: bool) -> Section:
+    res = {C: runs[c].result for C, c in zip(STEPS, cases(quick))}
+    ser = {C: probes.series(r) for C, r in res.items()}
+    name = next(iter(ser[0.1]))
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for ax, comp in zip(axes, ("u", "v")):
+        for C in STEPS:
+            color, ls = STYLE[C]
+            label = f"C = {C:g}" + (" (ours: is it converged?)" if C == 0.025 else "")
+            ax.plot(ser[C][name]["t"] / 86400, ser[C][name][comp], label=label, color=color, ls=ls)
+        ax.set_ylabel(f"{comp} (m/s)")
+        ax.legend(fontsize=8)
+    axes[1].set_xlabel("time (days)")
+    probe = res[0.1].scene.probes[0]
+    axes[0].set_title(f"Velocity at ({probe.x / 1e3:g}, {probe.y / 1e3:g}) km: (a) x, (b) y component")
+    path = save(fig, out_dir, NAME)
+    delta = res[0.1].scene.ice.spacing
+    numbers = []
+    peaks = []
+    for (Ca, Cb) in ((0.1, 0.05), (0.1, 0.025)):
+        du, dv, peak, dpos = differences(ser[Ca], ser[Cb], res[Ca], res[Cb], name)
+        peaks.append(peak)
+        target = "issue 4: within 5 %" if Cb == 0.05 else "not in the paper"
+        numbers += [(f"mean |u(C={Ca:g}) - u(C={Cb:g})| / peak probe speed", f"{100 * du / peak:.2f} %", target),
+                    (f"mean |v(C={Ca:g}) - v(C={Cb:g})| / peak probe speed", f"{100 * dv / peak:.2f} %", target),
+                    (f"mean particle-position difference at the end, C={Ca:g} vs {Cb:g} (km)", f"{dpos / 1e3:.2f}",
+                     f"issue 4: < Delta/2 = {delta / 2e3:.2f}" if Cb == 0.05 else "not in the paper")]
+    numbers.append(("peak probe speed of the pair (m/s): C = 0.1 and 0.05, C = 0.1 and 0.025",
+                    f"{peaks[0]:.4f}, {peaks[1]:.4f}", ""))
+    for C in STEPS:
+        creep, moving = late_creep(res[C], ser[C][name])
+        numbers.append((f"C = {C:g} (dt = {res[C].t_end_s / max(res[C].steps, 1):.3g} s): probe v over the second half (m/s), "
+                        "particles faster than 1 cm/s at the end",
+                        f"{creep:.4f}, {100 * moving:.0f} %", "paper: C = 0.1 appropriate"))
+    return Section(NAME, "Fig. 12: probe velocity for C = 0.1 and 0.05 (and 0.025)", [path],
                    "The paper finds the two series in reasonable agreement and takes C = 0.1 as appropriate "
                    "for this problem, which the CFL condition controls. The probe sits 2 km from the east "
-                   "coast; after the first day the ice there is jammed against the corner and creeps north "
-                   "at millimetres to a centimetre per second, and the creep speed depends on the step.",
+                   "coast; after the first day the ice there is jammed against the corner and creeps north. "
+                   "The arrival and the free-flowing west of the field do not depend on the step, but the "
+                   "creep does: it falls roughly as dt^0.7 from C = 0.1 to 0.05 to 0.025, with the wall "
+                   "friction law and eta_max making no difference (docs/corner_coast.md). C = 0.1 and 0.05 "
+                   "meet issue 4's agreement bounds; C = 0.1 against 0.025 does not.",
                    numbers)

@@ -25,3 +25,9 @@ def test_quick_figures_produce_every_file(tmp_path):
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0
     assert "cached" in again.stderr and " ok in " not in again.stderr
+    # --only redraws one figure; REPORT.md keeps the others, marked as kept.
+    only = subprocess.run(cmd + ["--only", "fig07_eta_max"], capture_output=True, text=True, timeout=600)
+    assert only.returncode == 0, only.stderr[-3000:]
+    kept = (out / "REPORT.md").read_text()
+    assert kept.count("\n## ") == report.count("\n## ")
+    assert kept.count("Kept from an earlier call") == report.count("\n## ") - 1
