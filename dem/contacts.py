@@ -498,6 +498,18 @@ def _drop_unseen(partner, n_used, direction, hist, seen, maxima):
             maxima[MAX_CONTACTS] = n_used[i]
 
 
+@njit(inline="always", **JIT)
+def _pair_geometry(xi, yi, ri, xj, yj, rj, period):
+    """Overlap ``a``, distance ``d`` and unit normal from disk i to disk j (m); minimum image
+    in y when ``period > 0``. Scalars only: a call passing arrays costs reference counting."""
+    dx = xj - xi
+    dy = yj - yi
+    if period > 0.0:
+        dy -= period * math.floor(dy / period + 0.5)
+    d = math.sqrt(dx * dx + dy * dy)
+    return ri + rj - d, d, dx / d, dy / d
+
+
 @njit(**JIT)
 def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coast, nbr,
                    law, forcing, period, maxima, h):
@@ -565,27 +577,14 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
     for e in range(n_fe):
         i = nb_i[e]
         j = nb_j[e]
-        dx = x[j] - x[i]
-        dy = y[j] - y[i]
-        if periodic:
-            dy -= period * math.floor(dy / period + 0.5)
-        d = math.sqrt(dx * dx + dy * dy)
-        g_a[e] = r[i] + r[j] - d
-        g_d[e] = d
-        g_nx[e] = dx / d
-        g_ny[e] = dy / d
+        g_a[e], g_d[e], g_nx[e], g_ny[e] = _pair_geometry(x[i], y[i], r[i], x[j], y[j], r[j],
+                                                          period)
     for e in range(cb_k.shape[0]):
         i = cb_i[e]
         kc = cb_k[e]
-        dx = cx[kc] - x[i]
-        dy = cy[kc] - y[i]
-        if periodic:
-            dy -= period * math.floor(dy / period + 0.5)
-        d = math.sqrt(dx * dx + dy * dy)
-        g_a[n_fe + e] = r[i] + cr[kc] - d
-        g_d[n_fe + e] = d
-        g_nx[n_fe + e] = dx / d
-        g_ny[n_fe + e] = dy / d
+        q = n_fe + e
+        g_a[q], g_d[q], g_nx[q], g_ny[q] = _pair_geometry(x[i], y[i], r[i], cx[kc], cy[kc], cr[kc],
+                                                          period)
 
     # 2. Contact laws. Each pair once, from its lower index i: its record lives in the slots
     # of i and n points from i to j. Floe i meets its listed floes, then its listed coast
