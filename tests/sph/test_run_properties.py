@@ -6,6 +6,7 @@ import pytest
 import scenes
 import sph
 from comparisons import metrics, runner
+from tests.sph.helpers import lone_particle
 
 
 def test_free_drift_scene_reaches_analytic_balance():
@@ -71,3 +72,15 @@ def test_scene_without_walls_or_forcing_computes_no_such_terms():
     scene = scenes.load("two_floes")
     sim = sph.Simulation(scene)
     assert not (sim.prm.has_walls or sim.prm.has_coriolis or sim.prm.has_wind or sim.prm.has_drag)
+
+
+def test_a_particle_through_the_coast_stops_the_run():
+    # A soft wall (beta_bc 1e3 N/m: about 1e-4 m/s of braking over the run) cannot stop a
+    # particle 100 m off the wall line moving at 4 m/s into the land: it crosses in 25 s.
+    scene = lone_particle(112e3 - 100.0, 0.0, 4.0, 0.0, [[112e3, -50e3], [112e3, 50e3]])
+    sim = sph.Simulation(scene, {"beta_bc": 1e3, "dt": 10.0})
+    assert not sim.advance(100.0, 10**6)
+    assert sim.status == "unstable"
+    assert "crossed the coast" in sim.reason and "land side" in sim.reason
+    assert sim.reason.startswith("step 3, t = 30 s")
+    assert 112e3 < sim.x[0] < 112e3 + 100.0
