@@ -66,6 +66,47 @@ def _half_stencil(ny, periodic):
 
 
 @njit(**JIT)
+def candidate_pairs(x, y, cell, period, y0):
+    """The pairs (i, j) of disks in the same or neighbouring cells of width ``cell``, each once,
+    in the order of a sweep over i and the half stencil.
+
+    Returns ``(pi, pj)``; a pair of the own cell has j > i.
+    """
+    n = x.shape[0]
+    periodic = period > 0.0
+    x_lo, y_lo, cell_y, nx, ny, start, items, cx, cy = _cells(x, y, cell, period, y0)
+    stencil = _half_stencil(ny, periodic)
+    pi = np.empty(0, np.int64)
+    pj = np.empty(0, np.int64)
+    # Pass 0 counts, pass 1 fills.
+    for fill in range(2):
+        m = 0
+        for i in range(n):
+            for o in range(stencil.shape[0]):
+                gx = cx[i] + stencil[o, 0]
+                gy = cy[i] + stencil[o, 1]
+                if gx >= nx:
+                    continue
+                if periodic:
+                    gy = gy % ny
+                elif gy < 0 or gy >= ny:
+                    continue
+                c = gx * ny + gy
+                for k in range(start[c], start[c + 1]):
+                    j = items[k]
+                    if o == 0 and j <= i:
+                        continue
+                    if fill == 1:
+                        pi[m] = i
+                        pj[m] = j
+                    m += 1
+        if fill == 0:
+            pi = np.empty(m, np.int64)
+            pj = np.empty(m, np.int64)
+    return pi, pj
+
+
+@njit(**JIT)
 def separate(x, y, r, scale, margin, omega, period, y0, sweeps, px, py, open_edge,
              segments, arcs, vertices, tol):
     """Push overlapping disks apart in place and keep them in the region and off the coast.
@@ -111,47 +152,34 @@ def separate(x, y, r, scale, margin, omega, period, y0, sweeps, px, py, open_edg
     worst = 0.0
     for _ in range(sweeps):
         cell = 2.0 * scale * r.max() * (1.0 + margin) * (1.0 + 1e-12)
-        x_lo, y_lo, cell_y, nx, ny, start, items, cx, cy = _cells(x, y, cell, period, y0)
+        pi, pj = candidate_pairs(x, y, cell, period, y0)
         worst = 0.0
-        stencil = _half_stencil(ny, periodic)
-        for i in range(n):
-            for o in range(stencil.shape[0]):
-                gx = cx[i] + stencil[o, 0]
-                gy = cy[i] + stencil[o, 1]
-                if gx >= nx:
-                    continue
-                if periodic:
-                    gy = gy % ny
-                elif gy < 0 or gy >= ny:
-                    continue
-                c = gx * ny + gy
-                for k in range(start[c], start[c + 1]):
-                    j = items[k]
-                    if o == 0 and j <= i:
-                        continue
-                    dx = x[j] - x[i]
-                    dy = y[j] - y[i]
-                    if periodic:
-                        dy -= period * math.floor(dy / period + 0.5)
-                    contact = scale * (r[i] + r[j])
-                    target = contact * (1.0 + margin)
-                    d2 = dx * dx + dy * dy
-                    if d2 >= target * target:
-                        continue
-                    d = math.sqrt(d2)
-                    worst = max(worst, (contact - d) / (scale * min(r[i], r[j])))
-                    if d == 0.0:
-                        # Coincident centres: any fixed direction separates them.
-                        dx, dy, d = 1.0, 0.0, 1.0
-                    push = omega * (target - d)
-                    # The larger disk moves less, as if pushed by an overlap energy
-                    # shared in proportion to the other's area.
-                    wi = r[j] * r[j] / (r[i] * r[i] + r[j] * r[j])
-                    wj = 1.0 - wi
-                    x[i] -= push * wi * dx / d
-                    y[i] -= push * wi * dy / d
-                    x[j] += push * wj * dx / d
-                    y[j] += push * wj * dy / d
+        for q in range(pi.shape[0]):
+            i = pi[q]
+            j = pj[q]
+            dx = x[j] - x[i]
+            dy = y[j] - y[i]
+            if periodic:
+                dy -= period * math.floor(dy / period + 0.5)
+            contact = scale * (r[i] + r[j])
+            target = contact * (1.0 + margin)
+            d2 = dx * dx + dy * dy
+            if d2 >= target * target:
+                continue
+            d = math.sqrt(d2)
+            worst = max(worst, (contact - d) / (scale * min(r[i], r[j])))
+            if d == 0.0:
+                # Coincident centres: any fixed direction separates them.
+                dx, dy, d = 1.0, 0.0, 1.0
+            push = omega * (target - d)
+            # The larger disk moves less, as if pushed by an overlap energy
+            # shared in proportion to the other's area.
+            wi = r[j] * r[j] / (r[i] * r[i] + r[j] * r[j])
+            wj = 1.0 - wi
+            x[i] -= push * wi * dx / d
+            y[i] -= push * wi * dy / d
+            x[j] += push * wj * dx / d
+            y[j] += push * wj * dy / d
         if periodic:
             for i in range(n):
                 y[i] -= period * math.floor((y[i] - y0) / period)
@@ -178,34 +206,20 @@ def max_overlap(x, y, r, period, y0):
     if n < 2:
         return 0.0, 0
     periodic = period > 0.0
-    cell = 2.0 * r.max() * (1.0 + 1e-12)
-    x_lo, y_lo, cell_y, nx, ny, start, items, cx, cy = _cells(x, y, cell, period, y0)
+    pi, pj = candidate_pairs(x, y, 2.0 * r.max() * (1.0 + 1e-12), period, y0)
     worst = 0.0
     count = 0
-    stencil = _half_stencil(ny, periodic)
-    for i in range(n):
-        for o in range(stencil.shape[0]):
-            gx = cx[i] + stencil[o, 0]
-            gy = cy[i] + stencil[o, 1]
-            if gx >= nx:
-                continue
-            if periodic:
-                gy = gy % ny
-            elif gy < 0 or gy >= ny:
-                continue
-            c = gx * ny + gy
-            for k in range(start[c], start[c + 1]):
-                j = items[k]
-                if o == 0 and j <= i:
-                    continue
-                dx = x[j] - x[i]
-                dy = y[j] - y[i]
-                if periodic:
-                    dy -= period * math.floor(dy / period + 0.5)
-                ov = r[i] + r[j] - math.sqrt(dx * dx + dy * dy)
-                if ov > 0.0:
-                    count += 1
-                    worst = max(worst, ov / min(r[i], r[j]))
+    for q in range(pi.shape[0]):
+        i = pi[q]
+        j = pj[q]
+        dx = x[j] - x[i]
+        dy = y[j] - y[i]
+        if periodic:
+            dy -= period * math.floor(dy / period + 0.5)
+        ov = r[i] + r[j] - math.sqrt(dx * dx + dy * dy)
+        if ov > 0.0:
+            count += 1
+            worst = max(worst, ov / min(r[i], r[j]))
     return worst, count
 
 
