@@ -812,60 +812,25 @@ def advance(kin, load, props, partner, n_used, direction, hist, seen, coast, cgr
 # -- overlap statistics of the rigid-body baseline ----------------------------------------
 
 @njit(**JIT)
-def rigid_overlaps(x, y, r, period, y0, segments, maxima):
-    """Overlaps of pymunk floes: pairs over the smaller radius, coast over the floe radius.
+def coast_overlaps(x, y, r, segments, maxima):
+    """Coast overlaps of pymunk floes, over the floe radius, by each centre's signed distance
+    to the coast (the floe pairs are :func:`dem.packing.max_overlap`).
 
     Parameters
     ----------
     x, y, r : ndarray
         Floe centres and radii, m.
-    period, y0 : float
-        Periodicity in y (0: open).
     segments : ndarray (K, 6)
         Coast pieces ``x0, y0, x1, y1, nx, ny`` with n the normal into the water.
     maxima : ndarray
-        Running maxima, updated (``MAX_FLOE_OVERLAP``, ``MAX_COAST_OVERLAP``).
+        Running maxima, updated (``MAX_COAST_OVERLAP``).
 
     Returns
     -------
-    (n_contacts, crossed)
-        Overlapping pairs now, and the first floe whose centre is on the land side (-1).
+    int
+        The first floe whose centre is on the land side (-1 when none).
     """
     n = x.shape[0]
-    periodic = period > 0.0
-    x_lo, y_lo, cell, cell_y, nx, ny, start, items = cell_list(
-        x, y, 2.0 * r.max() * (1.0 + 1e-12), period, y0, 4 * n + 64)
-    contacts = 0
-    for i in range(n):
-        gxi = min(nx - 1, max(0, int((x[i] - x_lo) / cell)))
-        gyi = min(ny - 1, max(0, int((y[i] - y_lo) / cell_y)))
-        for ox in range(-1, 2):
-            gx = gxi + ox
-            if gx < 0 or gx >= nx:
-                continue
-            for oy in range(-1, 2):
-                if _row_repeats(oy, ny, periodic):
-                    continue
-                gy = gyi + oy
-                if periodic:
-                    gy = gy % ny
-                elif gy < 0 or gy >= ny:
-                    continue
-                c = gx * ny + gy
-                for k in range(start[c], start[c + 1]):
-                    j = items[k]
-                    if j <= i:
-                        continue
-                    dx = x[j] - x[i]
-                    dy = y[j] - y[i]
-                    if periodic:
-                        dy -= period * math.floor(dy / period + 0.5)
-                    a = r[i] + r[j] - math.sqrt(dx * dx + dy * dy)
-                    if a > 0.0:
-                        contacts += 1
-                        ratio = a / min(r[i], r[j])
-                        if ratio > maxima[MAX_FLOE_OVERLAP]:
-                            maxima[MAX_FLOE_OVERLAP] = ratio
     crossed = -1
     for i in range(n):
         best = math.inf
@@ -887,5 +852,5 @@ def rigid_overlaps(x, y, r, period, y0, segments, maxima):
                 maxima[MAX_COAST_OVERLAP] = ratio
         if gap < 0.0 and crossed < 0:
             crossed = i
-    return contacts, crossed
+    return crossed
 

@@ -46,6 +46,7 @@ from scenes import Scene, wind_drag
 from . import contacts as k
 from . import floes as floe_mod
 from .numerics import PymunkNumerics
+from .packing import max_overlap
 
 
 class PymunkSimulation:
@@ -308,8 +309,10 @@ class PymunkSimulation:
             i = int(np.flatnonzero(~finite)[0])
             return self._fail(f"body {i} (floe {i % self.n}) has a non-finite position or velocity")
         self.maxima[k.MAX_SPEED] = max(self.maxima[k.MAX_SPEED], float(speed.max()))
-        contacts, crossed = k.rigid_overlaps(x, y, r, 0.0, 0.0, self.coast_segments, self.maxima)
+        ratio, contacts = max_overlap(x, y, r, 0.0, 0.0)
+        self.maxima[k.MAX_FLOE_OVERLAP] = max(self.maxima[k.MAX_FLOE_OVERLAP], ratio)
         self.maxima[k.MAX_CONTACTS] = contacts
+        crossed = k.coast_overlaps(x, y, r, self.coast_segments, self.maxima)
         if crossed >= 0:
             return self._fail(f"body {crossed} (floe {crossed % self.n}) crossed the coast")
         if speed.max() > self.num.max_speed:
