@@ -319,9 +319,26 @@ def cell_list(x, y, cell, period, y0, max_cells):
 
 
 @njit(**JIT)
-def _row_repeats(oy, ny, periodic):
-    """Whether row offset ``oy`` revisits a row (periodic strip with fewer than three rows)."""
-    return periodic and ((ny == 1 and oy != 0) or (ny == 2 and oy == 1))
+def _stencil_cells(gxi, gyi, nx, ny, periodic, cells):
+    """The cells of the 3 x 3 stencil around cell (gxi, gyi) of an nx x ny grid, each once
+    (a periodic strip with fewer than three rows does not revisit a row), written to
+    ``cells`` in order of x offset, then y offset. Returns how many."""
+    m = 0
+    for ox in range(-1, 2):
+        gx = gxi + ox
+        if gx < 0 or gx >= nx:
+            continue
+        for oy in range(-1, 2):
+            if periodic and ((ny == 1 and oy != 0) or (ny == 2 and oy == 1)):
+                continue
+            gy = gyi + oy
+            if periodic:
+                gy = gy % ny
+            elif gy < 0 or gy >= ny:
+                continue
+            cells[m] = gx * ny + gy
+            m += 1
+    return m
 
 
 @njit(**JIT)
@@ -364,6 +381,7 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
     nb_start = np.zeros(n + 1, np.int64)
     cb_start = np.zeros(n + 1, np.int64)
     nb_i = nb_j = cb_i = cb_k = np.empty(0, np.int64)
+    cells = np.empty(9, np.int64)
     # Pass 0 counts, pass 1 fills.
     for fill in range(2):
         if fill == 1:
@@ -379,64 +397,42 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
             fc = cb_start[i] if fill == 1 else 0
             gxi = min(nx - 1, max(0, int((x[i] - x_lo) / cell)))
             gyi = min(ny - 1, max(0, int((y[i] - y_lo) / cell_y)))
-            for ox in range(-1, 2):
-                gx = gxi + ox
-                if gx < 0 or gx >= nx:
-                    continue
-                for oy in range(-1, 2):
-                    if _row_repeats(oy, ny, periodic):
+            for q in range(_stencil_cells(gxi, gyi, nx, ny, periodic, cells)):
+                c = cells[q]
+                for kk in range(start[c], start[c + 1]):
+                    j = items[kk]
+                    if j <= i:
                         continue
-                    gy = gyi + oy
+                    dx = x[j] - x[i]
+                    dy = y[j] - y[i]
                     if periodic:
-                        gy = gy % ny
-                    elif gy < 0 or gy >= ny:
-                        continue
-                    c = gx * ny + gy
-                    for kk in range(start[c], start[c + 1]):
-                        j = items[kk]
-                        if j <= i:
-                            continue
-                        dx = x[j] - x[i]
-                        dy = y[j] - y[i]
-                        if periodic:
-                            dy -= period * math.floor(dy / period + 0.5)
-                        reach = r[i] + r[j] + skin
-                        if dx * dx + dy * dy < reach * reach:
-                            if fill == 1:
-                                nb_i[fn] = i
-                                nb_j[fn] = j
-                            fn += 1
+                        dy -= period * math.floor(dy / period + 0.5)
+                    reach = r[i] + r[j] + skin
+                    if dx * dx + dy * dy < reach * reach:
+                        if fill == 1:
+                            nb_i[fn] = i
+                            nb_j[fn] = j
+                        fn += 1
             if c_nx > 0:
                 gxi = int(math.floor((x[i] - c_xlo) / c_cell))
                 yy = y[i] - c_ylo
                 if periodic:
                     yy -= period * math.floor(yy / period)
                 gyi = int(math.floor(yy / c_celly))
-                for ox in range(-1, 2):
-                    gx = gxi + ox
-                    if gx < 0 or gx >= c_nx:
-                        continue
-                    for oy in range(-1, 2):
-                        if _row_repeats(oy, c_ny, periodic):
-                            continue
-                        gy = gyi + oy
+                for q in range(_stencil_cells(gxi, gyi, c_nx, c_ny, periodic, cells)):
+                    c = cells[q]
+                    for kk in range(c_start[c], c_start[c + 1]):
+                        k = c_items[kk]
+                        dx = cx[k] - x[i]
+                        dy = cy[k] - y[i]
                         if periodic:
-                            gy = gy % c_ny
-                        elif gy < 0 or gy >= c_ny:
-                            continue
-                        c = gx * c_ny + gy
-                        for kk in range(c_start[c], c_start[c + 1]):
-                            k = c_items[kk]
-                            dx = cx[k] - x[i]
-                            dy = cy[k] - y[i]
-                            if periodic:
-                                dy -= period * math.floor(dy / period + 0.5)
-                            reach = r[i] + cr[k] + skin
-                            if dx * dx + dy * dy < reach * reach:
-                                if fill == 1:
-                                    cb_i[fc] = i
-                                    cb_k[fc] = k
-                                fc += 1
+                            dy -= period * math.floor(dy / period + 0.5)
+                        reach = r[i] + cr[k] + skin
+                        if dx * dx + dy * dy < reach * reach:
+                            if fill == 1:
+                                cb_i[fc] = i
+                                cb_k[fc] = k
+                            fc += 1
             if fill == 0:
                 nb_start[i + 1] = fn
                 cb_start[i + 1] = fc
