@@ -35,7 +35,7 @@ import numpy as np
 
 from numba import prange
 
-from .jit import parallel_strict, serial
+from .jit import parallel_strict, serial, strict_inline
 
 MAX_CELLS = 50_000_000
 
@@ -123,6 +123,19 @@ def permute(a, perm, scratch):
         a[i] = scratch[i]
 
 
+@strict_inline
+def _stencil_row(ry, ncy, periodic):
+    """Cell row ``ry`` of the stencil brought into the grid: ``(row, wraps)``, with ``wraps``
+    the periodic image it was taken from (``y + wraps * period``); ``row = -1`` when an open
+    grid has no such row."""
+    if periodic:
+        wraps = ry // ncy
+        return ry - wraps * ncy, wraps
+    if ry < 0 or ry >= ncy:
+        return -1, 0
+    return ry, 0
+
+
 @parallel_strict
 def _count_candidates(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, period, counts):
     n = x.shape[0]
@@ -135,14 +148,10 @@ def _count_candidates(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, perio
         hi = min(cx + m_x, ncx - 1)
         c = 0
         for dy_row in range(-m_y, m_y + 1):
-            ry = cy + dy_row
-            shift = 0.0
-            if periodic:
-                wraps = ry // ncy
-                ry -= wraps * ncy
-                shift = wraps * period
-            elif ry < 0 or ry >= ncy:
+            ry, wraps = _stencil_row(cy + dy_row, ncy, periodic)
+            if ry < 0:
                 continue
+            shift = wraps * period
             row = ry * ncx
             for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
                 dx = xi - x[j]
@@ -164,15 +173,10 @@ def _fill_lists(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, p
         hi = min(cx + m_x, ncx - 1)
         k = np.int64(nl_start[i])
         for dy_row in range(-m_y, m_y + 1):
-            ry = cy + dy_row
-            wraps = 0
-            shift = 0.0
-            if periodic:
-                wraps = ry // ncy
-                ry -= wraps * ncy
-                shift = wraps * period
-            elif ry < 0 or ry >= ncy:
+            ry, wraps = _stencil_row(cy + dy_row, ncy, periodic)
+            if ry < 0:
                 continue
+            shift = wraps * period
             row = ry * ncx
             for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
                 dx = xi - x[j]
