@@ -1,17 +1,30 @@
 """Numba options, in one place.
 
-Pair loops use ``FASTMATH`` (reassociation and contraction only) so LLVM can vectorise their
-reductions; the results are still deterministic for a given build and independent of the
-thread count, because each particle's sums run on one thread in a fixed neighbour order.
-The flags allow neither ``nnan`` nor ``ninf``, so the NaN and overflow checks fused into the
-closing loop of a step cannot be optimised away.
+Pair loops use ``FASTMATH`` (reassociation only) so LLVM can vectorise their reductions; the
+results are still deterministic for a given build and independent of the thread count,
+because each particle's sums run on one thread in a fixed neighbour order. The flags allow
+neither ``nnan`` nor ``ninf``, so the NaN and overflow checks fused into the closing loop of a
+step cannot be optimised away.
+
+Contraction into FMAs (``contract``) is allowed only in the strain-rate pass
+(``FASTMATH_FMA``). Where it was also allowed in the closing pass, a process that compiled the
+kernels gave a few accelerations an ulp away from a process that loaded them from the cache:
+numba links a freshly compiled callee's IR into the time loop and optimises it again there,
+which fuses other multiply-adds, while a cached callee is linked as finished code. The chaos of
+the straight coast amplified that to 0.1 % of v_mean between a fresh clone and a warm cache.
+Without contraction there the two agree bit for bit (test
+``test_freshly_compiled_and_cached_kernels_give_the_same_bits``); the strain pass, whose exp
+polynomial runs 20 % faster with FMAs, gives the same bits either way.
 """
 
 from __future__ import annotations
 
 from numba import njit
 
-FASTMATH = {"reassoc", "contract"}
+FASTMATH = {"reassoc"}
+#: the strain-rate pass may also contract multiply-adds into FMAs (its exp polynomial runs 20 %
+#: faster); elsewhere contraction is off, see the module docstring
+FASTMATH_FMA = {"reassoc", "contract"}
 
 #: scalar helpers inlined into the loops
 inline = njit(inline="always", cache=True, fastmath=FASTMATH, nogil=True)
@@ -21,6 +34,8 @@ strict_inline = njit(inline="always", cache=True, nogil=True)
 serial = njit(cache=True, nogil=True)
 #: particle-parallel pair loops
 parallel = njit(parallel=True, cache=True, fastmath=FASTMATH, nogil=True)
+#: the strain-rate pass
+parallel_fma = njit(parallel=True, cache=True, fastmath=FASTMATH_FMA, nogil=True)
 #: parallel loops with IEEE semantics
 parallel_strict = njit(parallel=True, cache=True, nogil=True)
 

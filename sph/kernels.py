@@ -31,7 +31,7 @@ import numpy as np
 from numba import prange
 
 from . import eos, forcing, rheology, walls
-from .jit import inline, parallel, parallel_strict, serial
+from .jit import inline, parallel, parallel_fma, parallel_strict, serial
 from .kernel import kernel_and_gradient_factor
 from .neighbours import MAX_CELLS, build_lists, cell_keys, counting_sort, permute, plan_grid, wrap_y
 
@@ -116,7 +116,7 @@ def _chunk(c, nchunk, n):
     return c * n // nchunk, (c + 1) * n // nchunk
 
 
-@parallel
+@parallel_fma
 def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy):
     """Eq. 24 and Eq. 19 for every particle by its neighbour sum, then Eqs. 9, 8, 7; stores
     ``sigma / rho^2``, and each list entry's kernel gradient factor in ``nl_g`` for pass 2, which
