@@ -71,8 +71,7 @@ def draw_all(out_dir: Path, only=(), quick: bool = False, cache_dir: Path | None
             stamps[m.NAME] = {"stamp": stamp, "section": {
                 "name": section.name, "title": section.title, "files": [Path(f).name for f in section.files],
                 "what": section.what, "numbers": [list(n) for n in section.numbers]}}
-        section.cases = wanted[m.NAME]
-        section.runs_behind = (len(section.cases), runs.wall(section.cases))
+        section.runs_behind = (len(wanted[m.NAME]), runs.wall(wanted[m.NAME]))
         stamps[m.NAME]["runs_behind"] = list(section.runs_behind)
         stamps[m.NAME]["quick"] = quick
         sections.append(section)

@@ -59,7 +59,6 @@ class Section:
     files: list[Path]
     what: str
     numbers: list[tuple[str, str, str]] = field(default_factory=list)  # quantity, ours, reference
-    cases: list[Case] = field(default_factory=list)
     kept: bool = False  # drawn by an earlier call and left as it was (``--only`` named others)
     runs_behind: tuple[int, float] | None = None  # number of runs and their stepping wall time, s
 
