@@ -15,11 +15,23 @@ the straight coast amplified that to 0.1 % of v_mean between a fresh clone and a
 Without contraction there the two agree bit for bit (test
 ``test_freshly_compiled_and_cached_kernels_give_the_same_bits``); the strain pass, whose exp
 polynomial runs 20 % faster with FMAs, gives the same bits either way.
+
+The pair loops call ``prefer_512_bit_vectors()`` first thing in their prange bodies. LLVM's
+tuning for this CPU (Emerald Rapids) prefers 256-bit vectors, so the pair loops were vectorised
+4 doubles wide although the cores run 8-wide AVX-512. The hint sets LLVM's per-function
+attribute ``"prefer-vector-width"="512"`` on the function that holds the loop (numba's parfor
+body), the equivalent of gcc's ``-mprefer-vector-width=512`` for those functions alone: the
+strain-rate pass ran 11.2 against 15.6 ms on the 100k patch (one thread), the force pass 7.0
+against 7.5 ms (it is gather-bound). The setting is in the compiled code of these functions,
+not in the process: ``NUMBA_CPU_FEATURES=...,-prefer-256-bit`` gives the same vectors but numba
+reads it once per process when the first function compiles, so results would depend on what
+compiled first. On a CPU without AVX-512 the hint does nothing.
 """
 
 from __future__ import annotations
 
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 FASTMATH = {"reassoc"}
 #: the strain-rate pass may also contract multiply-adds into FMAs (its exp polynomial runs 20 %
@@ -38,6 +50,17 @@ parallel = njit(parallel=True, cache=True, fastmath=FASTMATH, nogil=True)
 parallel_fma = njit(parallel=True, cache=True, fastmath=FASTMATH_FMA, nogil=True)
 #: parallel loops with IEEE semantics
 parallel_strict = njit(parallel=True, cache=True, nogil=True)
+
+
+@intrinsic
+def prefer_512_bit_vectors(typingctx):
+    """Let LLVM vectorise the calling function 512 bits wide (see the module docstring)."""
+    def codegen(context, builder, signature, args):
+        # llvmlite's FunctionAttributes accepts only the attributes it knows by name; string
+        # attributes are written out as given.
+        set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        return context.get_dummy_value()
+    return types.none(), codegen
 
 
 def refresh_stale_caches(package: str) -> None:

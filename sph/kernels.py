@@ -31,7 +31,7 @@ import numpy as np
 from numba import prange
 
 from . import eos, forcing, rheology, walls
-from .jit import inline, parallel, parallel_fma, parallel_strict, serial
+from .jit import inline, parallel, parallel_fma, parallel_strict, prefer_512_bit_vectors, serial
 from .kernel import kernel_and_gradient_factor
 from .neighbours import MAX_CELLS, build_lists, cell_keys, counting_sort, permute, plan_grid, wrap_y
 
@@ -134,6 +134,7 @@ def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, 
     nchunk = min(N_CHUNKS, n)
     period = prm.period
     for c in prange(nchunk):
+        prefer_512_bit_vectors()
         lo, hi = _chunk(c, nchunk, n)
         for i in range(lo, hi):
             xi = x[i]
@@ -245,6 +246,7 @@ def force_pass(x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, 
     n = x.shape[0]
     nchunk = min(N_CHUNKS, n)
     for c in prange(nchunk):
+        prefer_512_bit_vectors()
         lo, hi = _chunk(c, nchunk, n)
         for i in range(lo, hi):
             ax[i], ay[i] = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs,
@@ -424,6 +426,7 @@ def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, 
     half = 0.5 * dt
     nchunk = red.shape[0]
     for c in prange(nchunk):
+        prefer_512_bit_vectors()
         _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs,
                      verts, prm, dt, half, flags, red)
 
