@@ -318,6 +318,14 @@ def cell_list(x, y, cell, period, y0, max_cells):
     return x_lo, y_lo, cell, cell_y, nx, ny, start, items
 
 
+@njit(inline="always", **JIT)
+def _nearest_image_dy(dy, period):
+    """``dy`` (m) reduced to its nearest periodic image in y when ``period > 0``."""
+    if period > 0.0:
+        dy -= period * math.floor(dy / period + 0.5)
+    return dy
+
+
 @njit(**JIT)
 def _stencil_cells(gxi, gyi, nx, ny, periodic, cells):
     """The cells of the 3 x 3 stencil around cell (gxi, gyi) of an nx x ny grid, each once
@@ -404,9 +412,7 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
                     if j <= i:
                         continue
                     dx = x[j] - x[i]
-                    dy = y[j] - y[i]
-                    if periodic:
-                        dy -= period * math.floor(dy / period + 0.5)
+                    dy = _nearest_image_dy(y[j] - y[i], period)
                     reach = r[i] + r[j] + skin
                     if dx * dx + dy * dy < reach * reach:
                         if fill == 1:
@@ -424,9 +430,7 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
                     for kk in range(c_start[c], c_start[c + 1]):
                         k = c_items[kk]
                         dx = cx[k] - x[i]
-                        dy = cy[k] - y[i]
-                        if periodic:
-                            dy -= period * math.floor(dy / period + 0.5)
+                        dy = _nearest_image_dy(cy[k] - y[i], period)
                         reach = r[i] + cr[k] + skin
                         if dx * dx + dy * dy < reach * reach:
                             if fill == 1:
@@ -458,9 +462,7 @@ def lists_stale(x, y, ref, period, limit):
     lim2 = limit * limit
     for i in range(x.shape[0]):
         dx = x[i] - xr[i]
-        dy = y[i] - yr[i]
-        if period > 0.0:
-            dy -= period * math.floor(dy / period + 0.5)
+        dy = _nearest_image_dy(y[i] - yr[i], period)
         if dx * dx + dy * dy > lim2:
             return True
     return False
@@ -499,9 +501,7 @@ def _pair_geometry(xi, yi, ri, xj, yj, rj, period):
     """Overlap ``a``, distance ``d`` and unit normal from disk i to disk j (m); minimum image
     in y when ``period > 0``. Scalars only: a call passing arrays costs reference counting."""
     dx = xj - xi
-    dy = yj - yi
-    if period > 0.0:
-        dy -= period * math.floor(dy / period + 0.5)
+    dy = _nearest_image_dy(yj - yi, period)
     d = math.sqrt(dx * dx + dy * dy)
     return ri + rj - d, d, dx / d, dy / d
 
@@ -559,7 +559,6 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
     n = x.shape[0]
     S = partner.shape[1]
     n_fe = nb_j.shape[0]
-    periodic = period > 0.0
     code = 0
     bad_i = -1
     bad_j = -1

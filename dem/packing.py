@@ -20,6 +20,14 @@ from .jit import JIT
 OMEGA = 1.8
 
 
+@njit(inline="always", **JIT)
+def _nearest_image_dy(dy, period):
+    """``dy`` (m) reduced to its nearest periodic image in y when ``period > 0``."""
+    if period > 0.0:
+        dy -= period * math.floor(dy / period + 0.5)
+    return dy
+
+
 @njit(**JIT)
 def _cells(x, y, cell, period, y0):
     """Counting-sort cell list. Returns (x_lo, y_lo, cell_y, nx, ny, start, items, cx, cy)."""
@@ -158,9 +166,7 @@ def separate(x, y, r, scale, margin, omega, period, y0, sweeps, px, py, open_edg
             i = pi[q]
             j = pj[q]
             dx = x[j] - x[i]
-            dy = y[j] - y[i]
-            if periodic:
-                dy -= period * math.floor(dy / period + 0.5)
+            dy = _nearest_image_dy(y[j] - y[i], period)
             contact = scale * (r[i] + r[j])
             target = contact * (1.0 + margin)
             d2 = dx * dx + dy * dy
@@ -205,7 +211,6 @@ def max_overlap(x, y, r, period, y0):
     n = x.shape[0]
     if n < 2:
         return 0.0, 0
-    periodic = period > 0.0
     pi, pj = candidate_pairs(x, y, 2.0 * r.max() * (1.0 + 1e-12), period, y0)
     worst = 0.0
     count = 0
@@ -213,9 +218,7 @@ def max_overlap(x, y, r, period, y0):
         i = pi[q]
         j = pj[q]
         dx = x[j] - x[i]
-        dy = y[j] - y[i]
-        if periodic:
-            dy -= period * math.floor(dy / period + 0.5)
+        dy = _nearest_image_dy(y[j] - y[i], period)
         ov = r[i] + r[j] - math.sqrt(dx * dx + dy * dy)
         if ov > 0.0:
             count += 1
