@@ -3,12 +3,20 @@ width, per method. SPH (explicit) and the grid at two resolutions (Delta and Del
 answer depend on particle or cell size?), the DEM over five packing seeds (the fraction of them
 that jam: Damsgaard et al. 2018 find jamming a chance event).
 
-The plan is 3 winds x 3 widths x (2 SPH + 2 grid + 5 DEM) = 81 six-day runs; the finer SPH and
-grid runs cost about 8 times the default ones (four times the particles or cells, steps half as
-long), so the plan takes hours: the figure is drawn by ``broken-ice figures --long`` (or
-``--only arch_regime_map``) and, from whatever of it is cached, by ``figures --cached`` (a cell
-whose run is missing is drawn as "not run"). ``--quick`` draws a coarse one-day version (every
-cell "undecided": one day cannot show an arch) as a smoke test of the plumbing.
+The plan is 3 winds x 3 widths x (2 SPH + 1 grid + 5 DEM + 5 DEM at floe friction 0.9) plus the
+grid at dx/2 in the cells of ``grid_fine_cells``: 119 six-day runs. A finer SPH run costs about
+6 times a default one (four times the particles, steps half as long: ~5 min); a grid run at
+dx = 2.5 km about 15 times (four times the cells, more Picard iterations and more halved steps:
+~40 min of one core, against 160 s at 5 km), so the grid's finer row covers the two cells of the
+lowest wind in the two narrower channels, where an arch is likeliest, and the other cells say "not
+in plan". The DEM's second row repeats the five packings with floe friction mu = 0.9, with which
+the DEM arched in the 20 km channel (docs/strait.md): the map then shows where the discrete floes
+jam, against the default mu = 0.3 with which they do not.
+
+The plan takes hours: the figure is drawn by ``broken-ice figures --long`` (or ``--only
+arch_regime_map``) and, from whatever of it is cached, by ``figures --cached`` (a cell whose run
+is missing is drawn as "not run"). ``--quick`` draws a coarse one-day version (every cell
+"undecided": one day cannot show an arch) as a smoke test of the plumbing.
 
 A channel of width w keeps the strait's centre line (x = 75 km) and funnel: its coasts and gate
 are overridden by index (``coasts.0.points``, ``gates.0.a``, ...) from the shipped ``strait``.
@@ -30,8 +38,11 @@ CENTRE = 75e3
 #: the quick map's 40 km cells are strait_arch's quick runs)
 SCENE_WIND = 5.3
 FULL = {"winds": (5.3, 7.5, 9.3), "widths": (20e3, 40e3, 60e3), "spacings": (5000.0, 2500.0),
-        "seeds": (2024, 1, 2, 3, 4)}
-QUICK = {"winds": (SCENE_WIND,), "widths": (20e3, 40e3), "spacings": (10000.0,), "seeds": (2024, 1)}
+        "seeds": (2024, 1, 2, 3, 4), "dem_mu": (None, 0.9),
+        # (wind, width) of the grid's runs at the finer cell size (each ~40 min of one core)
+        "grid_fine_cells": ((5.3, 20e3), (5.3, 40e3))}
+QUICK = {"winds": (SCENE_WIND,), "widths": (20e3, 40e3), "spacings": (10000.0,), "seeds": (2024, 1),
+         "dem_mu": (None,), "grid_fine_cells": ()}
 #: regime -> colour index
 CODES = {"flow": 0, "arch": 1, "undecided": 2, None: 3}
 COLOURS = ListedColormap(["#4c9be8", "#d6604d", "#bbbbbb", "#ffffff"])
@@ -80,8 +91,16 @@ def grid_case(quick, wind, width, spacing):
     return _case(quick, "grid", wind, width, **_resolution(quick, spacing))
 
 
-def dem_case(quick, wind, width, seed):
-    return _case(quick, "dem", wind, width, **({} if seed == 2024 else {"ice.seed": seed}))
+def dem_case(quick, wind, width, seed, mu=None):
+    """A DEM case; ``mu`` the floes' friction coefficient (None: the scene's, sin(phi) = 0.3)."""
+    return _case(quick, "dem", wind, width, **({} if seed == 2024 else {"ice.seed": seed}),
+                 **({} if mu is None else {"dem.mu": mu}))
+
+
+def grid_planned(quick, wind, width, spacing) -> bool:
+    """Whether the plan runs the grid at ``spacing`` in the (wind, width) cell."""
+    p = plan(quick)
+    return spacing == p["spacings"][0] or (wind, width) in p["grid_fine_cells"]
 
 
 def cases(quick: bool):
@@ -90,8 +109,8 @@ def cases(quick: bool):
     for wind in p["winds"]:
         for width in p["widths"]:
             out += [sph_case(quick, wind, width, s) for s in p["spacings"]]
-            out += [grid_case(quick, wind, width, s) for s in p["spacings"]]
-            out += [dem_case(quick, wind, width, seed) for seed in p["seeds"]]
+            out += [grid_case(quick, wind, width, s) for s in p["spacings"] if grid_planned(quick, wind, width, s)]
+            out += [dem_case(quick, wind, width, seed, mu) for mu in p["dem_mu"] for seed in p["seeds"]]
     return out
 
 
@@ -109,16 +128,27 @@ def draw(runs, out_dir, quick: bool) -> Section:
     p = plan(quick)
     winds, widths = p["winds"], p["widths"]
     rows = [(f"SPH, Delta = {s / 1e3:g} km", lambda w, b, s=s: [sph_case(quick, w, b, s)]) for s in p["spacings"]]
-    rows += [(f"grid, dx = {s / 1e3:g} km", lambda w, b, s=s: [grid_case(quick, w, b, s)]) for s in p["spacings"]]
-    rows += [(f"DEM, {len(p['seeds'])} seeds", lambda w, b: [dem_case(quick, w, b, seed) for seed in p["seeds"]])]
-    fig, axes = plt.subplots(1, len(rows), figsize=(3.6 * len(rows) + 1, 4.2), layout="constrained", squeeze=False)
+    rows += [(f"grid, dx = {s / 1e3:g} km",
+              lambda w, b, s=s: [grid_case(quick, w, b, s)] if grid_planned(quick, w, b, s) else [])
+             for s in p["spacings"]]
+    rows += [(f"DEM, {len(p['seeds'])} seeds" + ("" if mu is None else f", floe friction {mu:g}"),
+              lambda w, b, mu=mu: [dem_case(quick, w, b, seed, mu) for seed in p["seeds"]]) for mu in p["dem_mu"]]
+    ncol = min(len(rows), 3)
+    nrow = -(-len(rows) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.8 * ncol + 0.6, 3.6 * nrow), layout="constrained", squeeze=False)
+    for ax in axes.flat[len(rows):]:
+        ax.set_axis_off()
     numbers, missing = [], 0
-    for ax, (title, make) in zip(axes[0], rows):
+    for ax, (title, make) in zip(axes.flat, rows):
         code = np.full((len(widths), len(winds)), CODES[None], dtype=float)
         text = [["" for _ in winds] for _ in widths]
         for i, width in enumerate(widths):
             for j, wind in enumerate(winds):
-                verdicts = [regime(runs, c) for c in make(wind, width)]
+                planned = make(wind, width)
+                if not planned:
+                    text[i][j] = "not in plan\n(cost)"
+                    continue
+                verdicts = [regime(runs, c) for c in planned]
                 missing += sum(v is None for v in verdicts)
                 done = [v for v in verdicts if v is not None]
                 if not done:
@@ -143,12 +173,12 @@ def draw(runs, out_dir, quick: bool) -> Section:
                 ax.text(j, i, text[i][j], ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(winds)), [f"{w:g}" for w in winds])
         ax.set_yticks(range(len(widths)), [f"{w / 1e3:g}" for w in widths])
-        ax.set(xlabel="wind speed (m/s)", ylabel="channel width (km)" if ax is axes[0][0] else None, title=title)
+        ax.set(xlabel="wind speed (m/s)", ylabel="channel width (km)", title=title)
     path = save(fig, out_dir, NAME)
     total = len(cases(quick))
     numbers.insert(0, ("runs of the plan computed", f"{total - missing} of {total}",
                        "Marquis et al. (2024): SPH arches at 5.3 m/s, not at 7.5; no particle-size dependence"))
     return Section(NAME, "Arch regime map: wind by channel width, per method", [path],
                    "Each cell: the gate's verdict (comparisons/arch.py) for one six-day run of the strait with that wind "
-                   "and channel width (red: arch, blue: flow, grey: undecided, white: not run); the DEM's cells give the "
+                   "and channel width (red: arch, blue: flow, grey: undecided, white: not run or not in the plan); the DEM's cells give the "
                    "fraction of the decided packing seeds that jammed (red when most did, grey when none is decided or half did).", numbers)
