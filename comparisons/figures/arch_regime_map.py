@@ -4,12 +4,11 @@ answer depend on particle or cell size?), the DEM over five packing seeds (the f
 that jam: Damsgaard et al. 2018 find jamming a chance event).
 
 The plan is 3 winds x 3 widths x (2 SPH + 1 grid + 5 DEM + 5 DEM at floe friction 0.9) plus the
-grid at dx/2 in the cells of ``grid_fine_cells``: 119 six-day runs. A finer SPH run costs about
+grid at dx/2 in the cells of ``grid_fine_cells``: 118 six-day runs. A finer SPH run costs about
 6 times a default one (four times the particles, steps half as long: ~5 min); a grid run at
-dx = 2.5 km about 15 times (four times the cells, more Picard iterations and more halved steps:
-~40 min of one core, against 160 s at 5 km), so the grid's finer row covers the two cells of the
-lowest wind in the two narrower channels, where an arch is likeliest, and the other cells say "not
-in plan". The DEM's second row repeats the five packings with floe friction mu = 0.9, with which
+dx = 2.5 km about 20 times (four times the cells, more Picard iterations and more halved steps:
+~55 min of one core, against 160 s at 5 km), so the grid's finer row has one cell, the lowest
+wind in the narrowest channel, where an arch is likeliest, and the other cells say "not in plan". The DEM's second row repeats the five packings with floe friction mu = 0.9, with which
 the DEM arched in the 20 km channel (docs/strait.md): the map then shows where the discrete floes
 jam, against the default mu = 0.3 with which they do not.
 
@@ -40,7 +39,7 @@ SCENE_WIND = 5.3
 FULL = {"winds": (5.3, 7.5, 9.3), "widths": (20e3, 40e3, 60e3), "spacings": (5000.0, 2500.0),
         "seeds": (2024, 1, 2, 3, 4), "dem_mu": (None, 0.9),
         # (wind, width) of the grid's runs at the finer cell size (each ~40 min of one core)
-        "grid_fine_cells": ((5.3, 20e3), (5.3, 40e3))}
+        "grid_fine_cells": ((5.3, 20e3),)}
 QUICK = {"winds": (SCENE_WIND,), "widths": (20e3, 40e3), "spacings": (10000.0,), "seeds": (2024, 1),
          "dem_mu": (None,), "grid_fine_cells": ()}
 #: regime -> colour index
