@@ -43,7 +43,7 @@ def register(sub) -> None:
                    help="coarse, short runs for a smoke test (minutes, not the paper's resolution)")
     p.add_argument("--long", action="store_true",
                    help="also the figures whose runs take hours (corner_speed_vs_accuracy: the explicit "
-                        "reference of the jammed corner at steps below Eq. 34; arch_regime_map: 118 six-day runs of the "
+                        "reference of the jammed corner at steps below Eq. 34; arch_regime_map: 126 six-day runs of the "
                         "strait); they are cached like all runs")
     p.add_argument("--cached", action="store_true",
                    help="compute nothing: draw from the runs already cached (a --long figure draws the part "

@@ -3,12 +3,11 @@ width, per method. SPH (explicit) and the grid at two resolutions (Delta and Del
 answer depend on particle or cell size?), the DEM over five packing seeds (the fraction of them
 that jam: Damsgaard et al. 2018 find jamming a chance event).
 
-The plan is 3 winds x 3 widths x (2 SPH + 1 grid + 5 DEM + 5 DEM at floe friction 0.9) plus the
-grid at dx/2 in the cells of ``grid_fine_cells``: 118 six-day runs. A finer SPH run costs about
-6 times a default one (four times the particles, steps half as long: ~5 min); a grid run at
-dx = 2.5 km about 20 times (four times the cells, more Picard iterations and more halved steps:
-~55 min of one core, against 160 s at 5 km), so the grid's finer row has one cell, the lowest
-wind in the narrowest channel, where an arch is likeliest, and the other cells say "not in plan". The DEM's second row repeats the five packings with floe friction mu = 0.9, with which
+The plan is 3 winds x 3 widths x (2 SPH + 2 grid + 5 DEM + 5 DEM at floe friction 0.9) = 126
+six-day runs. A finer SPH run costs about 6 times a default one (four times the particles, steps
+half as long: ~5 min of one core); a grid run at dx = 2.5 km about 20 times (four times the cells,
+more Picard iterations and more halved steps: ~55 min, against 160 s at 5 km), so the grid's finer
+row alone is 8 hours of one core. The DEM's second row repeats the five packings with floe friction mu = 0.9, with which
 the DEM arched in the 20 km channel (docs/strait.md): the map then shows where the discrete floes
 jam, against the default mu = 0.3 with which they do not.
 
@@ -37,11 +36,9 @@ CENTRE = 75e3
 #: the quick map's 40 km cells are strait_arch's quick runs)
 SCENE_WIND = 5.3
 FULL = {"winds": (5.3, 7.5, 9.3), "widths": (20e3, 40e3, 60e3), "spacings": (5000.0, 2500.0),
-        "seeds": (2024, 1, 2, 3, 4), "dem_mu": (None, 0.9),
-        # (wind, width) of the grid's runs at the finer cell size (each ~40 min of one core)
-        "grid_fine_cells": ((5.3, 20e3),)}
+        "seeds": (2024, 1, 2, 3, 4), "dem_mu": (None, 0.9)}
 QUICK = {"winds": (SCENE_WIND,), "widths": (20e3, 40e3), "spacings": (10000.0,), "seeds": (2024, 1),
-         "dem_mu": (None,), "grid_fine_cells": ()}
+         "dem_mu": (None,)}
 #: regime -> colour index
 CODES = {"flow": 0, "arch": 1, "undecided": 2, None: 3}
 COLOURS = ListedColormap(["#4c9be8", "#d6604d", "#bbbbbb", "#ffffff"])
@@ -96,19 +93,13 @@ def dem_case(quick, wind, width, seed, mu=None):
                  **({} if mu is None else {"dem.mu": mu}))
 
 
-def grid_planned(quick, wind, width, spacing) -> bool:
-    """Whether the plan runs the grid at ``spacing`` in the (wind, width) cell."""
-    p = plan(quick)
-    return spacing == p["spacings"][0] or (wind, width) in p["grid_fine_cells"]
-
-
 def cases(quick: bool):
     p = plan(quick)
     out = []
     for wind in p["winds"]:
         for width in p["widths"]:
             out += [sph_case(quick, wind, width, s) for s in p["spacings"]]
-            out += [grid_case(quick, wind, width, s) for s in p["spacings"] if grid_planned(quick, wind, width, s)]
+            out += [grid_case(quick, wind, width, s) for s in p["spacings"]]
             out += [dem_case(quick, wind, width, seed, mu) for mu in p["dem_mu"] for seed in p["seeds"]]
     return out
 
@@ -127,9 +118,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     p = plan(quick)
     winds, widths = p["winds"], p["widths"]
     rows = [(f"SPH, Delta = {s / 1e3:g} km", lambda w, b, s=s: [sph_case(quick, w, b, s)]) for s in p["spacings"]]
-    rows += [(f"grid, dx = {s / 1e3:g} km",
-              lambda w, b, s=s: [grid_case(quick, w, b, s)] if grid_planned(quick, w, b, s) else [])
-             for s in p["spacings"]]
+    rows += [(f"grid, dx = {s / 1e3:g} km", lambda w, b, s=s: [grid_case(quick, w, b, s)]) for s in p["spacings"]]
     rows += [(f"DEM, {len(p['seeds'])} seeds" + ("" if mu is None else f", floe friction {mu:g}"),
               lambda w, b, mu=mu: [dem_case(quick, w, b, seed, mu) for seed in p["seeds"]]) for mu in p["dem_mu"]]
     ncol = min(len(rows), 3)
@@ -143,11 +132,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         text = [["" for _ in winds] for _ in widths]
         for i, width in enumerate(widths):
             for j, wind in enumerate(winds):
-                planned = make(wind, width)
-                if not planned:
-                    text[i][j] = "not in plan\n(cost)"
-                    continue
-                verdicts = [regime(runs, c) for c in planned]
+                verdicts = [regime(runs, c) for c in make(wind, width)]
                 missing += sum(v is None for v in verdicts)
                 done = [v for v in verdicts if v is not None]
                 if not done:
@@ -179,5 +164,5 @@ def draw(runs, out_dir, quick: bool) -> Section:
                        "Marquis et al. (2024): SPH arches at 5.3 m/s, not at 7.5; no particle-size dependence"))
     return Section(NAME, "Arch regime map: wind by channel width, per method", [path],
                    "Each cell: the gate's verdict (comparisons/arch.py) for one six-day run of the strait with that wind "
-                   "and channel width (red: arch, blue: flow, grey: undecided, white: not run or not in the plan); the DEM's cells give the "
+                   "and channel width (red: arch, blue: flow, grey: undecided, white: not run); the DEM's cells give the "
                    "fraction of the decided packing seeds that jammed (red when most did, grey when none is decided or half did).", numbers)
