@@ -40,8 +40,8 @@ FULL = {"winds": (5.3, 7.5, 9.3), "widths": (20e3, 40e3, 60e3), "spacings": (500
 QUICK = {"winds": (SCENE_WIND,), "widths": (20e3, 40e3), "spacings": (10000.0,), "seeds": (2024, 1),
          "dem_mu": (None,)}
 #: regime -> colour index
-CODES = {"flow": 0, "arch": 1, "undecided": 2, None: 3}
-COLOURS = ListedColormap(["#4c9be8", "#d6604d", "#bbbbbb", "#ffffff"])
+CODES = {"flow": 0, "arch": 1, "undecided": 2, None: 3, "some": 4}   # "some": a minority of the DEM's seeds jam
+COLOURS = ListedColormap(["#4c9be8", "#d6604d", "#bbbbbb", "#ffffff", "#f4a582"])
 GATE = "mouth"
 
 
@@ -105,13 +105,27 @@ def cases(quick: bool):
 
 
 def regime(runs, c):
-    """The gate's verdict of a case: "arch", "flow", "undecided", or None when not run (or failed)."""
+    """The gate's verdict of a case: "arch", "flow", "undecided", or None when not run.
+
+    A run that stopped early (unstable, or the grid's ice at its box edge) keeps the verdict of
+    the series it has when that verdict is decided (the rule needs two days for "flow", a whole
+    day below the threshold for "arch"); otherwise it counts as not run. :func:`stopped` says
+    which runs those are."""
     if c not in runs:
         return None
     s = runs.summary(c)
-    if s.get("status") != "ok":
+    verdict = ((s.get("gates") or {}).get(GATE) or {}).get("arch_regime", "undecided")
+    if s.get("status") != "ok" and verdict not in ("arch", "flow"):
         return None
-    return ((s.get("gates") or {}).get(GATE) or {}).get("arch_regime", "undecided")
+    return verdict
+
+
+def stopped(runs, c) -> str | None:
+    """Why a cached run of ``c`` stopped before its end (its summary's reason), or None."""
+    if c not in runs or runs.summary(c).get("status") == "ok":
+        return None
+    s = runs.summary(c)
+    return f"{s.get('status')} at {s.get('t_end_s', 0.0) / 86400:.2f} d: {s.get('reason', '')}"
 
 
 def draw(runs, out_dir, quick: bool) -> Section:
@@ -133,6 +147,10 @@ def draw(runs, out_dir, quick: bool) -> Section:
         for i, width in enumerate(widths):
             for j, wind in enumerate(winds):
                 verdicts = [regime(runs, c) for c in make(wind, width)]
+                early = [(c, why) for c in make(wind, width) if (why := stopped(runs, c))]
+                for c, why in early:
+                    numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: stopped early",
+                                    why + ("" if regime(runs, c) is None else f"; the verdict of its series: {regime(runs, c)}"), ""))
                 missing += sum(v is None for v in verdicts)
                 done = [v for v in verdicts if v is not None]
                 if not done:
@@ -140,18 +158,19 @@ def draw(runs, out_dir, quick: bool) -> Section:
                     continue
                 if len(verdicts) == 1:
                     code[i, j] = CODES[done[0]]
-                    text[i][j] = done[0]
+                    text[i][j] = done[0] + (f"\n(stopped at\n{runs.summary(early[0][0])['t_end_s'] / 86400:.1f} d)" if early else "")
                 else:   # the DEM's seeds: the fraction of the decided ones that jam
                     decided = [v for v in done if v in ("arch", "flow")]
                     jam = sum(v == "arch" for v in decided)
                     if not decided or jam * 2 == len(decided):
                         code[i, j] = CODES["undecided"]
                     else:
-                        code[i, j] = CODES["arch"] if jam * 2 > len(decided) else CODES["flow"]
+                        code[i, j] = CODES["arch"] if jam * 2 > len(decided) else CODES["some"] if jam else CODES["flow"]
                     text[i][j] = f"{jam}/{len(decided)} jam" + (f"\n{len(done) - len(decided)} undecided"
                                                                 if len(done) > len(decided) else "")
                 numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km", text[i][j].replace("\n", "; "), ""))
-        ax.imshow(code, cmap=COLOURS, vmin=-0.5, vmax=3.5, origin="lower", aspect="auto")
+        ax.imshow(code, cmap=COLOURS, vmin=-0.5, vmax=4.5, origin="lower", aspect="auto")
+        ax.grid(False)
         for i in range(len(widths)):
             for j in range(len(winds)):
                 ax.text(j, i, text[i][j], ha="center", va="center", fontsize=8)
@@ -164,5 +183,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
                        "Marquis et al. (2024): SPH arches at 5.3 m/s, not at 7.5; no particle-size dependence"))
     return Section(NAME, "Arch regime map: wind by channel width, per method", [path],
                    "Each cell: the gate's verdict (comparisons/arch.py) for one six-day run of the strait with that wind "
-                   "and channel width (red: arch, blue: flow, grey: undecided, white: not run); the DEM's cells give the "
-                   "fraction of the decided packing seeds that jammed (red when most did, grey when none is decided or half did).", numbers)
+                   "and channel width (red: arch, blue: flow, grey: undecided, white: not run; a run that stopped early keeps the "
+                   "verdict of the days it ran when that is decided, and says so); the DEM's cells give the "
+                   "fraction of the decided packing seeds that jammed (red when most did, pink when some but fewer than half did, "
+                   "grey when none is decided or half did).", numbers)
