@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 from matplotlib.colors import ListedColormap
 
 from .common import STRAIT, Section, case, save
@@ -120,6 +121,22 @@ def regime(runs, c):
     return verdict
 
 
+def jamming_at_end(runs, c) -> float | None:
+    """For a run judged "flow" whose gate flux is below the arch threshold at its last output: how
+    long it has been below, s (shorter than the day an arch needs: the run ended too soon to
+    tell); None otherwise. Read from the run's gates.csv with the summary's threshold."""
+    if regime(runs, c) != "flow":
+        return None
+    g = runs.summary(c)["gates"][GATE]
+    table = pd.read_csv(runs.path(c) / "gates.csv")
+    table = table[table["gate"] == GATE]
+    t, low = table["t_s"].to_numpy(), np.abs(table["mass_flux_kg_s"].to_numpy()) < g["arch_threshold_kg_s"]
+    if not low.size or not low[-1]:
+        return None
+    k = len(low) - int(np.argmin(low[::-1])) if not low.all() else 0
+    return float(t[-1] - t[k])
+
+
 def stopped(runs, c) -> str | None:
     """Why a cached run of ``c`` stopped before its end (its summary's reason), or None."""
     if c not in runs or runs.summary(c).get("status") == "ok":
@@ -166,9 +183,15 @@ def draw(runs, out_dir, quick: bool) -> Section:
                         code[i, j] = CODES["undecided"]
                     else:
                         code[i, j] = CODES["arch"] if jam * 2 > len(decided) else CODES["some"] if jam else CODES["flow"]
-                    text[i][j] = f"{jam}/{len(decided)} jam" + (f"\n{len(done) - len(decided)} undecided"
-                                                                if len(done) > len(decided) else "")
-                numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km", text[i][j].replace("\n", "; "), ""))
+                    ending = [h for c in make(wind, width) if (h := jamming_at_end(runs, c)) is not None]
+                    text[i][j] = (f"{jam}/{len(decided)} jam"
+                                  + (f"\n{len(done) - len(decided)} undecided" if len(done) > len(decided) else "")
+                                  + (f"\n({len(ending)} more jamming\nat the end)" if ending else ""))
+                    if ending:
+                        numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: judged flow but jamming "
+                                        "at the end", ", ".join(f"below the threshold for its last {h / 3600:.0f} h" for h in ending),
+                                        "a 6-day run too short to tell"))
+                numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km", " ".join(text[i][j].split()), ""))
         ax.imshow(code, cmap=COLOURS, vmin=-0.5, vmax=4.5, origin="lower", aspect="auto")
         ax.grid(False)
         for i in range(len(widths)):
