@@ -4,12 +4,13 @@ answer depend on particle or cell size?), the DEM over five packing seeds (the f
 that jam: Damsgaard et al. 2018 find jamming a chance event).
 
 The plan is 3 winds x 3 widths x (2 SPH + 2 grid + 5 DEM + 5 DEM at floe friction 0.9) = 126
-six-day runs. A finer SPH run costs about 6 times a default one (four times the particles, steps
-half as long: ~5 min of one core); a grid run at dx = 2.5 km about 20 times (four times the cells,
-more Picard iterations and more halved steps: ~55 min, against 160 s at 5 km), so the grid's finer
-row alone is 8 hours of one core. The DEM's second row repeats the five packings with floe friction mu = 0.9, with which
-the DEM arched in the 20 km channel (docs/strait.md): the map then shows where the discrete floes
-jam, against the default mu = 0.3 with which they do not.
+six-day runs. Measured here (one core a run, two at a time): SPH ~1 min at Delta = 5 km and
+5-12 min at 2.5 km (four times the particles, steps half as long); the grid 3-5 min at 5 km and
+43 min at 2.5 km (four times the cells, more Picard iterations and more halved steps), so the
+grid's finer row alone is about 6.5 hours of one core. The DEM's second row repeats the five
+packings with floe friction mu = 0.9, with which the DEM arched in the 20 km channel
+(docs/strait.md): the map then shows where the discrete floes jam, against the default mu = 0.3
+with which they do not.
 
 The plan takes hours: the figure is drawn by ``broken-ice figures --long`` (or ``--only
 arch_regime_map``) and, from whatever of it is cached, by ``figures --cached`` (a cell whose run
@@ -133,8 +134,8 @@ def jamming_at_end(runs, c) -> float | None:
     t, low = table["t_s"].to_numpy(), np.abs(table["mass_flux_kg_s"].to_numpy()) < g["arch_threshold_kg_s"]
     if not low.size or not low[-1]:
         return None
-    k = len(low) - int(np.argmin(low[::-1])) if not low.all() else 0
-    return float(t[-1] - t[k])
+    above = np.nonzero(~low)[0]
+    return float(t[-1] - t[above[-1] + 1 if above.size else 0])
 
 
 def stopped(runs, c) -> str | None:
@@ -163,11 +164,12 @@ def draw(runs, out_dir, quick: bool) -> Section:
         text = [["" for _ in winds] for _ in widths]
         for i, width in enumerate(widths):
             for j, wind in enumerate(winds):
-                verdicts = [regime(runs, c) for c in make(wind, width)]
-                early = [(c, why) for c in make(wind, width) if (why := stopped(runs, c))]
-                for c, why in early:
+                planned = make(wind, width)
+                verdicts = [regime(runs, c) for c in planned]
+                early = [(c, v, why) for c, v in zip(planned, verdicts) if (why := stopped(runs, c))]
+                for c, v, why in early:
                     numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: stopped early",
-                                    why + ("" if regime(runs, c) is None else f"; the verdict of its series: {regime(runs, c)}"), ""))
+                                    why + ("" if v is None else f"; the verdict of its series: {v}"), ""))
                 missing += sum(v is None for v in verdicts)
                 done = [v for v in verdicts if v is not None]
                 if not done:
@@ -183,7 +185,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
                         code[i, j] = CODES["undecided"]
                     else:
                         code[i, j] = CODES["arch"] if jam * 2 > len(decided) else CODES["some"] if jam else CODES["flow"]
-                    ending = [h for c in make(wind, width) if (h := jamming_at_end(runs, c)) is not None]
+                    ending = [h for c in planned if (h := jamming_at_end(runs, c)) is not None]
                     text[i][j] = (f"{jam}/{len(decided)} jam"
                                   + (f"\n{len(done) - len(decided)} undecided" if len(done) > len(decided) else "")
                                   + (f"\n({len(ending)} more jamming\nat the end)" if ending else ""))
