@@ -23,8 +23,14 @@ Keys (defaults in brackets):
   unstable), so every step taken converged. 1e-5 m/s is 1e-4 of the free drift; docs/grid.md
   shows what 1e-6 changes.
 * ``margin`` ["auto"]: open sea kept around the initial ice, m; "auto" is 1.25 times the
-  free-drift distance over t_end plus six cells. A margin below the free-drift distance plus
-  three cells is refused: ice could reach the box edge. ``box`` [none]: ``[x0, x1, y0, y1]`` instead (m), checked
+  free-drift distance over t_end plus six cells, and in a scene of several coasts the box also
+  reaches as far as the coasts do on each side the free drift points out of (downwind): pack
+  squeezed into a channel is driven faster than free drift (the strait's 20 km channel at
+  dx = 2.5 km: up to 0.26 m/s against 0.095, its front 1.55 times as far as free drift in 5.8 days,
+  which took it to the edge of the free-drift box), and the coasts bound where channelled ice can
+  go. A single coast is not followed (the shipped ones run on far beyond the ice, 1000 km for the
+  corner). A margin below the free-drift distance plus three cells is refused: ice could reach
+  the box edge. ``box`` [none]: ``[x0, x1, y0, y1]`` instead (m), checked
   the same way (a side may stop short where land fills the rest).
 * ``max_speed`` [5 m/s]: faster ice stops the run as unstable.
 * ``threads`` [0]: accepted for the common interface; every kernel is serial and SuperLU runs
@@ -136,6 +142,8 @@ class GridNumerics:
             _check_box(scene, (bx0, bx1, by0, by1), (x0 - need, x1 + need, y0 - need, y1 + need), need, speed)
         else:
             bx0, bx1, by0, by1 = x0 - margin, x1 + margin, y0 - margin, y1 + margin
+            if table.get("margin", "auto") == "auto" and len(scene.coasts) > 1 and math.isfinite(ufd):
+                bx0, bx1, by0, by1 = _downwind_coasts(scene, (bx0, bx1, by0, by1), (ufd, vfd))
         i_lo = math.floor((bx0 - ax) / dx + 1e-9)
         i_hi = math.ceil((bx1 - ax) / dx - 1e-9)
         nx = i_hi - i_lo
@@ -217,6 +225,23 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
     return {"count": cells, "what": "cells", "bytes": cells * BYTES_PER_CELL, "steps": float(steps),
             "seconds": steps * min(ice_cells, cells) * SECONDS_PER_ICE_CELL_STEP, "lengths": {"grid.dx": dx},
             "fields": FIELDS}
+
+
+def _downwind_coasts(scene: Scene, box, drift) -> tuple[float, float, float, float]:
+    """``box`` grown, on each side the free drift ``drift`` (m/s) points out of, to the coasts'
+    extent there (a channel's end): where several coasts channel the pack, it can outrun free drift."""
+    pts = np.array([p for c in scene.coasts for p in c.points], dtype=float)
+    bx0, bx1, by0, by1 = box
+    u, v = drift
+    if u < 0:
+        bx0 = min(bx0, float(pts[:, 0].min()))
+    if u > 0:
+        bx1 = max(bx1, float(pts[:, 0].max()))
+    if v < 0:
+        by0 = min(by0, float(pts[:, 1].min()))
+    if v > 0:
+        by1 = max(by1, float(pts[:, 1].max()))
+    return bx0, bx1, by0, by1
 
 
 def _initial_speed(scene: Scene) -> float:

@@ -235,3 +235,26 @@ def test_initial_ice_is_the_pack_density_over_the_region():
     assert np.isclose(np.median(full), scene.rho_pack)
     area = scene.ice.area()
     assert abs(sim.rho.sum() * sim.mesh.dx ** 2 + sim.dropped - scene.rho_pack * area) < 1e-9 * scene.rho_pack * area
+
+
+def test_the_auto_box_follows_a_channel_downwind_to_its_end():
+    """Pack squeezed into a channel outruns free drift (the strait at dx = 2.5 km: 0.26 m/s against
+    0.095, its front 1.55 free-drift distances in 5.8 days), so in a scene of several coasts the
+    automatic box reaches the coasts' extent on the sides the free drift points out of: the
+    strait's wind blows south down its channel, whose coasts end at y = -150 km; the box stops
+    short of their northern ends (upwind) and of the single corner coast's 1000 km."""
+    from grid.numerics import GridNumerics
+    strait = scenes.load("strait", {"grid.dx": 10000.0})
+    num = GridNumerics.from_scene(strait)
+    u, v = free_drift_velocity(strait.physics, strait.wind, strait.rho_pack)
+    assert v < 0 and abs(v) > abs(u)
+    x0, x1, y0, y1 = strait.ice.bounds()
+    assert num.y0 <= -150e3 < num.y0 + num.dx                      # the channel's end, to a cell
+    assert num.y0 + num.ny * num.dx < 400e3                         # not the coasts' north end
+    assert num.y0 + num.ny * num.dx >= y1 + num.margin              # the free-drift margin upwind
+    assert num.x0 <= x0 - num.margin and num.x0 + num.nx * num.dx >= x1 + num.margin
+    fixed = GridNumerics.from_scene(strait, {**strait.numerics("grid"), "margin": num.margin})
+    assert fixed.y0 > -150e3 + 2 * num.dx                           # a margin given is kept as given
+    corner = scenes.load("corner_coast")
+    cnum = GridNumerics.from_scene(corner)
+    assert cnum.y0 + cnum.ny * cnum.dx < corner.ice.bounds()[3] + cnum.margin + cnum.dx   # not to y = 1000 km
