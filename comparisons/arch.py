@@ -8,7 +8,10 @@ first output of it). Otherwise the ice **flows**, provided the series could have
 it runs at least two days (the first day, which sets the peak, and one more); a shorter series,
 or one whose first-day peak is zero (no ice reached the gate), is **undecided**. An arch that
 breaks later (``|F_m|`` back above the threshold after the stretch) is still an arch, with the
-time it broke (``t_break_s``).
+time it broke (``t_break_s``). A series that ends below the threshold, for less than a day, is
+**undecided** too: the jam may be an arch the run stopped too soon to see (the DEM at floe
+friction 0.9 in the strait's 20 km channel: two runs below it for their last 3 and 9 h of six
+days, which the rule once called flow).
 
 Where the arch sits is read from the fields (:func:`position`): the arch is the downstream face
 of the ice at rest. Across the gate's span, in strips one Delta (or one cell) wide, the ice at
@@ -74,6 +77,11 @@ def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION
                    f"{(t[j] - t[i]) / DAY:.3g} d" + (f"; broke at {t_break / DAY:.3g} d" if t_break else "; held to the end"))
             return Verdict("arch", why, peak, thr, float(t[i]), t_break)
         i = j + 1
+    if below[-1]:
+        start = t[np.nonzero(~below)[0][-1] + 1]
+        return Verdict("undecided", f"|F| < {fraction:.0%} of the first-day peak for the last "
+                                    f"{(t[-1] - start) / 3600:.3g} h, less than the whole day an arch needs: "
+                                    "the series ends too soon to tell", peak, thr)
     if t[-1] - t[0] < 2 * window - 1e-6:
         return Verdict("undecided", f"no whole day below {fraction:.0%} of the peak, but the series spans only "
                                     f"{(t[-1] - t[0]) / DAY:.3g} days (two are needed to tell flow)", peak, thr)

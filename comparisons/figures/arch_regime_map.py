@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 from matplotlib.colors import ListedColormap
 
 from .common import STRAIT, Section, case, save
@@ -122,20 +121,9 @@ def regime(runs, c):
     return verdict
 
 
-def jamming_at_end(runs, c) -> float | None:
-    """For a run judged "flow" whose gate flux is below the arch threshold at its last output: how
-    long it has been below, s (shorter than the day an arch needs: the run ended too soon to
-    tell); None otherwise. Read from the run's gates.csv with the summary's threshold."""
-    if regime(runs, c) != "flow":
-        return None
-    g = runs.summary(c)["gates"][GATE]
-    table = pd.read_csv(runs.path(c) / "gates.csv")
-    table = table[table["gate"] == GATE]
-    t, low = table["t_s"].to_numpy(), np.abs(table["mass_flux_kg_s"].to_numpy()) < g["arch_threshold_kg_s"]
-    if not low.size or not low[-1]:
-        return None
-    above = np.nonzero(~low)[0]
-    return float(t[-1] - t[above[-1] + 1 if above.size else 0])
+def reason(runs, c) -> str:
+    """The arch rule's reason for the verdict of a cached run of ``c`` (its summary's)."""
+    return ((runs.summary(c).get("gates") or {}).get(GATE) or {}).get("arch_reason", "")
 
 
 def stopped(runs, c) -> str | None:
@@ -185,14 +173,11 @@ def draw(runs, out_dir, quick: bool) -> Section:
                         code[i, j] = CODES["undecided"]
                     else:
                         code[i, j] = CODES["arch"] if jam * 2 > len(decided) else CODES["some"] if jam else CODES["flow"]
-                    ending = [h for c in planned if (h := jamming_at_end(runs, c)) is not None]
                     text[i][j] = (f"{jam}/{len(decided)} jam"
-                                  + (f"\n{len(done) - len(decided)} undecided" if len(done) > len(decided) else "")
-                                  + (f"\n({len(ending)} more jamming\nat the end)" if ending else ""))
-                    if ending:
-                        numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: judged flow but jamming "
-                                        "at the end", ", ".join(f"below the threshold for its last {h / 3600:.0f} h" for h in ending),
-                                        "a 6-day run too short to tell"))
+                                  + (f"\n{len(done) - len(decided)} undecided" if len(done) > len(decided) else ""))
+                open_ = [why for c, v in zip(planned, verdicts) if v == "undecided" and (why := reason(runs, c))]
+                if open_:
+                    numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: undecided", "; ".join(open_), ""))
                 numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km", " ".join(text[i][j].split()), ""))
         ax.imshow(code, cmap=COLOURS, vmin=-0.5, vmax=4.5, origin="lower", aspect="auto")
         ax.grid(False)

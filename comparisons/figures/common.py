@@ -87,10 +87,6 @@ class Runs:
     def summary(self, c: Case) -> dict:
         return self._table[c][1]
 
-    def path(self, c: Case) -> Path:
-        """The case's run folder in the cache (its CSVs beside the snapshots)."""
-        return Path(self._table[c][0])
-
     def __contains__(self, c: Case) -> bool:
         return c in self._table
 

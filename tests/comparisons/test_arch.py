@@ -53,6 +53,17 @@ def test_a_jam_shorter_than_a_day_is_not_an_arch():
     assert arch.detect(T, ramp_then(T, lambda t: 0.02 * PEAK + 0 * t)).regime == "flow"
 
 
+def test_a_jam_still_forming_at_the_end_is_undecided_not_flow():
+    # flowing, then below the threshold for the last 9 h: an arch cannot be ruled out
+    end = T[-1] - 9 * 3600.0
+    f = ramp_then(T, lambda t: np.where(t >= end, 1e-4 * PEAK, 0.4 * PEAK))
+    v = arch.detect(T, f)
+    assert v.regime == "undecided" and "last 9 h" in v.reason
+    # the same jam held for a whole day before the end is an arch
+    f = ramp_then(T, lambda t: np.where(t > T[-1] - DAY - 3600.0, 1e-4 * PEAK, 0.4 * PEAK))
+    assert arch.detect(T, f).regime == "arch"
+
+
 def test_too_short_or_empty_series_are_undecided():
     short = T[T <= 0.5 * DAY]
     assert arch.detect(short, ramp_then(short, lambda t: PEAK + 0 * t)).regime == "undecided"
