@@ -5,9 +5,9 @@ that jam: Damsgaard et al. 2018 find jamming a chance event).
 
 The plan is 3 winds x 3 widths x (2 SPH + 2 grid + 5 DEM + 5 DEM at floe friction 0.9) = 126
 six-day runs. Measured here (one core a run, two at a time): SPH ~1 min at Delta = 5 km and
-5-12 min at 2.5 km (four times the particles, steps half as long); the grid 3-5 min at 5 km and
-43 min at 2.5 km (four times the cells, more Picard iterations and more halved steps), so the
-grid's finer row alone is about 6.5 hours of one core. The DEM's second row repeats the five
+5-12 min at 2.5 km (four times the particles, steps half as long); the grid 2-4 min at 5 km and
+17-32 min at 2.5 km (four times the cells, more Picard iterations and more halved steps), so the
+grid's finer row alone is about 3.7 hours of one core. The DEM's second row repeats the five
 packings with floe friction mu = 0.9, with which the DEM arched in the 20 km channel
 (docs/strait.md): the map then shows where the discrete floes jam, against the default mu = 0.3
 with which they do not.
