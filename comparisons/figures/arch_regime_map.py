@@ -114,16 +114,20 @@ def regime(runs, c):
     which runs those are."""
     if c not in runs:
         return None
-    s = runs.summary(c)
-    verdict = ((s.get("gates") or {}).get(GATE) or {}).get("arch_regime", "undecided")
-    if s.get("status") != "ok" and verdict not in ("arch", "flow"):
+    verdict = _gate(runs, c).get("arch_regime", "undecided")
+    if runs.summary(c).get("status") != "ok" and verdict not in ("arch", "flow"):
         return None
     return verdict
 
 
+def _gate(runs, c) -> dict:
+    """The gate's entry of a cached run's summary (empty when it has none)."""
+    return (runs.summary(c).get("gates") or {}).get(GATE) or {}
+
+
 def reason(runs, c) -> str:
     """The arch rule's reason for the verdict of a cached run of ``c`` (its summary's)."""
-    return ((runs.summary(c).get("gates") or {}).get(GATE) or {}).get("arch_reason", "")
+    return _gate(runs, c).get("arch_reason", "")
 
 
 def stopped(runs, c) -> str | None:
@@ -175,9 +179,9 @@ def draw(runs, out_dir, quick: bool) -> Section:
                         code[i, j] = CODES["arch"] if jam * 2 > len(decided) else CODES["some"] if jam else CODES["flow"]
                     text[i][j] = (f"{jam}/{len(decided)} jam"
                                   + (f"\n{len(done) - len(decided)} undecided" if len(done) > len(decided) else ""))
-                open_ = [why for c, v in zip(planned, verdicts) if v == "undecided" and (why := reason(runs, c))]
-                if open_:
-                    numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: undecided", "; ".join(open_), ""))
+                undecided = [why for c, v in zip(planned, verdicts) if v == "undecided" and (why := reason(runs, c))]
+                if undecided:
+                    numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: undecided", "; ".join(undecided), ""))
                 numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km", " ".join(text[i][j].split()), ""))
         ax.imshow(code, cmap=COLOURS, vmin=-0.5, vmax=4.5, origin="lower", aspect="auto")
         ax.grid(False)
