@@ -277,9 +277,9 @@ def test_channel_limits():
 
 # ------------------------------------------------------------------ 5. the straight coast
 
-COAST = {"wind_speed": 9.3, "zeta_deg": 45.0, "width": 112e3, "rho_a": 1.3, "C_da": 1.2e-3, "alpha_deg": 22.5, "rho_w": 1026.0,
-             "C_dw": 5.5e-3, "beta_deg": 22.5, "f": 1.44e-4, "rho_i": 910.0, "P_star": 2.75e4, "e": 2.0, "k_t": 0.0,
-             "delta_min": 2e-9}
+COAST = {"wind_speed": 9.3, "zeta_deg": 45.0, "width": 112e3, "rho_a": 1.3, "C_da": 1.2e-3, "alpha_deg": 22.5,
+         "rho_w": 1026.0, "C_dw": 5.5e-3, "beta_deg": 22.5, "f": 1.44e-4, "rho_i": 910.0, "P_star": 2.75e4,
+         "e": 2.0, "k_t": 0.0, "delta_min": 2e-9}
 
 
 @pytest.mark.parametrize("k_t", [0.0, 0.05])
@@ -288,10 +288,11 @@ def test_straight_coast_satisfies_the_1d_momentum_balance(k_t):
     assert sol.applicable, sol.reason
     x = np.linspace(5e3, 107e3, 40)
     dx = 20.0
-    kw = {"P_star": COAST["P_star"], "C_strength": 20.0, "e": COAST["e"], "k_t": k_t, "delta_min": COAST["delta_min"]}
+    kw = {"P_star": COAST["P_star"], "C_strength": 20.0, "e": COAST["e"], "k_t": k_t,
+          "delta_min": COAST["delta_min"]}
 
     def stresses(xx):
-        _v, dvdx, p, h = sol.at(xx)
+        _v, dvdx, _p, h = sol.at(xx)
         s11, _, s12 = ell.stress(0.0, 0.0, 0.5 * dvdx, h, 1.0, **kw)
         return s11, s12
 
