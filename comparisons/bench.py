@@ -72,24 +72,8 @@ def disordered_sim(scene, threads: int = 0, seed: int = 0, numerics: dict | None
     """An SPH simulation of ``scene`` with jittered positions, random velocities (0.05 m/s) and
     densities 0-3 % above rho_0, so every branch of the passes (pressure, yield) is taken;
     ``numerics`` overrides the scene's SPH numerics."""
-    import sph
-    from sph import kernels
-
-    sim = sph.Simulation(scene, {**scene.numerics("sph"), "threads": threads, **(numerics or {})})
-    rng = np.random.default_rng(seed)
-    n = sim.n
-    d = scene.ice.spacing
-    sim.x += rng.uniform(-0.15, 0.15, n) * d
-    sim.y += rng.uniform(-0.15, 0.15, n) * d
-    sim.u[:] = rng.normal(0, 0.05, n)
-    sim.v[:] = rng.normal(0, 0.05, n)
-    sim.rho[:] = sim.num.rho_0 * (1 + rng.uniform(0, 0.03, n))
-    ok, sim.cell_start = kernels.resort(sim.x, sim.y, sim.u, sim.v, sim.ax, sim.ay, sim.rho, sim.drho, sim.order,
-                                        sim.x_ref, sim.y_ref, sim.pcell, sim.cell_start, sim.keys, sim.perm,
-                                        sim.scratch_f, sim.scratch_i, sim.grid_f, sim.grid_i, sim.prm)
-    assert ok
-    sim._evaluate(1.0)
-    return sim
+    from sph.solver import disordered
+    return disordered(scene, {**scene.numerics("sph"), "threads": threads, **(numerics or {})}, seed)
 
 
 def count_pairs(sim) -> int:
@@ -418,28 +402,29 @@ def implicit_linearisation(sim, C: float = 1.0):
     C, as the first Newton iteration of a step sees it: ``(dt, step)`` with ``step`` holding the
     residual (``ru, rv``) and the work vectors; the preconditioner's blocks are set."""
     from sph import implicit as I
-    from sph import kernels
-    dt = float(kernels.cfl_step(sim.rho, sim.u, sim.v, sim.prm, C))
+    from sph import implicit_operator as op
+    from sph import stepping
+    dt = float(stepping.cfl_step(sim.rho, sim.u, sim.v, sim.prm, C))
     v = sim.vec
     step = {name: v[k] for name, k in (("un", I.V_UN), ("vn", I.V_VN), ("ru", I.V_RU), ("rv", I.V_RV),
                                         ("du", I.V_DU), ("dv", I.V_DV), ("zu", I.V_ZU), ("zv", I.V_ZV),
                                         ("wu", I.V_WU), ("wv", I.V_WV), ("sxx", I.V_SXX), ("syy", I.V_SYY),
                                         ("txy", I.V_TXY), ("up", I.V_UP), ("vp", I.V_VP))}
-    I.kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, sim.nl_g)
-    I._start(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, step["un"], step["vn"], step["up"], step["vp"])
-    I._evaluate(sim.x, sim.y, sim.u, sim.v, step["up"], step["vp"], step["un"], step["vn"], sim.rho, sim.vol,
-                sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs, sim.arcs, dt, sim.co, step["sxx"],
-                step["syy"], step["txy"], step["ru"], step["rv"], sim.red)
-    I.diagonal_blocks(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, sim.co)
+    op.kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, sim.nl_g)
+    I.start_step(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, step["un"], step["vn"], step["up"], step["vp"])
+    I.evaluate_residual(sim.x, sim.y, sim.u, sim.v, step["up"], step["vp"], step["un"], step["vn"], sim.rho,
+                        sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs, sim.arcs, dt, sim.co,
+                        step["sxx"], step["syy"], step["txy"], step["ru"], step["rv"], sim.red)
+    op.diagonal_blocks(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, sim.co)
     return dt, step
 
 
 def _linear_solvers(sim, dt, step, rtol: float, direct: bool) -> dict:
     """Wall time of one linear solve ``A d = R`` to a residual reduction ``rtol``: the compiled
-    matrix-free GMRES of ``sph.implicit`` against scipy.sparse with the assembled matrix."""
+    matrix-free GMRES of ``sph.gmres`` against scipy.sparse with the assembled matrix."""
     import scipy.sparse.linalg as spla
 
-    from sph import implicit as I
+    from sph.gmres import gmres
 
     from .baselines import sph_sparse
     n = sim.n
@@ -448,9 +433,9 @@ def _linear_solvers(sim, dt, step, rtol: float, direct: bool) -> dict:
     kdim = sim.kb.shape[0] - 1
 
     def matrix_free():
-        return I.gmres(sim.x, sim.y, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs,
-                       sim.arcs, dt, sim.co, step["ru"], step["rv"], step["du"], step["dv"], step["zu"], step["zv"],
-                       step["wu"], step["wv"], step["sxx"], step["syy"], step["txy"], sim.kb, sim.hs, sim.red, rtol)
+        return gmres(sim.x, sim.y, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs,
+                     sim.arcs, dt, sim.co, step["ru"], step["rv"], step["du"], step["dv"], step["zu"], step["zv"],
+                     step["wu"], step["wv"], step["sxx"], step["syy"], step["txy"], sim.kb, sim.hs, sim.red, rtol)
     its = matrix_free()
     out["matrix_free_s"] = best_time(matrix_free, 3)
     out["matrix_free_iterations"] = int(its)
@@ -504,16 +489,16 @@ def bench_implicit(quick: bool) -> dict:
     res = {}
     t_jam = 21600.0 if quick else 86400.0
     corner = scenes.load("corner_coast", ["sph.stress=implicit", "sph.C=1", "time.t_end=%g" % t_jam])
-    from sph.solver import _threads
+    from sph.solver import on_threads
     sim = sph.Simulation(corner)
     sim.advance(t_jam, 10**9)
-    with _threads(sim._loop_threads):   # one thread below sph.solver.PARALLEL_MIN_PARTICLES, as in a run
+    with on_threads(sim.loop_threads):   # one thread below sph.solver.PARALLEL_MIN_PARTICLES, as in a run
         dt, step = implicit_linearisation(sim)
         for k, v in _linear_solvers(sim, dt, step, 1e-2, direct=True).items():
             res[f"sph_implicit_la_corner_{k}"] = v
     n_patch = 2_500 if quick else 100_000   # --quick: ILU's set-up alone takes a minute at 1e4
     psim = disordered_sim(patch_scene(n_patch, periodic=True), numerics={"stress": "implicit", "C": 1.0})
-    with _threads(psim._loop_threads):
+    with on_threads(psim.loop_threads):
         dt, step = implicit_linearisation(psim)
         for k, v in _linear_solvers(psim, dt, step, 1e-2, direct=False).items():
             res[f"sph_implicit_la_patch_{k}"] = v
@@ -649,14 +634,14 @@ def bench_numpy(n: int, reps: int) -> dict:
         best["numpy"] = min(best["numpy"], time.perf_counter() - t0)
         _set_threads(1)
         t0 = time.perf_counter()
-        sim._evaluate(1.0)
+        sim.evaluate(1.0)
         best["scratch"] = min(best["scratch"], time.perf_counter() - t0)
         for k, st in steppers.items():
             t0 = time.perf_counter()
             st.advance(st.t + 1e9, 2)
             best[k] = min(best[k], (time.perf_counter() - t0) / 2)
     _set_threads(_all_threads())
-    sim._evaluate(1.0)
+    sim.evaluate(1.0)
     scale = np.abs(ref["ax"]).max() + np.abs(ref["ay"]).max()
     kmax = max(counts)
     return {"numpy_patch_n": sim.n, "numpy_step_s": best["numpy"], "sph_step_s_1_core": best[1],

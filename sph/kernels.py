@@ -19,77 +19,23 @@ is the symmetric form of Eq. 21, which conserves momentum exactly. A step is thr
 regions: the drift (step 1), pass 1, and pass 2 fused with step 4 and the checks (see the
 comment above ``_drift``). ``docs/performance.md`` has the measured rates and what limits them.
 
-The loop stops at the first sign of instability and says why (``CODE_*``).
+The loop stops at the first sign of instability and says why (``sph.stepping.CODE_*``);
+``sph.stepping`` also holds its parameters, step size and checks, shared with ``sph.implicit``.
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 from numba import prange
 
 from . import eos, forcing, rheology, walls
 from .jit import inline, parallel, parallel_fma, parallel_strict, prefer_512_bit_vectors, serial
-from .kernel import kernel_and_gradient_factor
-from .neighbours import MAX_CELLS, build_lists, cell_keys, counting_sort, permute, plan_grid, wrap_y
-
-CODE_OK = 0
-CODE_NAN = 1
-CODE_RHO_MAX = 2
-CODE_CROSSED = 3
-CODE_SPEED = 4
-CODE_DT_MIN = 5
-CODE_GRID = 6
-
-DT_CFL, DT_FIXED, DT_AUTO = 0, 1, 2
-
-
-class Params(NamedTuple):
-    """Everything the compiled loop needs, SI units (see ``sph.numerics``)."""
-
-    inv_h2: float          # 1 / h^2, m^-2
-    cut2: float            # (cut-off / h)^2
-    w0: float              # 1 / (pi h^2), m^-2
-    h: float               # smoothing length, m
-    reach: float           # rc + skin, m: the search radius between sorts
-    skin: float            # m
-    mass: float            # rho_0 Delta^2, kg m^-1
-    gamma: float           # Pa
-    rho_0: float           # kg m^-3
-    rho_max: float         # kg m^-3
-    sin_phi: float
-    eta_max: float         # kg m^-1 s^-1
-    f: float               # s^-1
-    tau_ax_h: float        # tau_a,x / h_ice, Pa m^-1
-    tau_ay_h: float
-    cw_h: float            # C_w / h_ice, kg m^-3 s^-1
-    cos_b: float
-    sin_b: float
-    half_delta: float      # m
-    beta_over_m: float     # beta_bc / (rho_0 h_ice Delta^2), s^-2
-    mu: float
-    capped: bool
-    dt_mode: int
-    C: float
-    dt_fixed: float        # s
-    max_speed: float       # m s^-1
-    auto_tol: float        # m s^-1
-    C_max: float
-    dt_min: float          # s
-    dt_cap: float          # s, wall-spring and drag limits for "auto"
-    periodic: bool
-    y0: float              # m
-    period: float          # m
-    has_walls: bool
-    has_coriolis: bool
-    has_wind: bool
-    has_drag: bool
-    implicit_tol: float    # m s^-1, sph.stress = "implicit" (sph.implicit)
-    implicit_max_iter: int
-    krylov_rtol: float
-    newton: bool           # Newton (True) or Picard (False) linearisations of the implicit step
+from .neighbours import permute, resort_and_relist
+from .smoothing import kernel_and_gradient_factor
+from .stepping import (CODE_DT_MIN, CODE_GRID, CODE_OK, DT_AUTO, N_CHUNKS, N_RED, chunk, close_step, first_flagged,
+                       landing_step, max_signal_speed, particle_code, planned_step, signal_speed, tally)
 
 
 # -- pass 1: strain rate, continuity, stress --------------------------------------------------
@@ -105,19 +51,6 @@ def _velocity_gradient_term(dx, dy, du, dv, vol_j, prm):
     du = du * vol_j * g
     dv = dv * vol_j * g
     return du * dx, du * dy, dv * dx, dv * dy, g
-
-
-#: the particle loops run over this many contiguous chunks in parallel (fewer for tiny scenes): a
-#: plain prange over particles measured about 10 % slower per pass, even on one thread. Each
-#: particle's sums are the same whatever the chunks, and the reductions over chunks are exact
-#: (maxima, minima, counts), so nothing depends on how chunks fall to threads.
-N_CHUNKS = 64
-
-
-@inline
-def _chunk(c, nchunk, n):
-    """Particles ``range(*_chunk(c, nchunk, n))`` of chunk ``c``."""
-    return c * n // nchunk, (c + 1) * n // nchunk
 
 
 @parallel_fma
@@ -139,7 +72,7 @@ def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, 
     period = prm.period
     for c in prange(nchunk):
         prefer_512_bit_vectors()
-        lo, hi = _chunk(c, nchunk, n)
+        lo, hi = chunk(c, nchunk, n)
         for i in range(lo, hi):
             xi = x[i]
             yi = y[i]
@@ -196,9 +129,11 @@ def _stress_divergence_term(dx, dy, g, a_s, a_y, a_t):
 
 
 @inline
-def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt):
-    """``a_i = stress divergence + Coriolis + wind drag + water drag + walls`` (Eqs. 22-23, 25-26)."""
-    period = prm.period
+def stress_divergence(i, x, y, nl_start, nl, nl_img, nl_g, periodic, period, sxx, syy, txy):
+    """``sum_j (s_i + s_j) . grad_i W_ij`` over particle ``i``'s list (Eq. 21's symmetric form;
+    times ``-m`` the stress divergence), ``s = sigma / rho^2`` in ``sxx, syy, txy`` and the kernel
+    gradient factors in ``nl_g``. Two copies of the loop so that an open scene (``periodic``
+    False) pays nothing for periodic images."""
     xi = x[i]
     yi = y[i]
     sxi = sxx[i]
@@ -206,7 +141,7 @@ def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy,
     txi = txy[i]
     div_x = 0.0
     div_y = 0.0
-    if prm.periodic:
+    if periodic:
         for k in range(nl_start[i], nl_start[i + 1]):
             j = nl[k]
             a, b = _stress_divergence_term(xi - x[j], yi - (y[j] + nl_img[k] * period), nl_g[k], sxx[j] + sxi,
@@ -219,6 +154,13 @@ def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy,
             a, b = _stress_divergence_term(xi - x[j], yi - y[j], nl_g[k], sxx[j] + sxi, syy[j] + syi, txy[j] + txi)
             div_x += a
             div_y += b
+    return div_x, div_y
+
+
+@inline
+def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt):
+    """``a_i = stress divergence + Coriolis + wind drag + water drag + walls`` (Eqs. 22-23, 25-26)."""
+    div_x, div_y = stress_divergence(i, x, y, nl_start, nl, nl_img, nl_g, prm.periodic, prm.period, sxx, syy, txy)
     # Eqs. 22-23: stress divergence (symmetric form, Eq. 21) ...
     axi = -prm.mass * div_x
     ayi = -prm.mass * div_y
@@ -237,7 +179,7 @@ def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy,
         ayi += dya
     # ... + walls (Eqs. 25-26).
     if prm.has_walls:
-        wax, way = walls.wall_acceleration(xi, yi, u[i], v[i], segs, arcs, prm.half_delta,
+        wax, way = walls.wall_acceleration(x[i], y[i], u[i], v[i], segs, arcs, prm.half_delta,
                                            prm.beta_over_m, prm.mu, dt, prm.capped)
         axi += wax
         ayi += way
@@ -251,75 +193,10 @@ def force_pass(x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, 
     nchunk = min(N_CHUNKS, n)
     for c in prange(nchunk):
         prefer_512_bit_vectors()
-        lo, hi = _chunk(c, nchunk, n)
+        lo, hi = chunk(c, nchunk, n)
         for i in range(lo, hi):
             ax[i], ay[i] = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs,
                                          dt)
-
-
-# -- sorting -----------------------------------------------------------------------------------
-
-@serial
-def resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start_buf, keys, perm,
-           scratch_f, scratch_i, grid_f, grid_i, prm):
-    """Re-sort particles by cell.
-
-    Returns ``(ok, cell_start)``: the CSR cell starts, a new larger buffer when the grid has
-    grown, and ``ok = False`` when the grid would be unreasonably large (particles flung far).
-    """
-    if prm.periodic:
-        wrap_y(y, prm.y0, prm.period)
-    x_o, y_o, cell_x, cell_y, ncx, ncy, m_x, m_y = plan_grid(x, y, prm.reach, prm.periodic, prm.y0, prm.period)
-    ncell = ncx * ncy
-    if ncell > MAX_CELLS:
-        return False, cell_start_buf
-    grid_f[0] = x_o
-    grid_f[1] = y_o
-    grid_f[2] = cell_x
-    grid_f[3] = cell_y
-    grid_i[0] = ncx
-    grid_i[1] = ncy
-    grid_i[2] = m_y
-    grid_i[3] = ncell
-    grid_i[4] = m_x
-    cell_keys(x, y, x_o, y_o, cell_x, cell_y, ncx, ncy, keys)
-    if cell_start_buf.shape[0] < ncell + 1:
-        cell_start_buf = np.empty(ncell + 1 + ncell // 4, dtype=np.int64)
-    counting_sort(keys, ncell, perm, cell_start_buf[: ncell + 1])
-    for a in (x, y, u, v, ax, ay, rho, drho):
-        permute(a, perm, scratch_f)
-    for i in range(perm.shape[0]):
-        scratch_i[i] = order[perm[i]]
-    for i in range(perm.shape[0]):
-        order[i] = scratch_i[i]
-        pcell[i] = keys[perm[i]]
-        x_ref[i] = x[i]
-        y_ref[i] = y[i]
-    return True, cell_start_buf
-
-
-# -- step size -----------------------------------------------------------------------------------
-
-@inline
-def _signal_speed(rho, u, v, prm):
-    """``c + |v|`` of Eq. 29 with the corrected sound speed, m s^-1."""
-    return eos.sound_speed(rho, prm.gamma, prm.rho_0, prm.rho_max) + math.sqrt(u * u + v * v)
-
-
-@parallel
-def max_signal_speed(rho, u, v, prm):
-    """``max_i (c_i + |v_i|)``, m s^-1 (the fused loop computes the same number, bit for bit,
-    from the same inlined function and the same options)."""
-    fastest = 0.0
-    for i in prange(rho.shape[0]):
-        fastest = max(fastest, _signal_speed(rho[i], u[i], v[i], prm))
-    return fastest
-
-
-@serial
-def cfl_step(rho, u, v, prm, C):
-    """Eq. 29 with the corrected sound speed: ``C h / max_i (c_i + |v_i|)``, s."""
-    return C * prm.h / max_signal_speed(rho, u, v, prm)
 
 
 # -- the time loop -------------------------------------------------------------------------------
@@ -353,17 +230,14 @@ def _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, mass, dt):
     return moved
 
 
-R_BAD, R_RHO, R_SPEED, R_GAP, R_ERR, R_CAPPED, R_PRESSED, R_FASTEST = range(8)
-
-
 @inline
 def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs,
                  verts, prm, dt, half, flags, red):
     """Pass 2 for the particles of chunk ``c``, then Eq. 28 and per-particle checks.
 
     Writes the chunk's reductions for diagnostics and dt control, and ``max (c + |v|)`` for
-    the next step, to ``red[c]``. The local error estimate ``dt/2 |a_{n+1} - a_n|`` uses ``ax``
-    before it is overwritten.
+    the next step, to ``red[c]`` (``sph.stepping.tally``). The local error estimate
+    ``dt/2 |a_{n+1} - a_n|`` uses ``ax`` before it is overwritten.
     """
     n = x.shape[0]
     rho_hi = 0.0
@@ -374,7 +248,7 @@ def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_s
     n_capped = 0
     n_pressed = 0
     n_bad = 0
-    lo, hi = _chunk(c, nchunk, n)
+    lo, hi = chunk(c, nchunk, n)
     for i in range(lo, hi):
         axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt)
         dax = axi - ax[i]
@@ -387,38 +261,22 @@ def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_s
         v[i] = vi
         speed = math.sqrt(ui * ui + vi * vi)
         err = half * math.sqrt(dax * dax + day * day)
-        code = CODE_OK
-        if not (math.isfinite(speed) and math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(rho[i])
-                and math.isfinite(axi) and math.isfinite(ayi)):
-            code = CODE_NAN
-        elif rho[i] >= prm.rho_max:
-            code = CODE_RHO_MAX
-        elif speed > prm.max_speed:
-            code = CODE_SPEED
-        if prm.has_walls and code == CODE_OK:
-            gap = walls.signed_gap(x[i], y[i], segs, arcs, verts)
-            if gap < 0.0:
-                code = CODE_CROSSED
-            gap_lo = min(gap_lo, gap)
+        finite = (math.isfinite(speed) and math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(rho[i])
+                  and math.isfinite(axi) and math.isfinite(ayi))
+        code, gap = particle_code(finite, rho[i], speed, x[i], y[i], prm, segs, arcs, verts)
+        gap_lo = min(gap_lo, gap)
         flags[i] = code
         if code != CODE_OK:
             n_bad += 1
         rho_hi = max(rho_hi, rho[i])
         speed_hi = max(speed_hi, speed)
         err_hi = max(err_hi, err)
-        fastest = max(fastest, _signal_speed(rho[i], ui, vi, prm))
+        fastest = max(fastest, signal_speed(rho[i], ui, vi, prm))
         if p[i] > 0.0:
             n_pressed += 1
             if eta[i] >= prm.eta_max:
                 n_capped += 1
-    red[c, R_BAD] = n_bad
-    red[c, R_RHO] = rho_hi
-    red[c, R_SPEED] = speed_hi
-    red[c, R_GAP] = gap_lo
-    red[c, R_ERR] = err_hi
-    red[c, R_CAPPED] = n_capped
-    red[c, R_PRESSED] = n_pressed
-    red[c, R_FASTEST] = fastest
+    tally(red, c, n_bad, rho_hi, speed_hi, gap_lo, err_hi, n_capped, n_pressed, fastest)
 
 
 @parallel
@@ -462,58 +320,32 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
     nl, nl_img, nl_g)``, the last four possibly new, larger buffers.
     """
     taken = 0
-    red = np.zeros((min(N_CHUNKS, max(x.shape[0], 1)), 8))
+    red = np.zeros((min(N_CHUNKS, max(x.shape[0], 1)), N_RED))
     fastest = max_signal_speed(rho, u, v, prm)
     while taken < max_steps and st[0] < t_target:
         t = st[0]
-        if prm.dt_mode == DT_CFL:
-            planned = prm.C * prm.h / fastest
-        elif prm.dt_mode == DT_FIXED:
-            planned = prm.dt_fixed
-        else:
-            planned = min(st[1], prm.C_max * prm.h / fastest, prm.dt_cap)
-        dt = planned
-        landing = t + dt >= t_target - 1e-9 * dt
-        if landing:
-            dt = t_target - t
+        planned = planned_step(prm, fastest, st[1])
+        dt, landing = landing_step(t, planned, t_target)
         moved2 = _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, prm.mass, dt)
         if moved2 > 0.25 * prm.skin * prm.skin:
-            ok, cell_start = resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start,
-                                    keys, perm, scratch_f, scratch_i, grid_f, grid_i, prm)
+            ok, cell_start, nl, nl_img, nl_g = resort_and_relist(
+                x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm, scratch_f,
+                scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, prm)
             if not ok:
                 return taken, CODE_GRID, 0, cell_start, nl, nl_img, nl_g
             permute(vol, perm, scratch_f)
-            nl, nl_img, nl_g = build_lists(x_ref, y_ref, pcell, cell_start, grid_i, prm.reach, prm.periodic,
-                                           prm.period, nl_start, nl, nl_img, nl_g)
             ist[1] += 1
         strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)
         _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts,
                           prm, dt, flags, red)
-        n_bad = red[:, R_BAD].sum()
-        rho_hi = red[:, R_RHO].max()
-        speed_hi = red[:, R_SPEED].max()
-        gap_lo = red[:, R_GAP].min()
-        err_hi = red[:, R_ERR].max()
-        n_capped = red[:, R_CAPPED].sum()
-        n_pressed = red[:, R_PRESSED].sum()
-        fastest = red[:, R_FASTEST].max()
+        n_bad, err_hi, fastest = close_step(red, diag, dt, landing)
         st[0] = t_target if landing else t + dt
         st[2] = dt
         ist[0] += 1
         taken += 1
-        diag[0] = max(diag[0], rho_hi)
-        diag[1] = max(diag[1], speed_hi)
-        diag[2] = min(diag[2], gap_lo)
-        if not landing:  # a step shortened to land on an output is not a step-size choice
-            diag[3] = min(diag[3], dt)
-            diag[4] = max(diag[4], dt)
-        diag[5] += n_capped
-        diag[6] += n_pressed
-        diag[7] = max(diag[7], err_hi)
         if n_bad > 0:
-            for i in range(flags.shape[0]):
-                if flags[i] != CODE_OK:
-                    return taken, flags[i], i, cell_start, nl, nl_img, nl_g
+            code, i = first_flagged(flags)
+            return taken, code, i, cell_start, nl, nl_img, nl_g
         if prm.dt_mode == DT_AUTO:
             # Error per step: the trapezoidal velocity update differs from forward Euler by
             # dt/2 |a_{n+1} - a_n|, which scales as dt^2; aim it at auto_tol.

@@ -136,52 +136,56 @@ def _stencil_row(ry, ncy, periodic):
     return ry, 0
 
 
+@strict_inline
+def _row_span(cy, dy_row, ncy, ncx, lo, hi, periodic, cell_start):
+    """The particles of row ``cy + dy_row`` of a particle's stencil, cells ``lo..hi``:
+    ``(start, end, wraps)``, an empty span where an open grid has no such row."""
+    ry, wraps = _stencil_row(cy + dy_row, ncy, periodic)
+    if ry < 0:
+        return 0, 0, 0
+    row = ry * ncx
+    return cell_start[row + lo], cell_start[row + hi + 1], wraps
+
+
+@strict_inline
+def _within(xi, yi, xj, yj, reach2):
+    """Whether ``(xj, yj)`` is within the reach of ``(xi, yi)``."""
+    dx = xi - xj
+    dy = yi - yj
+    return dx * dx + dy * dy < reach2
+
+
+@strict_inline
+def _stencil(i, pcell, ncx, m_x):
+    """Particle ``i``'s sort-time cell row ``cy`` and its stencil's columns ``lo..hi``."""
+    cx = pcell[i] % ncx
+    return pcell[i] // ncx, max(cx - m_x, 0), min(cx + m_x, ncx - 1)
+
+
 @parallel_strict
 def _count_candidates(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, period, counts):
-    n = x.shape[0]
-    for i in prange(n):
-        xi = x[i]
-        yi = y[i]
-        cx = pcell[i] % ncx
-        cy = pcell[i] // ncx
-        lo = max(cx - m_x, 0)
-        hi = min(cx + m_x, ncx - 1)
+    for i in prange(x.shape[0]):
+        cy, lo, hi = _stencil(i, pcell, ncx, m_x)
         c = 0
         for dy_row in range(-m_y, m_y + 1):
-            ry, wraps = _stencil_row(cy + dy_row, ncy, periodic)
-            if ry < 0:
-                continue
+            start, end, wraps = _row_span(cy, dy_row, ncy, ncx, lo, hi, periodic, cell_start)
             shift = wraps * period
-            row = ry * ncx
-            for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
-                dx = xi - x[j]
-                dy = yi - (y[j] + shift)
-                if dx * dx + dy * dy < reach2:
+            for j in range(start, end):
+                if _within(x[i], y[i], x[j], y[j] + shift, reach2):
                     c += 1
         counts[i] = (c + LIST_PAD - 1) // LIST_PAD * LIST_PAD
 
 
 @parallel_strict
 def _fill_lists(x, y, pcell, cell_start, ncx, ncy, m_x, m_y, reach2, periodic, period, nl_start, nl, nl_img):
-    n = x.shape[0]
-    for i in prange(n):
-        xi = x[i]
-        yi = y[i]
-        cx = pcell[i] % ncx
-        cy = pcell[i] // ncx
-        lo = max(cx - m_x, 0)
-        hi = min(cx + m_x, ncx - 1)
+    for i in prange(x.shape[0]):
+        cy, lo, hi = _stencil(i, pcell, ncx, m_x)
         k = np.int64(nl_start[i])
         for dy_row in range(-m_y, m_y + 1):
-            ry, wraps = _stencil_row(cy + dy_row, ncy, periodic)
-            if ry < 0:
-                continue
+            start, end, wraps = _row_span(cy, dy_row, ncy, ncx, lo, hi, periodic, cell_start)
             shift = wraps * period
-            row = ry * ncx
-            for j in range(cell_start[row + lo], cell_start[row + hi + 1]):
-                dx = xi - x[j]
-                dy = yi - (y[j] + shift)
-                if dx * dx + dy * dy < reach2:
+            for j in range(start, end):
+                if _within(x[i], y[i], x[j], y[j] + shift, reach2):
                     nl[k] = j
                     nl_img[k] = wraps
                     k += 1
@@ -227,3 +231,58 @@ def neighbour_counts(x, y, rc, period=None):
     if period:
         dy = dy - period * np.round(dy / period)
     return (dx * dx + dy * dy < rc * rc).sum(axis=1) - 1
+
+
+# -- sorting -----------------------------------------------------------------------------------
+
+@serial
+def resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start_buf, keys, perm,
+           scratch_f, scratch_i, grid_f, grid_i, prm):
+    """Re-sort particles by cell (``prm``: the loop's ``sph.stepping.Params``).
+
+    Returns ``(ok, cell_start)``: the CSR cell starts, a new larger buffer when the grid has
+    grown, and ``ok = False`` when the grid would be unreasonably large (particles flung far).
+    """
+    if prm.periodic:
+        wrap_y(y, prm.y0, prm.period)
+    x_o, y_o, cell_x, cell_y, ncx, ncy, m_x, m_y = plan_grid(x, y, prm.reach, prm.periodic, prm.y0, prm.period)
+    ncell = ncx * ncy
+    if ncell > MAX_CELLS:
+        return False, cell_start_buf
+    grid_f[0] = x_o
+    grid_f[1] = y_o
+    grid_f[2] = cell_x
+    grid_f[3] = cell_y
+    grid_i[0] = ncx
+    grid_i[1] = ncy
+    grid_i[2] = m_y
+    grid_i[3] = ncell
+    grid_i[4] = m_x
+    cell_keys(x, y, x_o, y_o, cell_x, cell_y, ncx, ncy, keys)
+    if cell_start_buf.shape[0] < ncell + 1:
+        cell_start_buf = np.empty(ncell + 1 + ncell // 4, dtype=np.int64)
+    counting_sort(keys, ncell, perm, cell_start_buf[: ncell + 1])
+    for a in (x, y, u, v, ax, ay, rho, drho):
+        permute(a, perm, scratch_f)
+    for i in range(perm.shape[0]):
+        scratch_i[i] = order[perm[i]]
+    for i in range(perm.shape[0]):
+        order[i] = scratch_i[i]
+        pcell[i] = keys[perm[i]]
+        x_ref[i] = x[i]
+        y_ref[i] = y[i]
+    return True, cell_start_buf
+
+
+@serial
+def resort_and_relist(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
+                      scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, prm):
+    """``resort``, then ``build_lists`` at the new sort: ``(ok, cell_start, nl, nl_img, nl_g)``,
+    the lists untouched when ``ok`` is False. A loop permutes its other per-particle arrays
+    with ``perm`` itself."""
+    ok, cell_start = resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
+                            scratch_f, scratch_i, grid_f, grid_i, prm)
+    if ok:
+        nl, nl_img, nl_g = build_lists(x_ref, y_ref, pcell, cell_start, grid_i, prm.reach, prm.periodic,
+                                       prm.period, nl_start, nl, nl_img, nl_g)
+    return ok, cell_start, nl, nl_img, nl_g

@@ -15,9 +15,9 @@ import numpy as np
 
 import scenes
 
-from . import implicit, kernels, neighbours
-from .kernels import Params
+from . import implicit, implicit_operator, kernels, neighbours, stepping
 from .numerics import SPHNumerics
+from .stepping import Params
 
 SKIN_FRACTION = 0.05  # of the cut-off radius: re-sort when a particle moved half of it
 #: Below this many particles the time loop runs on one thread whatever ``threads`` says (the same
@@ -27,19 +27,23 @@ SKIN_FRACTION = 0.05  # of the cut-off radius: re-sort when a particle moved hal
 PARALLEL_MIN_PARTICLES = 4096
 
 _WHY = {
-    kernels.CODE_NAN: "a non-finite position, velocity, density or acceleration",
-    kernels.CODE_RHO_MAX: "the density reached rho_max",
-    kernels.CODE_CROSSED: "a particle crossed the coast",
-    kernels.CODE_SPEED: "a speed above sph.max_speed",
-    kernels.CODE_DT_MIN: "the adaptive step fell below sph.auto_dt_min",
-    kernels.CODE_GRID: "the particles spread over an unreasonably large area",
-    implicit.CODE_SOLVE: "the implicit solve did not converge",
+    stepping.CODE_NAN: "a non-finite position, velocity, density or acceleration",
+    stepping.CODE_RHO_MAX: "the density reached rho_max",
+    stepping.CODE_CROSSED: "a particle crossed the coast",
+    stepping.CODE_SPEED: "a speed above sph.max_speed",
+    stepping.CODE_DT_MIN: "the adaptive step fell below sph.auto_dt_min",
+    stepping.CODE_GRID: "the particles spread over an unreasonably large area",
+    stepping.CODE_SOLVE: "the implicit solve did not converge",
 }
 
 
 @contextlib.contextmanager
-def _threads(k: int):
-    """Run numba's parallel loops on ``k`` threads, then give the caller back its own count."""
+def on_threads(k: int):
+    """Run numba's parallel loops on ``k`` threads, then give the caller back its own count.
+
+    A context manager: ``with on_threads(sim.loop_threads): ...`` calls the compiled passes as a
+    run of ``sim`` would (the benchmarks time them so).
+    """
     before = numba.get_num_threads()
     numba.set_num_threads(k)
     try:
@@ -64,7 +68,8 @@ class Simulation:
         sites = scene.particle_sites()
         vel = scene.particle_velocities()
         n = self.n = len(sites)
-        self._loop_threads = 1 if n < PARALLEL_MIN_PARTICLES else min(self.threads, numba.config.NUMBA_NUM_THREADS)
+        #: the threads the compiled loop runs on (1 below PARALLEL_MIN_PARTICLES, else ``threads``)
+        self.loop_threads = 1 if n < PARALLEL_MIN_PARTICLES else min(self.threads, numba.config.NUMBA_NUM_THREADS)
         phys = scene.physics
         if scene.coast is not None:
             g = scene.coast.geometry
@@ -92,7 +97,7 @@ class Simulation:
             cos_b=math.cos(phys.beta), sin_b=math.sin(phys.beta), half_delta=0.5 * num.delta,
             beta_over_m=beta_over_m, mu=scene.coast.mu if scene.coast is not None else 0.0,
             capped=num.wall_friction == "capped",
-            dt_mode={"cfl": kernels.DT_CFL, "fixed": kernels.DT_FIXED, "auto": kernels.DT_AUTO}[num.dt_mode],
+            dt_mode={"cfl": stepping.DT_CFL, "fixed": stepping.DT_FIXED, "auto": stepping.DT_AUTO}[num.dt_mode],
             C=num.C, dt_fixed=num.dt_fixed, max_speed=num.max_speed, auto_tol=num.auto_tol,
             C_max=num.auto_C_max, dt_min=num.auto_dt_min, dt_cap=min(caps),
             periodic=period is not None, y0=scene.domain.y0, period=period or 0.0,
@@ -126,23 +131,19 @@ class Simulation:
         self.diag = np.array([0.0, 0.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
         self.idiag = np.zeros(implicit.N_IDIAG)
         if self.implicit:   # the implicit step's work space (sph.implicit)
-            nchunk = min(kernels.N_CHUNKS, max(n, 1))
-            self.co = np.zeros((implicit.N_CO, n))
+            nchunk = min(stepping.N_CHUNKS, max(n, 1))
+            self.co = np.zeros((implicit_operator.N_CO, n))
             self.vec = np.zeros((implicit.N_VEC, n))
             self.kb = np.zeros((num.krylov_dim + 1, 2, n))
             self.hs = np.zeros((num.krylov_dim + 1, num.krylov_dim + 3))
-            self.red = np.zeros((nchunk, max(num.krylov_dim + 2, 8)))  # the last column: sums of squares
+            self.red = np.zeros((nchunk, max(num.krylov_dim + 2, stepping.N_RED)))  # the last column: sums of squares
         dt0 = self._initial_dt()
         self.st = np.array([0.0, dt0, dt0])   # t, next adaptive dt, last dt
         self.ist = np.zeros(2, dtype=np.int64)  # steps, sorts
         self.status, self.reason = "ok", ""
-        ok, self.cell_start = kernels.resort(
-            self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho, self.order, self.x_ref,
-            self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f, self.scratch_i,
-            self.grid_f, self.grid_i, self.prm)
-        if not ok:
+        if not self.resort():
             raise scenes.SceneError("ice", n, "the initial ice field spans too many cells for the cut-off")
-        self._evaluate(dt0)
+        self.evaluate(dt0)
         self.params = self._resolved_params(dt0)
 
     # -- set-up helpers -------------------------------------------------------------------
@@ -156,16 +157,29 @@ class Simulation:
             return min(0.01 * num.h / (c0 + s0), self.prm.dt_cap)
         return num.C * num.h / (c0 + s0)
 
-    def _build_lists(self) -> None:
-        """Neighbour lists from the last sort (a function of the state: positions then, grid)."""
+    def resort(self) -> bool:
+        """Sort the particles by cell at their current positions (``sph.neighbours.resort``);
+        False when the grid would be unreasonably large. For set-up, and for tests and benchmarks
+        that move particles by hand (then ``evaluate``)."""
+        ok, self.cell_start = neighbours.resort(
+            self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho, self.order, self.x_ref,
+            self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f, self.scratch_i,
+            self.grid_f, self.grid_i, self.prm)
+        return bool(ok)
+
+    def build_lists(self) -> None:
+        """Build the neighbour lists from the last sort (a function of the state: the positions
+        then, and the grid); for tests and benchmarks that change the state by hand."""
         self.nl, self.nl_img, self.nl_g = neighbours.build_lists(
             self.x_ref, self.y_ref, self.pcell, self.cell_start, self.grid_i, self.prm.reach, self.prm.periodic,
             self.prm.period, self.nl_start, self.nl, self.nl_img, self.nl_g)
 
-    def _evaluate(self, dt: float) -> None:
-        """Both passes at the current state, after (re)building the lists from the last sort."""
-        with _threads(self._loop_threads):
-            self._build_lists()
+    def evaluate(self, dt: float) -> None:
+        """Both passes of the explicit step at the current state (``p``, ``eta``, the stresses,
+        ``drho``, ``ax``, ``ay``), after rebuilding the lists from the last sort, on
+        ``loop_threads`` threads; ``dt`` (s) is the step the wall friction's cap assumes."""
+        with on_threads(self.loop_threads):
+            self.build_lists()
             self._evaluate_passes(dt)
 
     def _evaluate_passes(self, dt: float) -> None:
@@ -177,7 +191,7 @@ class Simulation:
         num = self.num
         d = num.to_dict()
         d.update({
-            "n_particles": self.n, "threads": self.threads, "loop_threads": self._loop_threads,
+            "n_particles": self.n, "threads": self.threads, "loop_threads": self.loop_threads,
             "rc_m": num.cutoff * num.h,
             "skin_m": self.prm.skin, "dt_initial_s": dt0, "dt_cap_auto_s": self.prm.dt_cap,
             "beta_bc_N_per_m": num.beta_bc, "real_mass_kg": num.mass * self.scene.physics.h_ice,
@@ -197,9 +211,9 @@ class Simulation:
     def advance(self, t_target: float, max_steps: int) -> bool:
         if self.status != "ok":
             return False
-        with _threads(self._loop_threads):
+        with on_threads(self.loop_threads):
             taken, code, bad = self._advance(t_target, max_steps)
-        if code != kernels.CODE_OK:
+        if code != stepping.CODE_OK:
             self.status = "unstable"
             self.reason = self._explain(code, bad)
         return self.status == "ok" and self.t >= t_target
@@ -224,9 +238,9 @@ class Simulation:
     def _explain(self, code: int, i: int) -> str:
         head = f"step {self.steps}, t = {self.t:.6g} s ({self.t / 3600:.3g} h), dt = {self._last_dt():.4g} s: "
         why = _WHY.get(code, f"code {code}")
-        if code in (kernels.CODE_DT_MIN, kernels.CODE_GRID):
+        if code in (stepping.CODE_DT_MIN, stepping.CODE_GRID):
             return head + why
-        if code == implicit.CODE_SOLVE:   # the step that failed is the next one
+        if code == stepping.CODE_SOLVE:   # the step that failed is the next one
             head = (f"step {self.steps + 1}, t = {self.t:.6g} s ({self.t / 3600:.3g} h) to "
                     f"{self.t + self._planned_dt():.6g} s, dt = {self._planned_dt():.4g} s: ")
             return (head + why + f": largest velocity residual {self.red[0, 0]:.3g} m/s after "
@@ -234,11 +248,11 @@ class Simulation:
                     f"sph.implicit_max_iter = {self.num.implicit_max_iter})")
         orig = int(self.order[i])
         where = f" (particle {orig} at x = {self.x[i] / 1e3:.4g} km, y = {self.y[i] / 1e3:.4g} km"
-        if code == kernels.CODE_RHO_MAX:
+        if code == stepping.CODE_RHO_MAX:
             where += f", rho = {self.rho[i]:.6g} >= rho_max = {self.num.rho_max:.6g} kg m^-3"
-        elif code == kernels.CODE_SPEED:
+        elif code == stepping.CODE_SPEED:
             where += f", speed = {math.hypot(self.u[i], self.v[i]):.4g} m/s > {self.num.max_speed:g} m/s"
-        elif code == kernels.CODE_CROSSED:
+        elif code == stepping.CODE_CROSSED:
             where += ", centre on the land side"
         return head + why + where + ")"
 
@@ -276,7 +290,7 @@ class Simulation:
                 raise ValueError(f"{k} has shape {a.shape}, expected {cur.shape}")
             setattr(self, k, np.ascontiguousarray(a, dtype=cur.dtype).copy())
         # The neighbour lists are a function of the state: rebuild them as the loop had them.
-        self._build_lists()
+        self.build_lists()
 
     def diagnostics(self) -> dict:
         capped, pressed = self.diag[5], self.diag[6]
@@ -302,5 +316,28 @@ class Simulation:
             "eta_capped_fraction": float(capped / pressed) if pressed else None,
             "sorts": int(self.ist[1]),
             "threads": self.threads,
-            "loop_threads": self._loop_threads,   # 1 below PARALLEL_MIN_PARTICLES
+            "loop_threads": self.loop_threads,   # 1 below PARALLEL_MIN_PARTICLES
         }
+
+
+def disordered(scene: scenes.Scene, numerics: dict | None = None, seed: int = 0, jitter: float = 0.15,
+               speed: float = 0.05) -> Simulation:
+    """A simulation of ``scene`` evaluated at a disordered state, for tests and benchmarks.
+
+    Positions jittered by up to ``jitter`` times the spacing, velocities normal with standard
+    deviation ``speed`` (m/s), densities 0-3 % above rho_0, so that every branch of the passes
+    (pressure, yield) is taken; then re-sorted and both passes evaluated (``Simulation.evaluate``
+    with dt = 1 s). ``numerics`` as for ``Simulation``.
+    """
+    sim = Simulation(scene, numerics)
+    rng = np.random.default_rng(seed)
+    n = sim.n
+    sim.x += rng.uniform(-jitter, jitter, n) * scene.ice.spacing
+    sim.y += rng.uniform(-jitter, jitter, n) * scene.ice.spacing
+    sim.u[:] = rng.normal(0, speed, n)
+    sim.v[:] = rng.normal(0, speed, n)
+    sim.rho[:] = sim.num.rho_0 * (1 + rng.uniform(0, 0.03, n))
+    if not sim.resort():
+        raise scenes.SceneError("ice", n, "the disordered field spans too many cells for the cut-off")
+    sim.evaluate(1.0)
+    return sim

@@ -40,7 +40,7 @@ def _scatter(n, i, j, vi, vj):
 def evaluate(x, y, u, v, rho, prm, segs, arcs, dt):
     """Density rate, pressure, viscosity and acceleration at one state (numpy).
 
-    ``prm`` is the ``sph.kernels.Params`` of a simulation. Returns a dict of arrays
+    ``prm`` is the ``sph.stepping.Params`` of a simulation. Returns a dict of arrays
     ``drho, p, eta, ax, ay``.
     """
     n = len(x)

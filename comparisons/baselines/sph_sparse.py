@@ -1,7 +1,7 @@
 """The implicit SPH step's linear operator assembled as a scipy.sparse matrix: the alternative to
-the matrix-free GMRES of ``sph.implicit``, measured against it by ``broken-ice bench``.
+the matrix-free GMRES of ``sph.gmres``, measured against it by ``broken-ice bench``.
 
-``A = I - dt (D S G + B)`` (``sph.implicit``): G maps the velocities (u then v, 2N) to the velocity
+``A = I - dt (D S G + B)`` (``sph.implicit_operator``): G maps the velocities (u then v, 2N) to the velocity
 gradients of Eq. 24 (du/dx, du/dy, dv/dx, dv/dy per particle, 4N), S each particle's gradient to its
 linearised stress over rho^2 (3 per particle, block diagonal), D the stresses to the symmetric
 stress divergence (Eq. 21, 2N), B the local 2 x 2 blocks (Coriolis, drag, walls). The product has
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from sph import implicit as I
+from sph import implicit_operator as I
 
 
 def _entries(sim):
@@ -33,7 +33,7 @@ def _entries(sim):
 
 
 def assemble(sim, dt: float) -> sp.csr_matrix:
-    """The operator A of the last linearisation in ``sim.co`` (after ``sph.implicit._evaluate``)."""
+    """The operator A of the last linearisation in ``sim.co`` (after ``sph.implicit.evaluate_residual``)."""
     n = sim.n
     co = sim.co
     i, j, gx, gy = _entries(sim)
@@ -80,6 +80,6 @@ def assemble(sim, dt: float) -> sp.csr_matrix:
 
 
 def block_jacobi(sim) -> sp.csr_matrix:
-    """The matrix-free solver's preconditioner M^-1 (``sph.implicit.diagonal_blocks``) as a matrix."""
+    """The matrix-free solver's preconditioner M^-1 (``sph.implicit_operator.diagonal_blocks``) as a matrix."""
     co = sim.co
     return sp.bmat([[sp.diags(co[I.M11]), sp.diags(co[I.M12])], [sp.diags(co[I.M21]), sp.diags(co[I.M22])]]).tocsr()

@@ -15,7 +15,8 @@ import scenes
 import sph
 from comparisons import metrics, runner
 from sph import implicit as I
-from sph import kernels
+from sph import implicit_operator as op
+from sph import stepping
 from tests.sph.test_kernels_parallel import _patch, _shake
 
 
@@ -32,25 +33,25 @@ class _Step:
         v = sim.vec
         (self.un, self.vn, self.ru, self.rv, self.du, self.dv, self.zu, self.zv, self.wu, self.wv, self.sxx,
          self.syy, self.txy, self.up, self.vp) = (v[k] for k in range(I.N_VEC))
-        I.kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, sim.nl_g)
-        I._start(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, self.un, self.vn, self.up, self.vp)
+        op.kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, sim.nl_g)
+        I.start_step(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, self.un, self.vn, self.up, self.vp)
 
     def residual(self, u, v):
         """The step's residual at w = (u, v) (which becomes the linearisation point)."""
         s = self.s
-        I._evaluate(s.x, s.y, u, v, self.up, self.vp, self.un, self.vn, s.rho, s.vol, s.nl_start, s.nl, s.nl_img,
-                    s.nl_g, s.prm, s.segs, s.arcs, self.dt, s.co, self.sxx, self.syy, self.txy, self.ru, self.rv,
-                    s.red)
+        I.evaluate_residual(s.x, s.y, u, v, self.up, self.vp, self.un, self.vn, s.rho, s.vol, s.nl_start, s.nl,
+                            s.nl_img, s.nl_g, s.prm, s.segs, s.arcs, self.dt, s.co, self.sxx, self.syy, self.txy,
+                            self.ru, self.rv, s.red)
         return self.ru.copy(), self.rv.copy()
 
     def operator(self, zu, zv):
         """``A z`` at the last linearisation point."""
         s = self.s
         zu, zv = np.ascontiguousarray(zu), np.ascontiguousarray(zv)
-        I.gradient_pass(s.x, s.y, zu, zv, zu, zv, s.rho, s.vol, s.nl_start, s.nl, s.nl_img, s.nl_g, s.prm, s.segs,
-                        s.arcs, self.dt, False, s.co, self.sxx, self.syy, self.txy)
-        I.divergence_pass(s.x, s.y, zu, zv, zu, zv, s.nl_start, s.nl, s.nl_img, s.nl_g, s.prm, self.dt, False, s.co,
-                          self.sxx, self.syy, self.txy, self.wu, self.wv, s.red)
+        op.gradient_pass(s.x, s.y, zu, zv, zu, zv, s.rho, s.vol, s.nl_start, s.nl, s.nl_img, s.nl_g, s.prm, s.segs,
+                         s.arcs, self.dt, False, s.co, self.sxx, self.syy, self.txy)
+        op.divergence_pass(s.x, s.y, zu, zv, zu, zv, s.nl_start, s.nl, s.nl_img, s.nl_g, s.prm, self.dt, False, s.co,
+                           self.sxx, self.syy, self.txy, self.wu, self.wv, s.red)
         return self.wu.copy(), self.wv.copy()
 
 
@@ -60,7 +61,7 @@ def _compressed_state(hours=3.0, C=1.0):
     sim = sph.Simulation(_straight(hours, C=C))
     sim.advance(hours * 3600, 10**6)
     assert sim.status == "ok", sim.reason
-    return sim, float(kernels.cfl_step(sim.rho, sim.u, sim.v, sim.prm, sim.num.C))
+    return sim, float(stepping.cfl_step(sim.rho, sim.u, sim.v, sim.prm, sim.num.C))
 
 
 def test_the_linearisation_is_the_derivative_of_the_residual():
@@ -68,7 +69,7 @@ def test_the_linearisation_is_the_derivative_of_the_residual():
     st = _Step(sim, dt)
     w = (sim.u.copy(), sim.v.copy())
     r0 = st.residual(*w)
-    assert np.max(sim.co[I.PK]) > 0 and np.any((sim.co[I.PK] > 0) & (sim.co[I.ETA] < sim.num.eta_max))
+    assert np.max(sim.co[op.PK]) > 0 and np.any((sim.co[op.PK] > 0) & (sim.co[op.ETA] < sim.num.eta_max))
     rng = np.random.default_rng(1)
     zu, zv = rng.normal(size=sim.n), rng.normal(size=sim.n)
     az = st.operator(zu, zv)
@@ -87,15 +88,15 @@ def test_the_preconditioner_inverts_the_operators_diagonal_blocks():
     sim, dt = _compressed_state()
     st = _Step(sim, dt)
     st.residual(sim.u.copy(), sim.v.copy())
-    I.diagonal_blocks(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, sim.co)
-    for i in (0, sim.n // 3, sim.n - 1, int(np.argmax(sim.co[I.PK]))):
+    op.diagonal_blocks(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, sim.co)
+    for i in (0, sim.n // 3, sim.n - 1, int(np.argmax(sim.co[op.PK]))):
         block = np.zeros((2, 2))
         for a in range(2):
             z = [np.zeros(sim.n), np.zeros(sim.n)]
             z[a][i] = 1.0
             au, av = st.operator(*z)
             block[:, a] = au[i], av[i]
-        inverse = np.array([[sim.co[I.M11, i], sim.co[I.M12, i]], [sim.co[I.M21, i], sim.co[I.M22, i]]])
+        inverse = np.array([[sim.co[op.M11, i], sim.co[op.M12, i]], [sim.co[op.M21, i], sim.co[op.M22, i]]])
         np.testing.assert_allclose(inverse @ block, np.eye(2), atol=1e-9)
 
 
@@ -190,7 +191,7 @@ def test_bit_identical_on_one_and_two_threads(monkeypatch):
         assert sim.status == "ok", sim.reason
         return sim
     a, b = run(1), run(2)
-    assert b._loop_threads == 2
+    assert b.loop_threads == 2
     for k in ("x", "y", "u", "v", "rho", "p"):
         assert np.array_equal(a.fields()[k], b.fields()[k]), k
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

@@ -41,7 +41,7 @@ def _run(threads, t_end=600.0):
 def test_parallel_loop_bit_identical_on_one_and_two_threads():
     a = _run(1)
     b = _run(2)
-    assert a.n >= solver.PARALLEL_MIN_PARTICLES and b._loop_threads == 2
+    assert a.n >= solver.PARALLEL_MIN_PARTICLES and b.loop_threads == 2
     assert a.diagnostics()["sorts"] >= 1  # the lists were rebuilt in the loop
     for k in ("x", "y", "u", "v", "rho", "p"):
         assert np.array_equal(a.fields()[k], b.fields()[k]), k
@@ -53,7 +53,7 @@ def test_lists_hold_every_pair_within_the_reach_once():
     sim = sph.Simulation(scene)
     _shake(sim, seed=2)
     sim.advance(600.0, 10**6)
-    sim._build_lists()
+    sim.build_lists()
     n, reach, period = sim.n, sim.prm.reach, sim.prm.period
     dx = sim.x_ref[:, None] - sim.x_ref[None, :]
     dy = sim.y_ref[:, None] - sim.y_ref[None, :]

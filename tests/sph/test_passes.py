@@ -7,25 +7,13 @@ import pytest
 
 import sph
 from comparisons.baselines import sph_numpy
-from sph import kernels, rheology
+from sph import rheology
+from sph.solver import disordered
 from tests.sph.helpers import QUIET, lone_particle, scene_from
 
 
 def _disordered(scene, seed=0, jitter=0.15, speed=0.05):
-    sim = sph.Simulation(scene)
-    rng = np.random.default_rng(seed)
-    n = sim.n
-    sim.x += rng.uniform(-jitter, jitter, n) * scene.ice.spacing
-    sim.y += rng.uniform(-jitter, jitter, n) * scene.ice.spacing
-    sim.u[:] = rng.normal(0, speed, n)
-    sim.v[:] = rng.normal(0, speed, n)
-    sim.rho[:] = sim.num.rho_0 * (1 + rng.uniform(0, 0.03, n))
-    ok, sim.cell_start = kernels.resort(sim.x, sim.y, sim.u, sim.v, sim.ax, sim.ay, sim.rho, sim.drho, sim.order,
-                                        sim.x_ref, sim.y_ref, sim.pcell, sim.cell_start, sim.keys, sim.perm,
-                                        sim.scratch_f, sim.scratch_i, sim.grid_f, sim.grid_i, sim.prm)
-    assert ok
-    sim._evaluate(1.0)
-    return sim
+    return disordered(scene, None, seed, jitter, speed)
 
 
 @pytest.mark.parametrize("name", ["straight_coast", "corner_coast"])
