@@ -11,21 +11,21 @@ Contraction into FMAs (``contract``) is allowed only in the strain-rate pass
 kernels gave a few accelerations an ulp away from a process that loaded them from the cache:
 numba links a freshly compiled callee's IR into the time loop and optimises it again there,
 which fuses other multiply-adds, while a cached callee is linked as finished code. The chaos of
-the straight coast amplified that to 0.1 % of v_mean between a fresh clone and a warm cache.
-Without contraction there the two agree bit for bit (test
+the straight coast amplified that to a visible difference of v_mean between a fresh clone and a
+warm cache. Without contraction there the two agree bit for bit (test
 ``test_freshly_compiled_and_cached_kernels_give_the_same_bits``); the strain pass, whose exp
-polynomial runs 20 % faster with FMAs, gives the same bits either way.
+polynomial gains most from FMAs, gives the same bits either way.
 
 The pair loops call ``prefer_512_bit_vectors()`` first thing in their prange bodies. LLVM's
-tuning for this CPU (Emerald Rapids) prefers 256-bit vectors, so the pair loops were vectorised
-4 doubles wide although the cores run 8-wide AVX-512. The hint sets LLVM's per-function
-attribute ``"prefer-vector-width"="512"`` on the function that holds the loop (numba's parfor
-body), the equivalent of gcc's ``-mprefer-vector-width=512`` for those functions alone: the
-strain-rate pass ran 11.2 against 15.6 ms on the 100k patch (one thread), the force pass 7.0
-against 7.5 ms (it is gather-bound). The setting is in the compiled code of these functions,
-not in the process: ``NUMBA_CPU_FEATURES=...,-prefer-256-bit`` gives the same vectors but numba
-reads it once per process when the first function compiles, so results would depend on what
-compiled first. On a CPU without AVX-512 the hint does nothing.
+tuning for some AVX-512 CPUs prefers 256-bit vectors, so the pair loops were vectorised 4 doubles
+wide although the cores run 8-wide AVX-512. The hint sets LLVM's per-function attribute
+``"prefer-vector-width"="512"`` on the function that holds the loop (numba's parfor body), the
+equivalent of gcc's ``-mprefer-vector-width=512`` for those functions alone; the strain-rate pass
+gains most, the force pass (gather-bound) little (docs/performance.md has the timings). The
+setting is in the compiled code of these functions, not in the process:
+``NUMBA_CPU_FEATURES=...,-prefer-256-bit`` gives the same vectors but numba reads it once per
+process when the first function compiles, so results would depend on what compiled first. On a
+CPU without AVX-512 the hint does nothing.
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ from numba import njit, types
 from numba.extending import intrinsic
 
 FASTMATH = {"reassoc"}
-#: the strain-rate pass may also contract multiply-adds into FMAs (its exp polynomial runs 20 %
-#: faster); elsewhere contraction is off, see the module docstring
+#: the strain-rate pass may also contract multiply-adds into FMAs (its exp polynomial runs faster);
+#: elsewhere contraction is off, see the module docstring
 FASTMATH_FMA = {"reassoc", "contract"}
 
 #: scalar helpers inlined into the loops

@@ -65,7 +65,7 @@ def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, 
 
     The body is written out here, not inlined from a helper taking the arrays: numba then finds
     no aliases among the arrays and marks them ``noalias``, without which LLVM does not vectorise
-    a loop that stores ``nl_g[k]`` beside gathered loads (measured 1.6x slower).
+    a loop that stores ``nl_g[k]`` beside gathered loads (docs/performance.md).
     """
     n = x.shape[0]
     nchunk = min(N_CHUNKS, n)

@@ -39,11 +39,20 @@ Stress (``stress``, see ``sph.implicit``):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 from scenes import Scene, SceneError
 from scenes.errors import check_keys, choice, integer, number
+
+from . import eos
+
+#: Below this many particles the time loop runs on one thread whatever ``threads`` says (the same
+#: compiled code, so the same bits): a small scene's step is so little work that a parallel region
+#: waiting for its second thread, whenever another job holds that core of a shared machine, costs
+#: far more than the step (docs/performance.md).
+PARALLEL_MIN_PARTICLES = 4096
 
 KEYS = ("C", "dt", "eta_max", "h_over_delta", "cutoff", "gamma", "rho_max_over_rho0",
         "beta_bc_star", "beta_bc", "max_speed", "auto_tol", "auto_C_max", "auto_dt_min",
@@ -185,3 +194,42 @@ class SPHNumerics:
         d["dt"] = self.dt_fixed if self.dt_mode == "fixed" else self.dt_mode
         return d
 
+
+# -- the cost estimate ---------------------------------------------------------------------------
+
+#: Peak RSS per particle, B, measured by ``broken-ice bench`` (docs/bench.json
+#: "sph_bytes_per_particle", docs/performance.md).
+SPH_BYTES_PER_PARTICLE = 720.0
+#: Wall time per particle-step, s, on one core (the loop of a run below PARALLEL_MIN_PARTICLES) and
+#: on all, measured by ``broken-ice bench`` (docs/bench.json "sizes").
+SPH_SECONDS_PER_PARTICLE_STEP = {1: 3.1e-7, "all": 1.6e-7}
+
+
+def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
+    """What an SPH run of ``scene`` asks of the machine, before anything is built.
+
+    One particle per lattice site; the step of Eq. 29 at rest (the sound speed only grows under
+    compression, so this is the longest step the run takes and the fewest steps). Returns the
+    dict of ``comparisons.budget`` (``count``, ``what``, ``bytes``, ``steps``, ``seconds``,
+    ``lengths``). Raises ``SceneError`` on invalid numerics, as the run would.
+    """
+    num = SPHNumerics.from_scene(scene, numerics)
+    ice = scene.ice
+    if ice.floes or ice.region_kind == "rectangle":
+        n = ice.site_count()
+    else:
+        n = min(ice.site_count(), int(math.ceil(ice.area() / ice.spacing**2)))
+    # Pairs per particle grow with the square of the kernel's reach (3 h at the default 3, 1).
+    reach = max(1.0, (num.cutoff * num.h / (3.0 * num.delta)) ** 2)
+    # eos.sound_speed is a numba kernel: its plain Python body, with its parameters named (its
+    # order, rho_0 before rho_max, is not that of analytic.sound_speed).
+    c0 = eos.sound_speed.py_func(num.rho_0, gamma=num.gamma, rho_0=num.rho_0, rho_max=num.rho_max)
+    if num.dt_mode == "fixed":
+        dt = num.dt_fixed
+    else:
+        dt = (num.C if num.dt_mode == "cfl" else num.auto_C_max) * num.h / c0   # Eq. 29 at rest
+    steps = math.ceil(scene.time.t_end / dt)
+    rate = SPH_SECONDS_PER_PARTICLE_STEP[1 if n < PARALLEL_MIN_PARTICLES or num.threads == 1 else "all"]
+    return {"count": n, "what": "particles", "bytes": n * SPH_BYTES_PER_PARTICLE * reach,
+            "steps": float(steps), "seconds": steps * n * rate * reach,
+            "lengths": {"ice.spacing": ice.spacing}}

@@ -13,8 +13,8 @@ series to degree 40, truncated in the Chebyshev basis (``_economised_exp``, exac
 arithmetic). The dropped Chebyshev terms sum to 5e-18, so the truncation is far below
 rounding. Pure multiply-adds, which LLVM vectorises (the PyPI llvmlite has no vector ``exp``).
 ``P`` is evaluated in Estrin's scheme, keeping its leading ``1 + z (...)``: a Horner chain of 12
-(or the former Taylor form's 15) dependent multiply-adds was latency-bound in the pair loops,
-measured 20-30 % slower per pass. The four squarings multiply the polynomial's rounding error
+(or the former Taylor form's 15) dependent multiply-adds was latency-bound in the pair loops, and
+slower per pass (docs/performance.md). The four squarings multiply the polynomial's rounding error
 by 16, leaving a relative error of at most about 4.5e-15 for q in [0, 16] (2e7 points against
 numpy), i.e. round-off. Cut-offs beyond 4 h reach q > 16, where the relative error grows (2e-11 at
 q = 20, 1.5e-5 at q = 36, the 6 h limit) on kernel values below 2e-9 of the peak. q is clamped to

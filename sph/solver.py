@@ -16,15 +16,11 @@ import numpy as np
 import scenes
 
 from . import implicit, implicit_operator, kernels, neighbours, stepping
-from .numerics import SPHNumerics
+from . import numerics as _numerics
+from .numerics import PARALLEL_MIN_PARTICLES, SPHNumerics
 from .stepping import Params
 
 SKIN_FRACTION = 0.05  # of the cut-off radius: re-sort when a particle moved half of it
-#: Below this many particles the time loop runs on one thread whatever ``threads`` says (the same
-#: compiled code, so the same bits): a step of the 256-particle straight coast is about 100 us
-#: of work, and on a shared 2-core machine a parallel region waits for its second thread
-#: whenever another job holds that core (measured 13 ms per step instead of 0.13 ms).
-PARALLEL_MIN_PARTICLES = 4096
 
 _WHY = {
     stepping.CODE_NAN: "a non-finite position, velocity, density or acceleration",
@@ -60,6 +56,8 @@ class Simulation:
     """SPH run of a scene (see ``comparisons.methods`` for the interface)."""
 
     method = "sph"
+    #: ``estimate(scene, numerics) -> dict``: what a run will ask of the machine (sph.numerics)
+    estimate = staticmethod(_numerics.estimate)
 
     def __init__(self, scene: scenes.Scene, numerics: dict | None = None):
         self.scene = scene

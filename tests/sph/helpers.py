@@ -2,7 +2,10 @@
 
 import copy
 
+import numpy as np
+
 import scenes
+import sph
 
 QUIET = {"f": 0.0, "C_a": 0.0, "C_w": 0.0}
 
@@ -32,3 +35,20 @@ def lone_particle(x: float, y: float, u: float, v: float, coast_points, corners=
         "sph": {"beta_bc": 6.5e6},
     }
     return scenes.Scene.from_dict(data)
+
+
+def assert_restore_continues_bit_for_bit(scene, t_end: float, split: int, diagnostics: bool = False) -> None:
+    """A run saved after ``split`` steps and restored into a new Simulation reaches ``t_end``
+    with the same fields, bit for bit, as one run straight through (and the same diagnostics)."""
+    ref = sph.Simulation(scene)
+    ref.advance(t_end, 10**9)
+    first = sph.Simulation(scene)
+    first.advance(t_end, split)
+    saved = {k: np.array(v) for k, v in first.state().items()}
+    second = sph.Simulation(scene)
+    second.restore(saved)
+    second.advance(t_end, 10**9)
+    for k in ("x", "y", "u", "v", "rho", "p"):
+        assert np.array_equal(ref.fields()[k], second.fields()[k]), k
+    if diagnostics:
+        assert ref.diagnostics() == second.diagnostics()

@@ -17,6 +17,7 @@ from comparisons import metrics, runner
 from sph import implicit as I
 from sph import implicit_operator as op
 from sph import stepping
+from tests.sph.helpers import assert_restore_continues_bit_for_bit
 from tests.sph.test_kernels_parallel import _patch, _shake
 
 
@@ -160,18 +161,7 @@ def test_straight_coast_steady_state_matches_eq41_at_large_steps():
 
 
 def test_state_restore_continues_bit_for_bit():
-    scene = _straight(2, C=1)
-    ref = sph.Simulation(scene)
-    ref.advance(7200.0, 10**9)
-    first = sph.Simulation(scene)
-    first.advance(7200.0, 11)
-    saved = {k: np.array(v) for k, v in first.state().items()}
-    second = sph.Simulation(scene)
-    second.restore(saved)
-    second.advance(7200.0, 10**9)
-    for k in ("x", "y", "u", "v", "rho", "p"):
-        assert np.array_equal(ref.fields()[k], second.fields()[k]), k
-    assert ref.diagnostics() == second.diagnostics()
+    assert_restore_continues_bit_for_bit(_straight(2, C=1), 7200.0, 11, diagnostics=True)
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two threads")

@@ -11,7 +11,7 @@ import pytest
 import scenes
 import sph
 from comparisons import metrics, runner
-from tests.sph.helpers import lone_particle
+from tests.sph.helpers import assert_restore_continues_bit_for_bit, lone_particle
 
 
 def test_free_drift_scene_reaches_analytic_balance():
@@ -46,17 +46,7 @@ def test_bit_identical_run_to_run_and_whatever_the_chunking():
 
 
 def test_state_restore_continues_bit_for_bit():
-    scene = _straight(hours=2)
-    ref = sph.Simulation(scene)
-    ref.advance(7200.0, 10**9)
-    first = sph.Simulation(scene)
-    first.advance(7200.0, 1234)
-    saved = {k: np.array(v) for k, v in first.state().items()}
-    second = sph.Simulation(scene)
-    second.restore(saved)
-    second.advance(7200.0, 10**9)
-    for k in ("x", "y", "u", "v", "rho", "p"):
-        assert np.array_equal(ref.fields()[k], second.fields()[k]), k
+    assert_restore_continues_bit_for_bit(_straight(hours=2), 7200.0, 1234)
 
 
 def test_advance_lands_exactly_on_the_target():
