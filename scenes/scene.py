@@ -42,7 +42,7 @@ from .limits import Demand, RunLimits
 from .limits import check as check_demand
 from .params import PhysicalParams, Wind
 
-METHOD_SECTIONS = ("sph", "dem", "pymunk", "grid")
+from .methods import METHOD_SECTIONS
 #: arrays of tables, not tables
 ARRAY_SECTIONS = ("probes", "boxes", "gates", "coasts")
 SECTIONS = ("scene", "physics", "wind", "domain", "coast", "ice", "time", "run") + ARRAY_SECTIONS + METHOD_SECTIONS
