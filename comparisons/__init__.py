@@ -5,12 +5,7 @@ the ``broken-ice`` command.
 >>> ds = comparisons.open_run("runs/sc")        # doctest: +SKIP
 """
 
-
-def open_run(path):
-    """A run folder as an ``xarray.Dataset``, from ``snapshots.nc`` or ``snapshots.npz``
-    (:func:`comparisons.formats.open_run`; optional extra ``[io]``)."""
-    from .formats import open_run as _open_run
-    return _open_run(path)
+from .formats import open_run
 
 
 __all__ = ["open_run"]

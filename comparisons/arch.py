@@ -15,7 +15,7 @@ days, which the rule once called flow).
 
 Where the arch sits is read from the fields (:func:`position`): the arch is the downstream face
 of the ice at rest. Across the gate's span, in strips one Delta (or one cell) wide, the ice at
-rest (speed below ``metrics.MOVING_SPEED``, 1 cm/s; grid cells at least half full, inside the
+rest (speed below ``results.MOVING_SPEED``, 1 cm/s; grid cells at least half full, inside the
 grid's edge) that lies furthest
 downstream marks the arch in that strip; ``distance_m`` is the mean over the strips of its
 distance upstream of the gate's line (negative: downstream of it), with the strips' smallest
@@ -28,7 +28,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .metrics import MOVING_SPEED
+from .results import MOVING_SPEED, is_grid
 
 DAY = 86400.0
 ARCH_FRACTION = 0.01
@@ -98,14 +98,14 @@ def position(result, gate, k: int = -1, flow_sign: float = 1.0) -> dict:
     x, y = result.fields["x"][k], result.fields["y"][k]
     speed = np.hypot(result.fields["u"][k], result.fields["v"][k])
     ice = np.isfinite(x) & np.isfinite(speed)
-    if "lattice" in result.params:   # grid cells: those inside its 1/2 edge (comparisons.edges)
+    if is_grid(result):   # grid cells: those inside its 1/2 edge (comparisons.edges)
         ice &= result.fields["rho"][k] >= 0.5 * result.params["rho_0"]
     a, b = np.asarray(gate.a, dtype=float), np.asarray(gate.b, dtype=float)
     tx, ty = (b - a) / gate.length
     nx, ny = gate.normal
     lateral = (x - a[0]) * tx + (y - a[1]) * ty
     downstream = flow_sign * ((x - a[0]) * nx + (y - a[1]) * ny)
-    width = result.params["lattice"]["dx"] if "lattice" in result.params else result.scene.ice.spacing
+    width = result.params["lattice"]["dx"] if is_grid(result) else result.scene.ice.spacing
     edges = np.arange(0.0, gate.length + width, width)
     strips = np.digitize(lateral, edges) - 1
     inside = ice & (lateral >= 0) & (lateral <= gate.length)

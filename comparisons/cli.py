@@ -15,9 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
+import analytic
 import scenes
+from scenes.methods import METHODS
 
+from . import budget, commands, metrics, output, runner
+from .formats import parse, require
 from .progress import Progress
+from .version import run_code_version
 
 EXIT_OK, EXIT_INPUT, EXIT_UNSTABLE = 0, 2, 3
 
@@ -59,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Run a scene through SPH, the DEM, the pymunk baseline or the grid and "
                                    "print its summary. Exit status 3 if the run goes unstable.")
     _scene_args(p)
-    p.add_argument("--method", required=True, choices=("sph", "dem", "pymunk", "grid"),
+    p.add_argument("--method", required=True, choices=tuple(METHODS),
                    help="sph: continuum SPH; dem: latching-spring floes; pymunk: rigid-body baseline; "
                         "grid: Eulerian finite-difference viscous-plastic model")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
@@ -82,8 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_later_commands(sub) -> None:
-    """Commands whose modules are imported only when used."""
-    from . import commands
+    """Commands whose modules are imported only when used (:mod:`comparisons.commands`)."""
     commands.register(sub)
 
 
@@ -119,10 +123,8 @@ def analytic_summary(scene: scenes.Scene) -> dict:
     ice's width across it), each read as if that segment were an infinite straight coast, and
     the wall limits use the largest applicable wall pressure; a scene without a coast has none.
     """
-    import analytic
+    # A method's package, imported only by the command that needs it (as comparisons.methods does).
     from sph.numerics import SPHNumerics
-
-    from . import metrics
 
     out: dict = {"scene": scene.name}
     straight = metrics.is_straight_coast(scene)
@@ -207,8 +209,6 @@ def cmd_analytic(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from . import budget, runner
-
     out_dir = args.resume or args.out
     if args.resume is not None and args.out is not None and args.out != args.resume:
         raise UsageError("--out", str(args.out), "must be the same folder as --resume (or left out)")
@@ -216,15 +216,11 @@ def cmd_run(args) -> int:
         raise UsageError("--resume", str(args.resume), f"holds no {runner.CHECKPOINT_NAME} to continue from")
     if not (args.checkpoint_every > 0 and math.isfinite(args.checkpoint_every)):
         raise UsageError("--checkpoint-every", args.checkpoint_every, "must be a number of seconds > 0")
-    from .formats import parse, require
     formats = parse(args.format)
     require(formats)
     if out_dir is None and formats != ("npz",):
         raise UsageError("--format", args.format, "applies to the files of --out DIR; give --out")
-    # Checked before the heavier imports below, so a refused run costs about a second.
     scene = budget.load(args.scene, args.overrides, args.method)
-    from . import metrics, output
-    from .version import run_code_version
     if out_dir is not None:
         output.check_out_dir(out_dir)
     progress = Progress(f"{args.method} {scene.name}", enabled=not args.quiet)

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+
+import scenes
+from scenes.methods import METHODS
 
 
 def _cache_args(p) -> None:
@@ -19,7 +23,7 @@ def register(sub) -> None:
                                    "method, in parallel processes, through the run cache, and write "
                                    "one CSV row per case with every summary key.")
     p.add_argument("scene", help="a shipped scene name or a scene TOML file")
-    p.add_argument("--method", required=True, choices=("sph", "dem", "pymunk", "grid"))
+    p.add_argument("--method", required=True, choices=tuple(METHODS))
     p.add_argument("--grid", action="append", default=[], metavar="SECTION.KEY=V1,V2,...",
                    help="values of one parameter (repeatable; the cases are all combinations)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
@@ -55,8 +59,8 @@ def register(sub) -> None:
 
 
 def cmd_sweep(args) -> int:
-    import scenes
-
+    # Each command imports its own modules when it runs (pandas for sweeps, matplotlib for figures),
+    # so the other commands do not pay for them.
     from . import sweep
     if args.jobs is not None and args.jobs < 1:
         raise scenes.SceneError("--jobs", args.jobs, "must be an integer >= 1")
@@ -76,9 +80,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_figures(args) -> int:
-    import scenes
-
-    from .figures import draw_all
+    from .figures import draw_all   # matplotlib: only when drawing (see cmd_sweep)
     if args.jobs is not None and args.jobs < 1:
         raise scenes.SceneError("--jobs", args.jobs, "must be an integer >= 1")
     draw_all(args.out, only=args.only, quick=args.quick, cache_dir=args.cache, force=args.force,
@@ -98,7 +100,7 @@ def register_bench(sub) -> None:
 
 
 def cmd_bench(args) -> int:
-    from .bench import main as bench_main
+    from .bench import main as bench_main   # imported only when benchmarking (see cmd_sweep)
     return bench_main(args)
 
 
@@ -131,17 +133,13 @@ def soak_checks(summary: dict) -> dict:
 
 
 def cmd_soak(args) -> int:
-    import json
-
-    import scenes
-
-    from . import sweep
+    from . import sweep   # pandas: only when sweeping (see cmd_sweep)
     if not (args.days > 0):
         raise scenes.SceneError("--days", args.days, "must be > 0")
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     for m in methods:
-        if m not in ("sph", "dem", "pymunk", "grid"):
-            raise scenes.SceneError("--methods", m, "must be sph, dem, pymunk or grid")
+        if m not in METHODS:
+            raise scenes.SceneError("--methods", m, "must be one of " + ", ".join(METHODS))
     cases = [sweep.Case("corner_coast", m, (f"time.t_end={args.days * 86400:g}",)) for m in methods]
     results = sweep.run_cases(cases, jobs=args.jobs, cache_dir=args.cache, force=args.force)
     report = {}

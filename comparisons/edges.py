@@ -22,6 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 from contourpy import contour_generator
 from scipy.ndimage import gaussian_filter
+from scipy.spatial import cKDTree
+
+from .results import is_grid
 
 GRID_PER_DELTA = 4
 
@@ -115,11 +118,6 @@ def coarse_fields(result, k: int, names=("u", "v", "p"), bounds=None):
     return gx, gy, cov, out
 
 
-def is_grid(result) -> bool:
-    """Whether a run is of the grid method (its cells are fixed; it reports its lattice)."""
-    return "lattice" in result.params
-
-
 def grid_concentration(result, k: int = -1):
     """A grid run's concentration ``rho / rho_0`` on its cell centres: ``(gx, gy, c)`` with c of
     shape (ny, nx), zero on land and where no ice is."""
@@ -169,7 +167,6 @@ def edge_width(result, k: int = -1, lo: float = 0.1, hi: float = 0.9, coast_clea
     distance to the other line. Points closer to the coast than ``coast_clearance`` (default 2
     Delta) are left out: along the coast the field falls to zero at the land, which is not the
     free edge."""
-    from scipy.spatial import cKDTree
     scene = result.scene
     gx, gy, c = field(result, k)
     delta = scene.ice.spacing

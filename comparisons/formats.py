@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 import math
+import xml.etree.ElementTree as ET
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -91,7 +92,7 @@ def dataset(t, fields: dict, area, params: dict):
     params : dict
         The ``params.json`` document (scene, method, numerics, code version).
     """
-    import xarray as xr
+    import xarray as xr   # the optional extra [io]: only when writing or reading netCDF
     n = int(np.asarray(area).shape[0])
     data = {}
     for name, values in fields.items():
@@ -158,7 +159,7 @@ def open_run(path) -> "xarray.Dataset":  # noqa: F821
     arranged the same way (see :func:`dataset`)."""
     path = Path(path)
     try:
-        import xarray as xr
+        import xarray as xr   # the optional extra [io] (see dataset)
     except ImportError:
         raise scenes.SceneError("open_run", str(path), f"needs the optional extra [io]: {EXTRA}") from None
     if (path / "snapshots.nc").exists():
@@ -177,7 +178,7 @@ def open_run(path) -> "xarray.Dataset":  # noqa: F821
 
 def write_vtk(out_dir: Path, result) -> None:
     """``snapshots.pvd`` and ``vtk/*.vtu`` (see the module docstring)."""
-    import meshio
+    import meshio   # the optional extra [io]: only when writing VTK
     out_dir = Path(out_dir)
     vtk = out_dir / "vtk"
     vtk.mkdir(parents=True, exist_ok=True)
@@ -214,7 +215,6 @@ def write_vtk(out_dir: Path, result) -> None:
 
 def read_pvd(path: Path) -> list[tuple[float, int, Path]]:
     """The (time, part, file) entries of a ``.pvd`` collection, files resolved beside it."""
-    import xml.etree.ElementTree as ET
     path = Path(path)
     root = ET.parse(path).getroot()
     return [(float(d.get("timestep")), int(d.get("part", 0)), path.parent / d.get("file"))

@@ -39,7 +39,9 @@ import math
 
 import numpy as np
 
+from . import arch
 from . import probes as probe_mod
+from .results import is_grid
 
 #: pieces per smoothing length (or cell) along a gate
 PIECES_PER_H = 2
@@ -99,7 +101,7 @@ def series(result) -> dict[str, dict[str, np.ndarray]]:
     (m^2 s^-1) over the output times."""
     scene = result.scene
     t = np.asarray(result.t, dtype=float)
-    flux = _grid_flux if "lattice" in result.params else _particle_flux
+    flux = _grid_flux if is_grid(result) else _particle_flux
     out = {}
     for gate in scene.gates:
         fm = flux(result, gate) if len(t) else np.zeros(0)
@@ -135,8 +137,6 @@ def gate_summary(result) -> dict:
     """For each gate: :func:`summary_of` its mass-flux series, the arch verdict
     (:func:`comparisons.arch.detect`) and, for an arch, where it sits when it forms and at the
     end (:func:`comparisons.arch.position`)."""
-    from . import arch
-
     scene = result.scene
     rho_h = scene.physics.rho * scene.physics.h_ice
     out = {}

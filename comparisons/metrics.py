@@ -27,6 +27,7 @@ import scenes
 from . import edges as edge_mod
 from . import gates as gate_mod
 from . import probes as probe_mod
+from .results import MOVING_SPEED, is_grid
 
 
 def summarize(result) -> dict:
@@ -87,7 +88,7 @@ def coast_gaps(result) -> np.ndarray:
     g = result.scene.coast.geometry
     x, y = result.fields["x"], result.fields["y"]
     gaps = g.signed_distance(x.ravel(), y.ravel()).reshape(x.shape)
-    if "mass" in result.fields:   # grid cells: only those holding ice
+    if is_grid(result):   # grid cells: only those holding ice
         gaps = np.where(result.fields["rho"] > 0, gaps, np.nan)
     return gaps
 
@@ -105,7 +106,7 @@ def energy(result) -> dict:
     scene = result.scene
     floes = "r" in result.fields
     mass = probe_mod.particle_masses(result)
-    if "mass" in result.fields:   # grid cells: each holds its own amount of ice
+    if is_grid(result):   # grid cells: each holds its own amount of ice
         mass = result.fields["mass"]
     ke = 0.5 * np.sum(mass * (result.fields["u"] ** 2 + result.fields["v"] ** 2), axis=1)
     u_fd, v_fd = analytic.free_drift_velocity(scene.physics, scene.wind, 1.0 if floes else scene.ice.concentration)
@@ -133,7 +134,7 @@ def straight_coast_frame(result, k: int = -1):
     x = result.fields["x"][k] * nx + result.fields["y"][k] * ny
     wall = seg[0] * nx + seg[1] * ny
     radius = result.fields["r"][k] if "r" in result.fields else np.full_like(x, delta / 2)
-    edge = float(np.min(x - radius)) if "mass" not in result.fields else _grid_edge(result, x, k)
+    edge = float(np.min(x - radius)) if not is_grid(result) else _grid_edge(result, x, k)
     dist_edge = x - edge
     dist_wall = wall - x
     column = np.floor(dist_wall / delta).astype(int)
@@ -264,7 +265,7 @@ def _coast_normal_deg(scene: scenes.Scene) -> float:
 def free_drift(result) -> dict:
     scene = result.scene
     u_fd, v_fd = analytic.free_drift_velocity(scene.physics, scene.wind)
-    if "mass" in result.fields:   # grid cells: the mass-weighted mean over the ice
+    if is_grid(result):   # grid cells: the mass-weighted mean over the ice
         w = ice_weights(result, -1)
         u = float(np.dot(w, result.fields["u"][-1]) / w.sum())
         v = float(np.dot(w, result.fields["v"][-1]) / w.sum())
@@ -327,7 +328,7 @@ def corner_stats(result, last_s: float = 86400.0) -> list[dict]:
     out = []
     for vx, vy in corner_vertices(scene):
         near = np.hypot(x - vx, y - vy) < 2 * delta
-        if "mass" in result.fields:   # grid cells: only those holding ice
+        if is_grid(result):   # grid cells: only those holding ice
             near &= result.fields["rho"][sel_t] > 0
         item = {"vertex_m": [vx, vy], "n_samples": int(near.sum())}
         if near.any():
@@ -339,8 +340,6 @@ def corner_stats(result, last_s: float = 86400.0) -> list[dict]:
         out.append(item)
     return out
 
-
-MOVING_SPEED = 0.01  # m/s: "faster than 1 cm/s"
 
 STEADY_WINDOW = 0.25        # the last quarter of the run
 STEADY_TOLERANCE = 0.02     # of the mean ice speed over the window
@@ -394,7 +393,7 @@ def ice_weights(result, k: int = -1) -> np.ndarray:
     """Weight of each particle in means over the ice at output ``k``: its mass where the method
     reports one (``mass``: grid cells hold different amounts of ice), else 1 (SPH particles
     have equal masses; floes count one each); zero where there is no ice (``rho`` = 0)."""
-    if "mass" in result.fields:
+    if is_grid(result):
         return np.asarray(result.fields["mass"][k], dtype=float)
     w = np.ones(result.fields["x"].shape[1])
     if "rho" in result.fields:

@@ -38,6 +38,7 @@ import scenes
 from . import edges as edge_mod
 from . import gates as gate_mod
 from . import probes as probe_mod
+from .formats import write_netcdf, write_vtk
 from .version import summary_code_version
 
 RUN_MARKERS = ("params.json", "summary.json", "run.json", "snapshots.npz", "snapshots.nc", "checkpoint.npz")
@@ -104,10 +105,8 @@ def write_run(result, summary: dict, out_dir: Path, code_version: str, formats=(
             arrays["area"] = np.asarray(result.area, dtype=float)
             np.savez(tmp / "snapshots.npz", **arrays)
         if "netcdf" in formats and len(result.t):
-            from .formats import write_netcdf
             write_netcdf(tmp / "snapshots.nc", result, params)
         if "vtk" in formats and len(result.t):
-            from .formats import write_vtk
             write_vtk(tmp, result)
         write_derived(result, summary, tmp)
         _replace_dir(tmp, out_dir)

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .results import is_grid
+
 CUTOFF = 3.0  # kernel radii; exp(-9) = 1.2e-4 of the peak is left out
 
 
@@ -85,7 +87,7 @@ def _grid_series(result) -> dict[str, dict[str, np.ndarray]]:
 
 def series(result) -> dict[str, dict[str, np.ndarray]]:
     """For each probe name: arrays ``t, u, v, p, coverage`` over the output times."""
-    if "lattice" in result.params:
+    if is_grid(result):
         return _grid_series(result)
     scene = result.scene
     h = scene.ice.spacing

@@ -26,6 +26,7 @@ import pandas as pd
 import scenes
 
 from . import budget, cache
+from .methods import simulation_class
 from .progress import Progress
 
 THREADED_METHODS = ("sph", "dem")
@@ -99,7 +100,6 @@ def validate(cases: Iterable[Case]) -> tuple[dict[Case, scenes.Demand], float]:
     Returns each case's estimate (:func:`comparisons.budget.estimate`) and the smallest of the
     cases' memory caps, B.
     """
-    from .methods import simulation_class
     demands = {}
     cap = float("inf")
     for case in cases:
@@ -181,7 +181,7 @@ def cached_cases(cases: Sequence[Case], cache_dir: Path | None = None) -> dict[C
 
 def _run_dask(cases, address, cache_dir, force, bar):
     try:
-        from distributed import Client, as_completed as dask_completed
+        from distributed import Client, as_completed as dask_completed   # optional extra [distributed]
     except ImportError:
         raise scenes.SceneError("--scheduler", address, "needs the optional extra: pip install 'broken-ice[distributed]'") from None
     out = {}

@@ -29,7 +29,7 @@ _ROOT = Path(__file__).resolve().parent.parent
 #: The harness files that decide what a run computes.
 RUN_HARNESS = ("runner.py", "methods.py")
 #: The harness files that derive the summary and the tables from a run's outputs.
-SUMMARY_HARNESS = ("metrics.py", "probes.py", "edges.py", "gates.py", "arch.py", "output.py")
+SUMMARY_HARNESS = ("metrics.py", "probes.py", "edges.py", "gates.py", "arch.py", "output.py", "results.py")
 
 
 def package_version() -> str:

@@ -109,6 +109,7 @@ class Peer:
     """The two pair loops of one SPH step in PySPH, on given particles (open domain)."""
 
     def __init__(self, x, y, u, v, rho, vol, prm):
+        # PySPH is the optional extra [peers]: imported only when the peer is built.
         from pysph.base.kernels import Gaussian
         from pysph.base.utils import get_particle_array
         from pysph.tools.sph_evaluator import SPHEvaluator

@@ -8,6 +8,9 @@ statement or the analytic value, and the wall time of the runs behind it.
 
 from __future__ import annotations
 
+import hashlib
+import json
+import re
 import sys
 import time
 from importlib import import_module, resources
@@ -22,6 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import scenes  # noqa: E402
 
 from .. import sweep  # noqa: E402
+from ..version import summary_code_version  # noqa: E402
 from .common import Runs, Section  # noqa: E402
 
 # Each figure's picture is reused when nothing it depends on changed (see _stamp).
@@ -152,7 +156,6 @@ def _report_sections(path: Path, quick: bool) -> dict[str, tuple[str, list[str]]
     """``{figure: (its section's markdown, its files)}`` of an existing REPORT.md written in the
     same mode (see write_report: a section opens with ``## title`` and lists its files as
     ``![name](file)`` or ``- `file```); empty when there is none."""
-    import re
     try:
         text = path.read_text()
     except OSError:
@@ -172,9 +175,6 @@ def _stamp(module, cases, table, quick: bool) -> str:
     """What a figure depends on: its module's code, the shared figure code, its runs' folders
     (whose names end in the runs' cache keys) and the code that derived their summaries (which a
     folder's name does not tell). The same stamp means the same picture."""
-    import hashlib
-
-    from ..version import summary_code_version
     h = hashlib.sha256(str(quick).encode())
     h.update(summary_code_version().encode())
     here = Path(__file__).parent
@@ -187,7 +187,6 @@ def _stamp(module, cases, table, quick: bool) -> str:
 
 
 def _read_stamps(path: Path) -> dict:
-    import json
     try:
         return json.loads(path.read_text())
     except (OSError, ValueError):
@@ -195,7 +194,6 @@ def _read_stamps(path: Path) -> dict:
 
 
 def _write_stamps(path: Path, stamps: dict) -> None:
-    import json
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(stamps, indent=1))
     tmp.replace(path)

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import EllipseCollection
+from matplotlib.ticker import NullFormatter
 
 import analytic
 
@@ -119,7 +121,6 @@ def colour_top(grids, q: float = 0.99) -> float:
 def ticks_at(ax, values, axis: str = "x", fmt: str = "{:.3g}") -> None:
     """Label a (log) axis at ``values`` only: a log axis spanning less than a decade labels its
     minor ticks too, and in a narrow panel those labels run into each other."""
-    from matplotlib.ticker import NullFormatter
     values = sorted(set(float(v) for v in values if np.isfinite(v)))
     target = ax.xaxis if axis == "x" else ax.yaxis
     (ax.set_xticks if axis == "x" else ax.set_yticks)(values, [fmt.format(v) for v in values])
@@ -150,7 +151,6 @@ def draw_coast(ax, scene, km: bool = True, **kw) -> None:
 
 def particle_scatter(ax, result, k: int, color_by=None, km: bool = True, **kw):
     """Particles as disks of their size: SPH particles of diameter Delta, floes of their radius."""
-    from matplotlib.collections import EllipseCollection
     s = 1e-3 if km else 1.0
     x, y = result.fields["x"][k] * s, result.fields["y"][k] * s
     if "r" in result.fields:

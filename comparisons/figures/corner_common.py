@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .common import CORNER, case
+from .common import CORNER, QUICK, case
 
 
 def sph(quick: bool, C: float = 0.1, corners: str = "rounded"):
@@ -39,7 +39,6 @@ GRID_DX_FACTORS = (1.0, 2.0)
 
 def grid(quick: bool, advection: str = "mc", dx_factor: float = 1.0):
     """A grid run of the corner coast: ``dx = dx_factor * Delta`` (Delta = 7.1 km, 14.2 km quick)."""
-    from .common import QUICK
     spacing = QUICK[CORNER]["ice.spacing"] if quick else 7100.0
     extra = {} if advection == "mc" else {"grid__advection": advection}
     if dx_factor != 1.0:

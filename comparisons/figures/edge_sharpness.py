@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .. import edges
+from ..results import is_grid
 from .common import Section, draw_coast, save
 from .corner_common import GRID_DX_FACTORS, dem, grid, sph
 
@@ -34,7 +35,7 @@ def width_series(result, every_s: float = 21600.0):
 
 def _label(run) -> str:
     r = run.result
-    if r.method == "grid":
+    if is_grid(r):
         return f"grid {r.params['advection']}, dx = {r.params['dx'] / 1e3:g} km"
     return {"sph": "SPH (kernel coverage, h = Delta)", "dem": "DEM (kernel coverage of floes)"}[r.method]
 
@@ -49,7 +50,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         run = runs[c]
         r = run.result
         t, w = width_series(r)
-        if r.method == "grid":
+        if is_grid(r):
             color = "C0" if r.params["advection"] == "mc" else "C3"
             ls = "-" if r.params["dx"] == min(runs[g].result.params["dx"] for g in grid_cases(quick)) else "--"
         else:

@@ -21,6 +21,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     fig, axes = plt.subplots(1, 2, figsize=(9.5, 7.5))
     particle_scatter(axes[0], a.result, 0, facecolor="#9ecae1", edgecolor="#3182bd", lw=0.4)
     particle_scatter(axes[1], b.result, 0, facecolor="#fdd0a2", edgecolor="#e6550d", lw=0.4)
+    # The DEM's own coast particles, from its package: imported when drawn, as a run imports it.
     from dem.floes import coast_particles
     cx, cy, cr = coast_particles(b.result.scene, b.result.params["coast_particle_diameter"],
                                  b.result.params["coast_particle_spacing"])

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from matplotlib.legend import Legend
 from matplotlib.text import Text
+from matplotlib.transforms import Bbox
 
 RECORD = ".layout.json"
 #: Boxes must intersect by more than this (pixels at the figure's dpi) in both directions.
@@ -195,7 +196,6 @@ def place_labels(ax, points, labels, fontsize: float = 7.0, **text_kw) -> list:
 
 
 def _box(x0, y0, x1, y1):
-    from matplotlib.transforms import Bbox
     return Bbox.from_extents(x0, y0, x1, y1)
 
 

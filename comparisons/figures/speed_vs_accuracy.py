@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
+from ..results import is_grid
 from . import layout
 from .common import STRAIGHT, Reading, Section, case, save
 from .convergence import delta_cases, dt_cases
@@ -53,7 +54,7 @@ def _label(run) -> str:
         return f"{step}, D={r.scene.ice.spacing / 1e3:g} km"
     if r.method == "dem":
         return f"dt={run.summary.get('dt_s', 0):.3g} s, {r.n} floes"
-    if r.method == "grid":
+    if is_grid(r):
         return f"grid dx={p['dx'] / 1e3:g} km"
     return f"pymunk dt={run.summary.get('dt_s', 0):.3g} s, {r.n} floes"
 

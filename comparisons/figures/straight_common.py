@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import matplotlib.pyplot as plt
 import numpy as np
 
-from .common import STRAIGHT, case, straight_profile, straight_solution
+from .common import STRAIGHT, Reading, case, straight_profile, straight_solution
 
 PAPER_C = (0.005, 0.01, 0.03, 0.05)
 QUICK_C = (0.01, 0.05)
@@ -36,9 +37,6 @@ def profile_panel(ax, run, label: str, what: str = "v", color="C0", show_analyti
 
 def profile_row(runs, cs, what: str):
     """One panel per case of a C sweep, sharing the y axis; yields ``(ax, C, Reading)`` to label."""
-    import matplotlib.pyplot as plt
-
-    from .common import Reading
     fig, axes = plt.subplots(1, len(cs), figsize=(3.2 * len(cs), 3.9), sharey=True, layout="constrained")
     rows = []
     for ax, c, color in zip(axes, cs, ("C0", "C1", "C2", "C3")):

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .. import edges, gates
+from ..results import is_grid
 from .common import STRAIT, Section, case, colour_top, draw_coast, save
 from .grid_vs_sph_corner import _speed
 
@@ -33,7 +34,7 @@ def cases(quick: bool):
 
 
 def _map(result, bounds):
-    if edges.is_grid(result):
+    if is_grid(result):
         return _speed(result)
     gx, gy, _, f = edges.coarse_fields(result, -1, names=("u", "v"), bounds=bounds)
     return gx, gy, np.hypot(f["u"], f["v"])
