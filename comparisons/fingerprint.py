@@ -56,7 +56,7 @@ CASES: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
 #: Fields a method does not reproduce bit for bit from run to run, hashed to 9 significant digits:
 #: pymunk's pressure sums its contacts' impulses in the order its space hands them out, which
 #: varies between runs (4.5e-13 Pa of 1.5e4 Pa measured); its positions and velocities do not.
-_ROUNDED = {"pymunk": ("p",)}
+ROUNDED = {"pymunk": ("p",)}
 
 #: Diagnostics that time or count the machine's work, not the physics: left out of the hash.
 _NOT_PHYSICS = ("time", "wall", "threads", "compile", "setup")
@@ -72,7 +72,7 @@ def fingerprint(result: runner.RunResult) -> str:
     h.update(np.ascontiguousarray(result.t, dtype=np.float64).tobytes())
     for name in sorted(result.fields):
         values = np.ascontiguousarray(result.fields[name], dtype=np.float64)
-        if name in _ROUNDED.get(result.method, ()):
+        if name in ROUNDED.get(result.method, ()):
             values = np.array([float(f"{v:.9g}") for v in values.ravel()])
         h.update(name.encode())
         h.update(values.tobytes())
