@@ -7,7 +7,7 @@ import numpy as np
 
 import scenes
 
-from .common import Section, save, straight_solution
+from .common import Section, finish, straight_solution
 
 NAME = "analytic_profiles"
 
@@ -28,9 +28,8 @@ def draw(runs, out_dir, quick: bool) -> Section:
     a2.set(xlabel="distance from the free edge x (km)", ylabel="pressure P (kPa)", title="Eq. 39")
     fig.suptitle(f"Straight coast, V_a = {scene.wind.speed} m/s towards {scene.wind.zeta_deg} deg: "
                  f"v = {sol.v:.4f} m/s, P at the coast = {sol.p_wall / 1e3:.2f} kPa")
-    path = save(fig, out_dir, NAME)
-    return Section(NAME, "Analytic straight-coast solution (Eqs. 39, 41)", [path],
-                   "Steady, fully developed flow with the stress on the yield envelope everywhere: a constant "
-                   "along-coast speed (Eq. 41) and a pressure rising linearly from the free edge (Eq. 39).",
-                   [("v (m/s)", f"{sol.v:.5f}", "Eq. 41"), ("dP/dx (Pa/m)", f"{sol.dpdx:.5f}", "Eq. 39"),
+    return finish(fig, out_dir, NAME, "Analytic straight-coast solution (Eqs. 39, 41)",
+                  "Steady, fully developed flow with the stress on the yield envelope everywhere: a constant "
+                  "along-coast speed (Eq. 41) and a pressure rising linearly from the free edge (Eq. 39).",
+                  [("v (m/s)", f"{sol.v:.5f}", "Eq. 41"), ("dP/dx (Pa/m)", f"{sol.dpdx:.5f}", "Eq. 39"),
                     ("P at the coast (kPa)", f"{sol.p_wall / 1e3:.3f}", "Eq. 39 at 112 km")])

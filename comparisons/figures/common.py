@@ -105,6 +105,12 @@ def save(fig, out_dir: Path, name: str) -> Path:
     return path
 
 
+def finish(fig, out_dir: Path, name: str, title: str, what: str, numbers=()) -> Section:
+    """The end of every ``draw``: ``fig`` saved as ``<name>.png`` (:func:`save`) and its entry in
+    REPORT.md, with the figure's one file."""
+    return Section(name, title, [save(fig, out_dir, name)], what, list(numbers))
+
+
 def colour_top(grids, q: float = 0.99) -> float:
     """The top of a colour scale shared by compared panels: the ``q`` quantile of the finite values
     of all ``grids``, rounded up to two significant digits (a fixed top such as 60 kPa leaves

@@ -7,7 +7,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .common import STRAIGHT, Reading, Section, case, save, ticks_at
+from .common import STRAIGHT, Reading, Section, case, finish, ticks_at
 from .straight_common import PAPER_C, QUICK_C
 
 NAME = "convergence"
@@ -149,12 +149,12 @@ def draw(runs, out_dir, quick: bool) -> Section:
     ax.set(xlabel="grid cell size dx (km)", ylabel="relative error", title="(d) grid: against the cell size")
     ticks_at(ax, gdx)
     ax.legend(fontsize=7)
-    path = save(fig, out_dir, NAME)
-    return Section(NAME, "Convergence: step, resolution and rows of the strip; the grid's cell size", [path],
-                   "Errors of the 20 h straight-coast profile against Eqs. 41 and 39. The analytic speed is a "
-                   "limit (the stress is assumed on the yield envelope everywhere), so the error against it "
-                   "need not vanish; the dashed curve in (a) compares with the finest step instead. In (c) "
-                   "the strip is periodic in y, so one row of particles (its periodic images do the rest) "
-                   "already represents the 1D problem; the neighbour search sums over every periodic image "
-                   "within the cut-off, so narrow strips are exact. (d) The grid method (implicit step, "
-                   "dt = 1 h) at 14, 7, 3.5 and 1.75 km on a periodic strip 14 km long (the profile is uniform along the coast), p the observed order between neighbours.", numbers)
+    return finish(fig, out_dir, NAME,
+                  "Convergence: step, resolution and rows of the strip; the grid's cell size",
+                  "Errors of the 20 h straight-coast profile against Eqs. 41 and 39. The analytic speed is a "
+                  "limit (the stress is assumed on the yield envelope everywhere), so the error against it "
+                  "need not vanish; the dashed curve in (a) compares with the finest step instead. In (c) "
+                  "the strip is periodic in y, so one row of particles (its periodic images do the rest) "
+                  "already represents the 1D problem; the neighbour search sums over every periodic image "
+                  "within the cut-off, so narrow strips are exact. (d) The grid method (implicit step, "
+                  "dt = 1 h) at 14, 7, 3.5 and 1.75 km on a periodic strip 14 km long (the profile is uniform along the coast), p the observed order between neighbours.", numbers)

@@ -8,14 +8,13 @@ from matplotlib.animation import FuncAnimation, PillowWriter
 
 from . import layout
 from .common import Section, draw_coast, set_box
-from .corner_common import dem, sph
+from .corner_common import sph_and_dem
 
 NAME = "corner_coast_gif"
 FRAMES = 40
 
 
-def cases(quick: bool):
-    return [sph(quick), dem(quick)]
+cases = sph_and_dem
 
 
 def draw(runs, out_dir, quick: bool) -> Section:

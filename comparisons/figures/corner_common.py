@@ -33,6 +33,11 @@ def nearest_output(result, t: float) -> int:
     return int(np.argmin(np.abs(result.t - t)))
 
 
+def sph_and_dem(quick: bool):
+    """The cases of a figure that sets SPH beside the DEM on the corner coast."""
+    return [sph(quick), dem(quick)]
+
+
 #: the grid's cell sizes for the corner figures, in units of the scene's spacing Delta
 GRID_DX_FACTORS = (1.0, 2.0)
 

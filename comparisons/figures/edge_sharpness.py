@@ -11,8 +11,8 @@ import numpy as np
 
 from .. import edges
 from ..results import is_grid
-from .common import Section, draw_coast, save
-from .corner_common import GRID_DX_FACTORS, dem, grid, sph
+from .common import Section, draw_coast, finish
+from .corner_common import GRID_DX_FACTORS, grid, sph_and_dem
 
 NAME = "edge_sharpness"
 SCHEMES = ("upwind", "mc")
@@ -23,7 +23,7 @@ def grid_cases(quick: bool):
 
 
 def cases(quick: bool):
-    return [sph(quick), dem(quick)] + grid_cases(quick)
+    return sph_and_dem(quick) + grid_cases(quick)
 
 
 def width_series(result, every_s: float = 21600.0):
@@ -78,11 +78,11 @@ def draw(runs, out_dir, quick: bool) -> Section:
                 title=f"({'bc'[j]}) {r.params['advection']}, {r.t[-1] / 86400:.1f} d: 0.1/0.5/0.9")
         if j == 1:
             fig.colorbar(m, ax=axm, shrink=0.7, label="concentration rho / rho_0")
-    path = save(fig, out_dir, NAME)
-    return Section(NAME, "Edge sharpness: the grid's artificial diffusion against SPH and the DEM", [path],
-                   "(a) The mean distance between the 0.1 and 0.9 contours of each method's ice field, away "
-                   "from the coast (points within 2 Delta of it left out): the grid's own concentration "
-                   "rho / rho_0 (first-order upwind red, flux-limited MC blue; solid at dx = Delta, dashed at "
-                   "2 Delta), and the Gaussian kernel coverage (h = Delta) of the SPH particles and the floes, "
-                   "which has a width of 1.8 h = 12.9 km even for a perfectly sharp edge. (b, c) The grid's "
-                   "concentration at the end with its 0.1, 0.5 and 0.9 contours.", numbers)
+    return finish(fig, out_dir, NAME,
+                  "Edge sharpness: the grid's artificial diffusion against SPH and the DEM",
+                  "(a) The mean distance between the 0.1 and 0.9 contours of each method's ice field, away "
+                  "from the coast (points within 2 Delta of it left out): the grid's own concentration "
+                  "rho / rho_0 (first-order upwind red, flux-limited MC blue; solid at dx = Delta, dashed at "
+                  "2 Delta), and the Gaussian kernel coverage (h = Delta) of the SPH particles and the floes, "
+                  "which has a width of 1.8 h = 12.9 km even for a perfectly sharp edge. (b, c) The grid's "
+                  "concentration at the end with its 0.1, 0.5 and 0.9 contours.", numbers)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from .common import Section, draw_coast, particle_scatter, save
+from .common import Section, draw_coast, finish, particle_scatter
 from .straight_common import c_cases
 
 NAME = "fig05_initial_straight"
@@ -29,9 +29,8 @@ def draw(runs, out_dir, quick: bool) -> Section:
     ax.text(1, L + 3, "free edge", fontsize=8)
     ax.text(113, L / 2, "coast", rotation=90, va="center", fontsize=8)
     ax.text(60, -7, "periodic in y (dashed)", ha="center", fontsize=8, color="0.4")
-    path = save(fig, out_dir, NAME)
-    return Section(NAME, "Fig. 5: initial SPH particles, straight coast", [path],
-                   "A 16 x 16 square lattice at Delta = 7 km, free edge at x = 0, coast at x = 112 km, "
-                   "periodic in y with a period of 112 km; all particles at rest. Each disk has the "
-                   "particle's imaginary diameter Delta used by the wall force (Eq. 25).",
-                   [("particles", str(r.n), "256")])
+    return finish(fig, out_dir, NAME, "Fig. 5: initial SPH particles, straight coast",
+                  "A 16 x 16 square lattice at Delta = 7 km, free edge at x = 0, coast at x = 112 km, "
+                  "periodic in y with a period of 112 km; all particles at rest. Each disk has the "
+                  "particle's imaginary diameter Delta used by the wall force (Eq. 25).",
+                  [("particles", str(r.n), "256")])

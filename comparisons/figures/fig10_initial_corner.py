@@ -6,14 +6,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import EllipseCollection
 
-from .common import Section, draw_coast, particle_scatter, save, set_box
-from .corner_common import dem, sph
+from .common import Section, draw_coast, finish, particle_scatter, set_box
+from .corner_common import sph_and_dem
 
 NAME = "fig10_initial_corner"
 
 
-def cases(quick: bool):
-    return [sph(quick), dem(quick)]
+cases = sph_and_dem
 
 
 def draw(runs, out_dir, quick: bool) -> Section:
@@ -38,11 +37,10 @@ def draw(runs, out_dir, quick: bool) -> Section:
     axes[0].set_title(f"(a) SPH: {a.result.n} particles, Delta = {a.result.scene.ice.spacing / 1e3:g} km")
     axes[1].set_title(f"(b) discrete floes: {b.result.n}, diameters "
                       f"{b.result.scene.ice.floe_diameter[0] / 1e3:g}-{b.result.scene.ice.floe_diameter[1] / 1e3:g} km")
-    path = save(fig, out_dir, NAME)
-    return Section(NAME, "Fig. 10: initial particles, corner coast", [path],
-                   "Our reconstruction of the paper's corner (physics-notes.md; the figure itself is not in "
-                   "the text): a 20 x 42 lattice at Delta = 7.1 km against an east coast, a north coast and a "
-                   "convex corner where the coast turns north again, both corners rounded with radius Delta. "
-                   "The star is the probe at (140, 220) km. In (b) black disks are the fixed particles of the coast.",
-                   [("SPH particles", str(a.result.n), "834"), ("floes", str(b.result.n), "824"),
+    return finish(fig, out_dir, NAME, "Fig. 10: initial particles, corner coast",
+                  "Our reconstruction of the paper's corner (physics-notes.md; the figure itself is not in "
+                  "the text): a 20 x 42 lattice at Delta = 7.1 km against an east coast, a north coast and a "
+                  "convex corner where the coast turns north again, both corners rounded with radius Delta. "
+                  "The star is the probe at (140, 220) km. In (b) black disks are the fixed particles of the coast.",
+                  [("SPH particles", str(a.result.n), "834"), ("floes", str(b.result.n), "824"),
                     ("fixed coast particles", str(len(cx)), "not given")])

@@ -6,14 +6,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .. import edges
-from .common import Reading, Section, draw_coast, particle_scatter, save, set_box
-from .corner_common import dem, sph
+from .common import Reading, Section, draw_coast, finish, particle_scatter, set_box
+from .corner_common import sph_and_dem
 
 NAME = "fig11_corner_9_5_days"
 
 
-def cases(quick: bool):
-    return [sph(quick), dem(quick)]
+cases = sph_and_dem
 
 
 def draw(runs, out_dir, quick: bool) -> Section:
@@ -35,8 +34,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
                         f"{s.get('edge_area_m2') / 1e6:.0f}, {s.get('edge_max_x_m') / 1e3:.1f}, {s.get('edge_max_y_m') / 1e3:.1f}",
                         "paper: 'reasonable agreement' between the two"))
     fig.colorbar(coll, ax=axes, shrink=0.6, label="speed (m/s)")
-    path = save(fig, out_dir, NAME)
-    return Section(NAME, "Fig. 11: the corner coast after 9.5 days, SPH and DEM", [path],
-                   "Particle positions coloured by speed, with the ice edge (the 1/2 contour of the kernel "
-                   "coverage, red). Ice driven north-east jams in the concave corner; some escapes west along "
-                   "the north coast and turns north round the convex corner.", numbers)
+    return finish(fig, out_dir, NAME, "Fig. 11: the corner coast after 9.5 days, SPH and DEM",
+                  "Particle positions coloured by speed, with the ice edge (the 1/2 contour of the kernel "
+                  "coverage, red). Ice driven north-east jams in the concave corner; some escapes west along "
+                  "the north coast and turns north round the convex corner.", numbers)

@@ -7,7 +7,7 @@ import matplotlib.pyplot as plt
 
 from ..results import is_grid
 from . import layout
-from .common import STRAIGHT, Reading, Section, case, save
+from .common import STRAIGHT, Reading, Section, case, finish
 from .convergence import delta_cases, dt_cases
 from .convergence import grid_cases as _grid_cases
 
@@ -92,11 +92,10 @@ def draw(runs, out_dir, quick: bool) -> Section:
     for j, ax in enumerate(axes):   # once every panel has its final size
         if marks[j]:
             layout.place_labels(ax, *zip(*marks[j]), fontsize=7)
-    path = save(fig, out_dir, NAME)
-    return Section(NAME, "Speed against accuracy (straight coast)", [path],
-                   "Each point is one run: its stepping wall time on this machine (compilation excluded) and "
-                   "its departure from the analytic state (speed: mean over the last quarter of the run; SPH runs "
-                   "20 h, the floes 3 days because a pack at rest takes about a day to compact). For SPH the error is a discretisation error "
-                   "(Eq. 41 is the continuum's limit); for the discrete floes it is also a modelling "
-                   "difference: a pack of disks is not a Mohr-Coulomb continuum with sin(phi) = 0.3, so the "
-                   "floes need not approach Eq. 41 at any cost. The grid (20 h at dt = 1 h) is the method the paper calls cheaper.", numbers)
+    return finish(fig, out_dir, NAME, "Speed against accuracy (straight coast)",
+                  "Each point is one run: its stepping wall time on this machine (compilation excluded) and "
+                  "its departure from the analytic state (speed: mean over the last quarter of the run; SPH runs "
+                  "20 h, the floes 3 days because a pack at rest takes about a day to compact). For SPH the error is a discretisation error "
+                  "(Eq. 41 is the continuum's limit); for the discrete floes it is also a modelling "
+                  "difference: a pack of disks is not a Mohr-Coulomb continuum with sin(phi) = 0.3, so the "
+                  "floes need not approach Eq. 41 at any cost. The grid (20 h at dt = 1 h) is the method the paper calls cheaper.", numbers)

@@ -9,13 +9,12 @@ from scipy.spatial import cKDTree
 
 from .. import edges, probes
 from .common import Section, colour_top, draw_coast, save
-from .corner_common import dem, sph
+from .corner_common import sph_and_dem
 
 NAME = "sph_vs_dem_corner"
 
 
-def cases(quick: bool):
-    return [sph(quick), dem(quick)]
+cases = sph_and_dem
 
 
 def edge_distance(ra, rb, ka: int, kb: int) -> float:

@@ -13,7 +13,7 @@ from matplotlib.patches import Rectangle
 
 import analytic
 
-from .common import STRAIGHT, Reading, Section, case, save
+from .common import STRAIGHT, Reading, Section, case, finish
 
 NAME = "stability_map"
 C_FULL = (0.005, 0.01, 0.03, 0.05, 0.1, 0.3, 0.5, 0.7, 1.0, 2.0)
@@ -110,14 +110,13 @@ def draw(runs, out_dir, quick: bool) -> Section:
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.6), layout="constrained")
     numbers = _panel(fig, axes[0], runs, quick, "explicit") + _panel(fig, axes[1], runs, quick, "implicit")
     fig.suptitle("Straight coast, 20 h: where the SPH solver fails")
-    path = save(fig, out_dir, NAME)
-    return Section(NAME, "Stability map: C by eta_max", [path],
-                   "Each cell is one 20 h straight-coast run. Unstable cells stopped themselves (a speed "
-                   "above sph.max_speed, the density reaching rho_max, a particle through the coast, a solve "
-                   "that did not converge, or NaN), with step, time and reason in their summary. The dashed "
-                   "line is the paper's viscous limit (Eq. 34), the dotted its forward-Euler form at the worst "
-                   "wave number (Eq. 33), the orange line the CFL limit. (a) The viscous lines do not bound the "
-                   "stable region of the explicit scheme: the Mohr-Coulomb rheology caps the stress, so the "
-                   "eta_max regime is rare and bounded. (b) The implicit stress takes the pressure, the stress "
-                   "and the walls at the end of the step: neither Eq. 34 nor the CFL limit binds it.",
-                   numbers)
+    return finish(fig, out_dir, NAME, "Stability map: C by eta_max",
+                  "Each cell is one 20 h straight-coast run. Unstable cells stopped themselves (a speed "
+                  "above sph.max_speed, the density reaching rho_max, a particle through the coast, a solve "
+                  "that did not converge, or NaN), with step, time and reason in their summary. The dashed "
+                  "line is the paper's viscous limit (Eq. 34), the dotted its forward-Euler form at the worst "
+                  "wave number (Eq. 33), the orange line the CFL limit. (a) The viscous lines do not bound the "
+                  "stable region of the explicit scheme: the Mohr-Coulomb rheology caps the stress, so the "
+                  "eta_max regime is rare and bounded. (b) The implicit stress takes the pressure, the stress "
+                  "and the walls at the end of the step: neither Eq. 34 nor the CFL limit binds it.",
+                  numbers)
