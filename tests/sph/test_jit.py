@@ -62,7 +62,7 @@ from comparisons import bench
 from sph import kernels
 from llvmlite import binding as llvm
 sim = bench.disordered_sim(bench.patch_scene(2000))
-strain, force = bench._passes(sim)
+strain, force = bench.passes(sim)
 strain(); force()
 wide = llvm.get_host_cpu_features().get("avx512f", False)
 for fn in (kernels.strain_pass, kernels.force_pass):
