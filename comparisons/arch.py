@@ -1,7 +1,7 @@
 """Arch or flow: whether the ice jams upstream of a gate, when, and where the arch sits.
 
-The verdict comes from the gate's mass-flux series alone (:mod:`comparisons.gates`), after the
-rule of issue 16: the ice **arches** when ``|F_m|`` stays below 1 % of its first-day peak
+The verdict comes from the gate's mass-flux series alone (:mod:`comparisons.gates`), by the
+rule of docs/strait.md: the ice **arches** when ``|F_m|`` stays below 1 % of its first-day peak
 (the largest ``|F_m|`` at outputs within the first day) at every output of a stretch of at
 least one whole day; the arch forms at the start of the first such stretch (``t_arch_s``, the
 first output of it). Otherwise the ice **flows**, provided the series could have shown an arch:

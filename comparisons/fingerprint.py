@@ -55,7 +55,7 @@ CASES: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
 
 #: Fields a method does not reproduce bit for bit from run to run, hashed to 9 significant digits:
 #: pymunk's pressure sums its contacts' impulses in the order its space hands them out, which
-#: varies between runs (4.5e-13 Pa of 1.5e4 Pa measured); its positions and velocities do not.
+#: varies between runs by round-off (docs/performance.md); its positions and velocities do not.
 ROUNDED = {"pymunk": ("p",)}
 
 #: Diagnostics that time or count the machine's work, not the physics: left out of the hash.

@@ -428,7 +428,7 @@ def box_summary(result, k: int = -1) -> dict:
 
 
 def jammed_state(summary: dict, box: str = "jammed") -> dict:
-    """The jammed-state metrics of a corner-coast summary (issue 13): the first probe's mean v over
+    """The jammed-state metrics of a corner-coast summary: the first probe's mean v over
     the run's last whole day (``probe_v_last_day``, m/s; day 3-4 of a four-day run), the mean
     speed in ``box`` at the end (``box_speed``, m/s) and the fraction of the ice faster than
     1 cm/s (``moving_fraction``). NaN where the summary lacks them."""

@@ -35,7 +35,7 @@ def floe_size_probe(method: str, n: int) -> dict:
     base = rss_bytes()
     hwm_ok = reset_peak_rss()
     # tracemalloc sees the DEM's numpy arrays; pymunk's bodies live in Chipmunk's memory, and
-    # tracing its many small Python objects would inflate the RSS (6.4 against 3.7 kB a body).
+    # tracing its many small Python objects would inflate the RSS it measures (docs/performance.md).
     traced_run = method == "dem"
     if traced_run:
         tracemalloc.start()

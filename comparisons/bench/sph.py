@@ -164,9 +164,9 @@ def size_probe(n: int, threads: int, steps: int) -> dict:
     best = math.inf
     done = 0
     t_all = time.perf_counter()
-    # At least 3 s of timed blocks: the 1e6 case takes 0.25 s a step, and with only the 4 blocks
-    # of 1 s its minimum was a busy spell's (1.45x against 1.2x in quiet repeats) while the 1e3
-    # case had thousands of blocks to find a quiet one.
+    # At least 3 s of timed blocks: a large patch fits only a few blocks in the steps asked for, and
+    # the minimum of a few can be a busy spell's, where a small patch has thousands to find a quiet
+    # one (docs/performance.md).
     while done < steps or time.perf_counter() - t_all < 3.0:
         k = max(1, steps // 4)
         t0 = time.perf_counter()

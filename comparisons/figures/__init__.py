@@ -30,7 +30,7 @@ from .common import Runs, Section  # noqa: E402
 
 # Each figure's picture is reused when nothing it depends on changed (see _stamp).
 
-# File names are the contract (issue 6); the module of each figure has the same name.
+# File names are the contract (the README and REPORT.md link them); the module of each figure has the same name.
 FIGURES = (
     "fig05_initial_straight", "fig06a_velocity_vs_x", "fig06b_pressure_vs_x", "fig07_eta_max",
     "fig08_beta_bc", "fig10_initial_corner", "fig11_corner_9_5_days", "fig12_probe_timeseries",

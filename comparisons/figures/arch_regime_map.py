@@ -1,4 +1,4 @@
-"""The arch regime map (issue 16): arch or flow at the strait's mouth over wind speed by channel
+"""The arch regime map (docs/strait.md): arch or flow at the strait's mouth over wind speed by channel
 width, per method. SPH (explicit) and the grid at two resolutions (Delta and Delta/2: does the
 answer depend on particle or cell size?), the DEM over five packing seeds (the fraction of them
 that jam: Damsgaard et al. 2018 find jamming a chance event).

@@ -52,8 +52,7 @@ GRID_STRIP = 14000.0   # rows of the grid's convergence runs: a strip 14 km long
 
 def grid_cases(quick, strip: bool = True):
     """The grid at each cell size. The straight coast is uniform along the coast, so a periodic
-    strip of 14 km (1 to 8 rows) gives the 16-row scene's profile (the same v_mean to 1e-15 at
-    7 km, measured) at an eighth of the cost; ``strip=False`` runs the scene's 112 km."""
+    strip of 14 km (1 to 8 rows) gives the 16-row scene's profile (docs/performance.md) at an eighth of the cost; ``strip=False`` runs the scene's 112 km."""
     extra = {"domain__periodic_y": GRID_STRIP, "ice__region__y": f"[0.0, {GRID_STRIP!r}]"} if strip else {}
     return [case(STRAIGHT, "grid", quick=quick, grid__dx=d, **extra) for d in (GRID_DX_QUICK if quick else GRID_DX_FULL)]
 

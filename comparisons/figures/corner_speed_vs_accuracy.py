@@ -2,7 +2,7 @@
 converged reference versus wall time, for the explicit SPH from the paper's C = 0.1 down to
 fixed steps below Eq. 34, and the implicit SPH (``sph.stress = "implicit"``) from C = 0.1 up.
 
-The jammed state (issue 13) after four days: the probe's mean v over its last day (day 3-4)
+The jammed state after four days: the probe's mean v over its last day (day 3-4)
 and the mean speed in the box "jammed" (100 < x < 135 km, 150 < y < 298 km) at the end. The
 reference for each eta_max is the explicit scheme at fixed steps below Eq. 34 (dt < Delta^2 rho
 / eta_max), halved at least twice, extrapolated to dt = 0 (``converged``). These runs are long
@@ -25,7 +25,7 @@ NAME = "corner_speed_vs_accuracy"   # in LONG_FIGURES: drawn by ``figures --long
 PARTIAL = True   # ``figures --cached`` draws it from the runs there are (see ``draw``)
 
 FOUR_DAYS = 4 * 86400.0
-TOLERANCE = 0.15   # issue 13: within 15 % of the reference
+TOLERANCE = 0.15   # the accuracy asked of the jammed state: within 15 % of the reference
 #: per eta_max: the explicit fixed steps (s, below Eq. 34: 3.65 s at 1e10 and 0.365 s at 1e11 for
 #: the corner's Delta = 7.1 km and rho_0 = 723 kg m^-3), the explicit Courant numbers, the
 #: implicit Courant numbers

@@ -85,7 +85,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         numbers.append((f"{what} (dt = {res[C].t_end_s / max(res[C].steps, 1):.3g} s): probe v over the second half (m/s), "
                         "particles faster than 1 cm/s at the end",
                         f"{creep:.4f}, {100 * moving:.0f} %", "paper: C = 0.1 appropriate"))
-    # Nothing else moves (issue 13): the free-flowing west and the escaped tongue, implicit against C = 0.025.
+    # Nothing else moves: the free-flowing west and the escaped tongue, implicit against C = 0.025.
     boxes = {C: metrics.box_summary(res[C]) for C in (0.025, "implicit")}
     for b in ("west", "tongue"):
         ref, imp = boxes[0.025].get(b, {}), boxes["implicit"].get(b, {})

@@ -1,4 +1,4 @@
-"""The strait (issue 16): does the ice arch at the channel's mouth or flow through, method by
+"""The strait (docs/strait.md): does the ice arch at the channel's mouth or flow through, method by
 method? Fields at the end (speed, with the coasts, the ice edge, the gate and the arch where one
 formed) for SPH with the explicit and the implicit stress, the DEM and the grid; the mass flux
 through the gate against time for all four on one axis, and its magnitude over the first-day
@@ -14,11 +14,11 @@ from ..results import is_grid
 from .common import STRAIT, Section, case, colour_top, draw_coast, save
 from .grid_vs_sph_corner import _speed
 
-NAME = "strait_arch"   # a default figure: its four 6-day runs took 605 s on this machine shared 3-5x (~2-3 min on a free core)
+NAME = "strait_arch"   # a default figure: its four 6-day runs are minutes, not hours (docs/performance.md)
 
-#: the implicit stress's Courant number here: at C = 2 the flowing strait's solves took 0.7 steps/s
-#: (46 min a day, measured), at C = 1 3.8 steps/s (175 s a day); the corner coast found C = 0.5-2
-#: to give the same jammed state (docs/corner_coast.md)
+#: the implicit stress's Courant number here: the flowing strait's solves converge far more slowly
+#: at C = 2 than at C = 1 (docs/performance.md), and the corner coast found C = 0.5-2 to give the
+#: same jammed state (docs/corner_coast.md)
 IMPLICIT_C = 1.0
 
 #: (label, colour, method, numerics overrides)
