@@ -15,6 +15,8 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import EllipseCollection
+from matplotlib.ticker import NullFormatter
 
 import analytic
 
@@ -103,6 +105,12 @@ def save(fig, out_dir: Path, name: str) -> Path:
     return path
 
 
+def finish(fig, out_dir: Path, name: str, title: str, what: str, numbers=()) -> Section:
+    """The end of every ``draw``: ``fig`` saved as ``<name>.png`` (:func:`save`) and its entry in
+    REPORT.md, with the figure's one file."""
+    return Section(name, title, [save(fig, out_dir, name)], what, list(numbers))
+
+
 def colour_top(grids, q: float = 0.99) -> float:
     """The top of a colour scale shared by compared panels: the ``q`` quantile of the finite values
     of all ``grids``, rounded up to two significant digits (a fixed top such as 60 kPa leaves
@@ -119,7 +127,6 @@ def colour_top(grids, q: float = 0.99) -> float:
 def ticks_at(ax, values, axis: str = "x", fmt: str = "{:.3g}") -> None:
     """Label a (log) axis at ``values`` only: a log axis spanning less than a decade labels its
     minor ticks too, and in a narrow panel those labels run into each other."""
-    from matplotlib.ticker import NullFormatter
     values = sorted(set(float(v) for v in values if np.isfinite(v)))
     target = ax.xaxis if axis == "x" else ax.yaxis
     (ax.set_xticks if axis == "x" else ax.set_yticks)(values, [fmt.format(v) for v in values])
@@ -150,7 +157,6 @@ def draw_coast(ax, scene, km: bool = True, **kw) -> None:
 
 def particle_scatter(ax, result, k: int, color_by=None, km: bool = True, **kw):
     """Particles as disks of their size: SPH particles of diameter Delta, floes of their radius."""
-    from matplotlib.collections import EllipseCollection
     s = 1e-3 if km else 1.0
     x, y = result.fields["x"][k] * s, result.fields["y"][k] * s
     if "r" in result.fields:
