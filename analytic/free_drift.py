@@ -15,23 +15,16 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from scenes import PhysicalParams, Wind, wind_drag
+from scenes.drift import free_drift_velocity as _solve
 
 
-def free_drift_velocity(physics: PhysicalParams, wind: Wind, concentration: float = 1.0) -> tuple[float, float]:
-    """Steady free-drift velocity (u, v), m s^-1."""
-    rho_h = physics.rho * concentration * physics.h_ice
-    cb, sb = math.cos(physics.beta), math.sin(physics.beta)
-    cw, f = physics.C_w, physics.f
-    tx, ty = wind_drag(physics, wind)
-    # [[-cw cb, rho_h f + cw sb], [-(rho_h f + cw sb), -cw cb]] @ (u, v) = -(tx, ty)
-    a = np.array([[-cw * cb, rho_h * f + cw * sb], [-(rho_h * f + cw * sb), -cw * cb]])
-    if abs(np.linalg.det(a)) == 0.0:
-        return (math.nan, math.nan) if (tx or ty) else (0.0, 0.0)
-    u, v = np.linalg.solve(a, -np.array([tx, ty]))
-    return float(u), float(v)
+def free_drift_velocity(physics: PhysicalParams, wind: Wind, *,
+                        concentration: float = 1.0) -> tuple[float, float]:
+    """Steady free-drift velocity (u, v), m s^-1, of a pack of the given concentration: the 2 x 2
+    balance above, solved once for every method by :func:`scenes.drift.free_drift_velocity`
+    (mass per unit area ``rho concentration h_ice``)."""
+    return _solve(physics, wind, mass_per_area=physics.rho * concentration * physics.h_ice)
 
 
 def momentum_residual(physics: PhysicalParams, wind: Wind, u: float, v: float,

@@ -16,11 +16,12 @@ from __future__ import annotations
 import math
 
 
-def sound_speed(rho: float, gamma: float, rho_max: float, rho_0: float) -> float:
+def sound_speed(rho: float, *, gamma: float, rho_0: float, rho_max: float) -> float:
     """Sound speed sqrt(dP/drho) of Eq. 9 (corrected Eq. 30), m s^-1.
 
     Below rho_0 the pressure is zero and clipped; the slope just above rho_0 is used there,
-    as the scheme sees it on compression.
+    as the scheme sees it on compression. The constants are keyword-only so that no call can
+    swap rho_0 and rho_max (the compiled ``sph.eos.sound_speed`` takes them by position).
     """
     rho = max(rho, rho_0)
     if rho >= rho_max:
@@ -28,13 +29,16 @@ def sound_speed(rho: float, gamma: float, rho_max: float, rho_0: float) -> float
     return math.sqrt(gamma * (rho_max - rho_0)) / (rho_max - rho)
 
 
-def density_for_pressure(p: float, gamma: float, rho_max: float, rho_0: float) -> float:
-    """Inverse of Eq. 9: the density at pressure p >= 0, kg m^-3."""
+def density_for_pressure(p: float, *, gamma: float, rho_0: float, rho_max: float) -> float:
+    """Inverse of Eq. 9: the density at pressure p >= 0, kg m^-3 (constants keyword-only, as in
+    :func:`sound_speed`)."""
     return (gamma * rho_0 + p * rho_max) / (gamma + p)
 
 
-def cfl_step(C: float, h: float, c: float, s: float = 0.0) -> float:
-    """Eq. 29, dt = C h / (c + s), s."""
+def cfl_step(*, C: float, h: float, c: float, s: float = 0.0) -> float:
+    """Eq. 29, dt = C h / (c + s), s: C the Courant number, h the smoothing length (m), c the sound
+    speed and s the flow speed (m s^-1). Keyword-only: ``sph.kernels.cfl_step`` takes other
+    arguments with C last, and C, h and c are easily swapped by position."""
     return C * h / (c + s)
 
 

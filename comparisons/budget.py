@@ -130,11 +130,11 @@ def sph_estimate(scene: scenes.Scene, numerics: dict) -> dict:
         n = min(ice.site_count(), int(math.ceil(ice.area() / ice.spacing**2)))
     # Pairs per particle grow with the square of the kernel's reach (3 h at the default 3, 1).
     reach = max(1.0, (num.cutoff * num.h / (3.0 * num.delta)) ** 2)
-    c0 = analytic.sound_speed(num.rho_0, num.gamma, num.rho_max, num.rho_0)
+    c0 = analytic.sound_speed(num.rho_0, gamma=num.gamma, rho_0=num.rho_0, rho_max=num.rho_max)
     if num.dt_mode == "fixed":
         dt = num.dt_fixed
     else:
-        dt = analytic.cfl_step(num.C if num.dt_mode == "cfl" else num.auto_C_max, num.h, c0)
+        dt = analytic.cfl_step(C=num.C if num.dt_mode == "cfl" else num.auto_C_max, h=num.h, c=c0)
     steps = math.ceil(scene.time.t_end / dt)
     rate = SPH_SECONDS_PER_PARTICLE_STEP[1 if n < PARALLEL_MIN_PARTICLES or num.threads == 1 else "all"]
     return {"count": n, "what": "particles", "bytes": n * SPH_BYTES_PER_PARTICLE * reach,

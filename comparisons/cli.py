@@ -148,22 +148,23 @@ def analytic_summary(scene: scenes.Scene) -> dict:
                 wall = (sol.p_wall, sol.v)
         out["straight_coast_segments"] = segments
     out["straight_coast_scene"] = straight
-    u, v = analytic.free_drift_velocity(scene.physics, scene.wind, scene.ice.concentration)
+    u, v = analytic.free_drift_velocity(scene.physics, scene.wind, concentration=scene.ice.concentration)
     out.update({"free_drift_u": u, "free_drift_v": v, "free_drift_speed": math.hypot(u, v),
                 "spin_up_time_s": analytic.spin_up_time(scene.physics, scene.ice.concentration)})
     num = SPHNumerics.from_scene(scene)
-    c0 = analytic.sound_speed(num.rho_0, num.gamma, num.rho_max, num.rho_0)
+    c0 = analytic.sound_speed(num.rho_0, gamma=num.gamma, rho_0=num.rho_0, rho_max=num.rho_max)
     out.update({
         "sph_C": num.C, "sound_speed_rest": c0,
-        "dt_cfl_rest_s": analytic.cfl_step(num.C, num.h, c0),
-        "dt_per_C_rest_s": analytic.cfl_step(1.0, num.h, c0),
+        "dt_cfl_rest_s": analytic.cfl_step(C=num.C, h=num.h, c=c0),
+        "dt_per_C_rest_s": analytic.cfl_step(C=1.0, h=num.h, c=c0),
     })
     if wall is not None:
-        rho_wall = analytic.density_for_pressure(max(wall[0], 0.0), num.gamma, num.rho_max, num.rho_0)
-        c_wall = analytic.sound_speed(rho_wall, num.gamma, num.rho_max, num.rho_0)
+        rho_wall = analytic.density_for_pressure(max(wall[0], 0.0), gamma=num.gamma, rho_0=num.rho_0,
+                                                 rho_max=num.rho_max)
+        c_wall = analytic.sound_speed(rho_wall, gamma=num.gamma, rho_0=num.rho_0, rho_max=num.rho_max)
         out.update({"sound_speed_wall": c_wall, "rho_wall_over_rho0": rho_wall / num.rho_0,
-                    "dt_cfl_wall_s": analytic.cfl_step(num.C, num.h, c_wall, abs(wall[1])),
-                    "dt_per_C_wall_s": analytic.cfl_step(1.0, num.h, c_wall, abs(wall[1]))})
+                    "dt_cfl_wall_s": analytic.cfl_step(C=num.C, h=num.h, c=c_wall, s=abs(wall[1])),
+                    "dt_per_C_wall_s": analytic.cfl_step(C=1.0, h=num.h, c=c_wall, s=abs(wall[1]))})
     out.update({
         "eta_max": num.eta_max,
         "dt_viscous_eq34_s": analytic.viscous_step_eq34(num.eta_max, num.rho_0, num.delta),

@@ -108,7 +108,8 @@ def energy(result) -> dict:
     if "mass" in result.fields:   # grid cells: each holds its own amount of ice
         mass = result.fields["mass"]
     ke = 0.5 * np.sum(mass * (result.fields["u"] ** 2 + result.fields["v"] ** 2), axis=1)
-    u_fd, v_fd = analytic.free_drift_velocity(scene.physics, scene.wind, 1.0 if floes else scene.ice.concentration)
+    u_fd, v_fd = analytic.free_drift_velocity(scene.physics, scene.wind,
+                                           concentration=1.0 if floes else scene.ice.concentration)
     ke_fd = 0.5 * (mass[0].sum() if mass.ndim == 2 else mass.sum()) * (u_fd * u_fd + v_fd * v_fd)
     finite = ke[np.isfinite(ke)]
     return {"ke_max_J": float(finite.max()) if finite.size else None,

@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from scenes import PhysicalParams, Wind, wind_drag
 
 
@@ -37,16 +35,3 @@ def coefficients(physics: PhysicalParams, wind: Wind) -> dict:
     return {"tau_ax": tx, "tau_ay": ty, "f": physics.f, "cw_cos": physics.C_w * math.cos(physics.beta),
             "cw_sin": physics.C_w * math.sin(physics.beta)}
 
-
-def free_drift_velocity(physics: PhysicalParams, wind: Wind, rho: float) -> tuple[float, float]:
-    """Steady free drift (u, v) of ice of 2D density rho (kg m^-3), m s^-1: the 2x2 balance
-    ``0 = rho h f v + tau_ax + C_w (v sin b - u cos b)``, ``0 = -rho h f u + tau_ay - C_w (v cos b
-    + u sin b)``. The grid uses its speed to size the domain box."""
-    c = coefficients(physics, wind)
-    mf = rho * physics.h_ice * physics.f
-    a = np.array([[-c["cw_cos"], mf + c["cw_sin"]], [-(mf + c["cw_sin"]), -c["cw_cos"]]])
-    rhs = -np.array([c["tau_ax"], c["tau_ay"]])
-    if abs(np.linalg.det(a)) == 0.0:
-        return (math.nan, math.nan) if rhs.any() else (0.0, 0.0)
-    u, v = np.linalg.solve(a, rhs)
-    return float(u), float(v)

@@ -56,10 +56,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from scenes import Scene, SceneError
+from scenes import Scene, SceneError, free_drift_velocity
 from scenes.errors import check_keys, choice, integer, number
-
-from .forcing import free_drift_velocity
 
 KEYS = ("dx", "C", "dt_max", "eta_max", "gamma", "rho_max_over_rho0", "advection", "coast_bc", "tol",
         "max_iter", "margin", "box", "max_speed", "threads")
@@ -116,7 +114,7 @@ class GridNumerics:
         check_keys(table, set(KEYS), "grid")
         dx = number(table.get("dx", scene.ice.spacing), "grid.dx", lo=0, lo_open=True, hi=1e7, unit="m")
         rho_0 = scene.rho_pack
-        ufd, vfd = free_drift_velocity(scene.physics, scene.wind, rho_0)
+        ufd, vfd = free_drift_velocity(scene.physics, scene.wind, mass_per_area=rho_0 * scene.physics.h_ice)
         speed = math.hypot(ufd, vfd) if math.isfinite(ufd) else 0.0
         speed = max(speed, _initial_speed(scene))
         reach = speed * scene.time.t_end

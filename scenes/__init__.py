@@ -8,6 +8,7 @@ ice field, times, probes and boxes (where the ice's motion is reported), read fr
 """
 
 from .coast import Coast, CoastGeometry, CoastSet
+from .drift import free_drift_velocity
 from .errors import SceneError
 from .ice import Floe, IceField
 from .limits import Demand, ResourceError, RunLimits
@@ -17,5 +18,5 @@ from .scene import (Box, Domain, Gate, Probe, Scene, TimeSpec, apply_overrides, 
 
 __all__ = ["Box", "Coast", "CoastGeometry", "CoastSet", "Demand", "Domain", "Floe", "Gate", "IceField",
            "PhysicalParams", "Probe", "ResourceError", "RunLimits", "Scene", "SceneError", "TimeSpec", "Wind",
-           "apply_overrides", "available", "load",
+           "apply_overrides", "available", "free_drift_velocity", "load",
            "parse_override", "read_table", "wind_drag"]

@@ -67,7 +67,7 @@ def test_rotated_coast_frame():
 def test_free_drift_balances_eqs_4_5_to_round_off(speed, zeta, f, cw, ca, beta, alpha, conc):
     p = replace(PAPER, f=f, C_w=cw, C_a=ca, beta_deg=beta, alpha_deg=alpha)
     w = Wind(speed, zeta)
-    u, v = analytic.free_drift_velocity(p, w, conc)
+    u, v = analytic.free_drift_velocity(p, w, concentration=conc)
     rx, ry = analytic.momentum_residual(p, w, u, v, conc)
     scale = ca * speed + 1e-30
     assert abs(rx) <= 1e-12 * scale and abs(ry) <= 1e-12 * scale
@@ -92,9 +92,10 @@ def test_sound_speed_is_the_derivative_of_eq9():
     for rho in (911.0, 930.0, 990.0):
         d = 1e-4
         c2 = (eos(rho + d) - eos(rho - d)) / (2 * d)
-        assert analytic.sound_speed(rho, gamma, rmax, rho0) == pytest.approx(math.sqrt(c2), rel=1e-7)
+        c = analytic.sound_speed(rho, gamma=gamma, rho_0=rho0, rho_max=rmax)
+        assert c == pytest.approx(math.sqrt(c2), rel=1e-7)
     p = 10661.8
-    assert eos(analytic.density_for_pressure(p, gamma, rmax, rho0)) == pytest.approx(p)
+    assert eos(analytic.density_for_pressure(p, gamma=gamma, rho_0=rho0, rho_max=rmax)) == pytest.approx(p)
 
 
 def test_eq34_numbers_of_the_paper():
@@ -102,4 +103,4 @@ def test_eq34_numbers_of_the_paper():
     assert analytic.viscous_step_eq34(5e9, 910, 7000) == pytest.approx(8.918, rel=1e-3)
     # Eq. 33 at the worst wave and no drag is a quarter of Eq. 34.
     assert analytic.viscous_step(1e11, 910, 7000) == pytest.approx(0.4459 / 4, rel=1e-3)
-    assert analytic.cfl_step(0.05, 7000, 31.8) == pytest.approx(11.0, rel=1e-2)
+    assert analytic.cfl_step(C=0.05, h=7000, c=31.8) == pytest.approx(11.0, rel=1e-2)

@@ -48,7 +48,7 @@ def test_uniform_drift_gives_the_analytic_flux(drift):
     free-drift summary); the grid is exact inside a uniform field."""
     scene = drift.scene
     s = gates.series(drift)["cross"]
-    u, v = analytic.free_drift_velocity(scene.physics, scene.wind, scene.ice.concentration)
+    u, v = analytic.free_drift_velocity(scene.physics, scene.wind, concentration=scene.ice.concentration)
     g = scene.gates[0]
     vn = u * g.normal[0] + v * g.normal[1]
     expect = scene.physics.rho * scene.physics.h_ice * scene.ice.concentration * vn * g.length

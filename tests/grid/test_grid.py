@@ -13,11 +13,9 @@ import sys
 import numpy as np
 import pytest
 
-import analytic
 import grid
 import scenes
 from comparisons import edges, metrics, runner
-from grid.forcing import free_drift_velocity
 
 CORNER_COARSE = ["ice.spacing=14200.0", "coast.corner_radius=14200.0", "time.output_interval=10800.0"]
 
@@ -36,13 +34,6 @@ def straight():
 @pytest.fixture(scope="module")
 def corner():
     return run("corner_coast", CORNER_COARSE + ["time.t_end=172800.0"])
-
-
-def test_free_drift_velocity_is_the_analytic_balance():
-    sc = scenes.load("free_drift")
-    for rho in (910.0, 723.45):
-        assert np.allclose(free_drift_velocity(sc.physics, sc.wind, rho),
-                           analytic.free_drift_velocity(sc.physics, sc.wind, rho / 910.0), rtol=1e-12)
 
 
 def test_free_drift_is_exact():
@@ -301,7 +292,8 @@ def test_the_auto_box_follows_a_channel_downwind_to_its_end():
     from grid.numerics import GridNumerics
     strait = scenes.load("strait", {"grid.dx": 10000.0})
     num = GridNumerics.from_scene(strait)
-    u, v = free_drift_velocity(strait.physics, strait.wind, strait.rho_pack)
+    u, v = scenes.free_drift_velocity(strait.physics, strait.wind,
+                                      mass_per_area=strait.rho_pack * strait.physics.h_ice)
     assert v < 0 and abs(v) > abs(u)
     x0, x1, y0, y1 = strait.ice.bounds()
     assert num.y0 <= -150e3 < num.y0 + num.dx                      # the channel's end, to a cell
