@@ -9,7 +9,7 @@ they measure.
 from .jit import refresh_stale_caches
 from .numerics import GridNumerics
 from .solver import Simulation
-from . import kernels  # noqa: F401  (so the cache refresh sees its compiled functions)
+from . import kernels, momentum  # noqa: F401  (so the cache refresh sees their compiled functions)
 
 refresh_stale_caches(__name__)
 

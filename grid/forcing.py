@@ -19,7 +19,9 @@ the edge's ice feel half the Coriolis force of the pack behind it and drift at a
 and angle. Sea-ice models on grids weigh the stresses by concentration the same way (CICE,
 MITgcm: ``a tau``).
 
-All three terms are implicit in the momentum solve; these functions give their coefficients.
+All three terms are implicit in the momentum solve; these functions give their coefficients:
+:func:`coefficients` the scene's constants (Python, once per run), the inlined ones below each
+face's (``grid.momentum.assemble`` writes a row as their sum, one term each).
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ import math
 
 from scenes import PhysicalParams, Wind, wind_drag
 
+from .jit import inline
+
 
 def coefficients(physics: PhysicalParams, wind: Wind) -> dict:
     """Wind stress (N m^-2) and the drag and Coriolis constants the kernels use."""
@@ -35,3 +39,36 @@ def coefficients(physics: PhysicalParams, wind: Wind) -> dict:
     return {"tau_ax": tx, "tau_ay": ty, "f": physics.f, "cw_cos": physics.C_w * math.cos(physics.beta),
             "cw_sin": physics.C_w * math.sin(physics.beta)}
 
+
+
+@inline
+def face_mass(rho_1, rho_2, h):
+    """``M = h (rho_1 + rho_2) / 2``, kg m^-2: the ice mass per unit area at a face, from the 2D
+    densities rho_1, rho_2 (kg m^-3) of its two cells and the ice thickness h (m)."""
+    return 0.5 * h * (rho_1 + rho_2)
+
+
+@inline
+def ice_fraction(rho_1, rho_2, rho_0):
+    """``a``, the fraction of a face's sea the ice covers (dimensionless): ``min(1, rho / rho_0)``
+    of its two cells, averaged (see the module docstring)."""
+    return 0.5 * (min(1.0, rho_1 / rho_0) + min(1.0, rho_2 / rho_0))
+
+
+@inline
+def wind(a, tau):
+    """``a tau_a``, N m^-2: the wind stress tau (one component, N m^-2) on the covered fraction a."""
+    return a * tau
+
+
+@inline
+def water_drag(a, cw_cos, cw_sin):
+    """``(a C_w cos b, a C_w sin b)``, kg m^-2 s^-1: the water drag's coefficient along the face's
+    own velocity (it opposes it) and across, on the other component (it turns the ice)."""
+    return a * cw_cos, a * cw_sin
+
+
+@inline
+def coriolis(m, f):
+    """``M f``, kg m^-2 s^-1: the Coriolis force per unit area is ``M f (v, -u)`` (``-f k x v``)."""
+    return m * f

@@ -44,7 +44,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from . import kernels
+from . import kernels, momentum
 
 #: an iteration that has not found a smaller largest change for this many iterations has stalled:
 #: the step is reported unconverged at once (the solver then halves it) instead of at grid.max_iter
@@ -111,20 +111,14 @@ class _System:
             kernels.continuity(self.rho_n, m.sea, wk.ru, wk.rv, wk.uk, wk.vk, dt, prm, wk.rho_k)
             wk.up[:] = wk.uk
             wk.vp[:] = wk.vk
-        kernels.linearise(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny, prm,
-                          wk.p, wk.slope, wk.d, wk.eta, wk.exy, wk.exy_ok)
-        kernels.corner_coefficients(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny, prm,
-                                    wk.p, wk.d, wk.eta, wk.exy, wk.exy_ok, wk.kz)
-        rows, cols, vals, b, diag = kernels.assemble(
+        momentum.linearise(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny, prm,
+                           wk.p, wk.slope, wk.d, wk.eta, wk.exy, wk.exy_ok)
+        momentum.corner_coefficients(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny,
+                                     prm, wk.p, wk.d, wk.eta, wk.exy, wk.exy_ok, wk.kz)
+        rows, cols, vals, b, diag = momentum.assemble(
             self.rho_n, wk.rho_k, m.sea, wk.ru, wk.rv, self.u_n, self.v_n, wk.up, wk.vp, wk.uid, wk.vid,
             m.ctype, m.cnx, m.cny, prm, dt, self.n, wk.p, wk.slope, wk.d, wk.eta, wk.kz)
         return sp.csc_matrix((vals, (rows, cols)), shape=(self.n, self.n)), b, diag
-
-    def residual(self, x, scale) -> float:
-        """Largest residual of the nonlinear equations at x (the Picard system about x applied to
-        x), each row in m s^-1: divided by the row's mass-and-drag coefficient ``scale``."""
-        a, b, diag = self.linearise(x)
-        return float(np.linalg.norm((a @ x - b) * diag / scale))
 
     factorisations = 0
     fallbacks = 0
