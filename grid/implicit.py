@@ -48,7 +48,7 @@ from . import kernels, momentum
 
 #: an iteration that has not found a smaller largest change for this many iterations has stalled:
 #: the step is reported unconverged at once (the solver then halves it) instead of at grid.max_iter
-#: (the jammed corner at dt = 1 h: its largest change hovers at 1e-3 to 1e-1 m/s for 60 iterations)
+#: (the jammed corner at dt = 1 h stalls so: its largest change hovers without falling; docs/grid.md)
 STALL = 15
 
 
@@ -126,10 +126,8 @@ class _System:
     def solve(self, a, b):
         """``a x = b`` by a fresh LU factorisation: SuperLU with the minimum-degree ordering of
         ``a + a^T`` (the pattern is symmetric) and threshold pivoting that prefers the diagonal
-        (the rows are scaled by it). Measured on the corner coast at 7.1 km (1680 unknowns, a
-        busy machine): 6 steps in 15 s, against 21 s with SuperLU's default COLAMD ordering and
-        18 s with GMRES preconditioned by an earlier iteration's factors (scipy's GMRES is
-        Python); same iterates to 1e-9."""
+        (the rows are scaled by it): the fastest of the orderings and solvers tried, all giving
+        the same iterates (docs/grid.md, "The implicit step")."""
         self.factorisations += 1
         try:
             return splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1,

@@ -25,10 +25,8 @@ Keys (defaults in brackets):
 * ``margin`` ["auto"]: open sea kept around the initial ice, m; "auto" is 1.25 times the
   free-drift distance over t_end plus six cells, and in a scene of several coasts the box also
   reaches as far as the coasts do on each side the free drift points out of (downwind): pack
-  squeezed into a channel is driven faster than free drift (the strait's 20 km channel at
-  dx = 2.5 km: up to 0.26 m/s against 0.095, its front 1.55 times as far as free drift in 5.8 days,
-  which took it to the edge of the free-drift box), and the coasts bound where channelled ice can
-  go. A single coast is not followed (the shipped ones run on far beyond the ice, 1000 km for the
+  squeezed into a channel is driven faster than free drift (the strait's channel took it to the
+  edge of a free-drift box: docs/grid.md), and the coasts bound where channelled ice can go. A single coast is not followed (the shipped ones run on far beyond the ice, 1000 km for the
   corner). A margin below the free-drift distance plus three cells is refused: ice could reach
   the box edge. ``box`` [none]: ``[x0, x1, y0, y1]`` instead (m), checked
   the same way (a side may stop short where land fills the rest).
@@ -185,14 +183,13 @@ class GridNumerics:
         return asdict(self)
 
 
-#: Peak RSS per cell of the box, B: 5.1 kB at 5,000 cells and 6.7 kB at 18,000 (the straight coast
-#: at grid.dx = 1750 and 875 m; SuperLU's factors grow faster than the cells).
+#: Peak RSS per cell of the box, B, rounded up from the largest straight coast measured (SuperLU's
+#: factors grow faster than the cells; docs/grid.md, "Where the code's numbers come from").
 BYTES_PER_CELL = 7000.0
 #: Wall time per ice cell and per step of the planned size (``min(dt_max, C dx / free drift)``),
-#: s: the corner coast at dx = 7.1 km, 4 days at eta_max = 1e11 and 1e10, whose jam the step
-#: controller halves: 466 and 506 s for 96 planned steps of 840 ice cells (docs/grid.md, on the
-#: shared machine at a load of about 4; 320 and 415 steps taken). The cost is the
-#: sparse LU of the ice's faces, about 20 per step; the empty cells of the box cost nearly nothing.
+#: s, from the jammed corner, whose steps the controller halves (docs/grid.md, same section): the
+#: cost is the sparse LU of the ice's faces, about 20 per step, and the empty cells of the box cost
+#: nearly nothing, so the ice cells and the planned steps are what it scales with.
 SECONDS_PER_ICE_CELL_STEP = 6.0e-3
 #: more cells than this and GridNumerics refuses the box
 MAX_CELLS = 4_000_000

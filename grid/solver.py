@@ -15,7 +15,7 @@ import numpy as np
 
 import scenes
 
-from . import forcing, implicit, kernels, mesh as mesh_mod
+from . import forcing, implicit, kernels, mesh as mesh_mod, numerics
 from .advection import SCHEMES
 from .kernels import CONC_MIN, Params
 from .numerics import GridNumerics
@@ -41,6 +41,8 @@ class Simulation:
     """Eulerian finite-difference viscous-plastic run of a scene (see ``comparisons.methods``)."""
 
     method = "grid"
+    #: what a run of a scene asks of the machine, before anything is built (``comparisons.budget``)
+    estimate = staticmethod(numerics.estimate)
 
     def __init__(self, scene: scenes.Scene, numerics: dict | None = None):
         self.scene = scene
@@ -108,8 +110,8 @@ class Simulation:
         update stays non-negative; otherwise it is halved and solved again from the same state,
         up to ``MAX_HALVINGS`` times, after which the run stops as unstable with the step, time,
         dt and the last iteration's largest velocity change. The jammed corner at dt = 1 h needs
-        this: its Picard iteration does not converge there (measured: the largest change still
-        2e-3 to 2e-1 m/s after 60 iterations) and does in 10-20 iterations at 450 s."""
+        this: its Picard iteration does not converge there and does at a few hundred seconds
+        (docs/grid.md, "The implicit step")."""
         num, prm, m = self.num, self.prm, self.mesh
         t = self.t
         dt = min(self._planned_dt(), self.st[2])

@@ -47,7 +47,7 @@ def test_free_drift_is_exact():
 def test_straight_coast_against_eqs_41_and_39(straight):
     result, s = straight
     assert s["status"] == "ok"
-    assert s["v_rel_error_late"] < 0.01          # issue 14: within 1 % of Eq. 41 at dx = 7 km
+    assert s["v_rel_error_late"] < 0.01          # within 1 % of Eq. 41 at dx = 7 km
     assert s["p_slope_rel_error"] < 0.03         # and dP/dx within 3 % of Eq. 39
     assert s["last_change_max_m_per_s"] <= 1e-5  # every step taken converged to grid.tol
     assert abs(s["mass_rel_change"]) < 1e-13
