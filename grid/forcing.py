@@ -19,16 +19,18 @@ the edge's ice feel half the Coriolis force of the pack behind it and drift at a
 and angle. Sea-ice models on grids weigh the stresses by concentration the same way (CICE,
 MITgcm: ``a tau``).
 
-All three terms are implicit in the momentum solve; these functions give their coefficients.
+All three terms are implicit in the momentum solve; these functions give their coefficients:
+:func:`coefficients` the scene's constants (Python, once per run), the inlined ones below each
+face's (``grid.momentum.assemble`` writes a row as their sum, one term each).
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from scenes import PhysicalParams, Wind, wind_drag
+
+from .jit import inline
 
 
 def coefficients(physics: PhysicalParams, wind: Wind) -> dict:
@@ -38,15 +40,35 @@ def coefficients(physics: PhysicalParams, wind: Wind) -> dict:
             "cw_sin": physics.C_w * math.sin(physics.beta)}
 
 
-def free_drift_velocity(physics: PhysicalParams, wind: Wind, rho: float) -> tuple[float, float]:
-    """Steady free drift (u, v) of ice of 2D density rho (kg m^-3), m s^-1: the 2x2 balance
-    ``0 = rho h f v + tau_ax + C_w (v sin b - u cos b)``, ``0 = -rho h f u + tau_ay - C_w (v cos b
-    + u sin b)``. The grid uses its speed to size the domain box."""
-    c = coefficients(physics, wind)
-    mf = rho * physics.h_ice * physics.f
-    a = np.array([[-c["cw_cos"], mf + c["cw_sin"]], [-(mf + c["cw_sin"]), -c["cw_cos"]]])
-    rhs = -np.array([c["tau_ax"], c["tau_ay"]])
-    if abs(np.linalg.det(a)) == 0.0:
-        return (math.nan, math.nan) if rhs.any() else (0.0, 0.0)
-    u, v = np.linalg.solve(a, rhs)
-    return float(u), float(v)
+
+@inline
+def face_mass(rho_1, rho_2, h):
+    """``M = h (rho_1 + rho_2) / 2``, kg m^-2: the ice mass per unit area at a face, from the 2D
+    densities rho_1, rho_2 (kg m^-3) of its two cells and the ice thickness h (m)."""
+    return 0.5 * h * (rho_1 + rho_2)
+
+
+@inline
+def ice_fraction(rho_1, rho_2, rho_0):
+    """``a``, the fraction of a face's sea the ice covers (dimensionless): ``min(1, rho / rho_0)``
+    of its two cells, averaged (see the module docstring)."""
+    return 0.5 * (min(1.0, rho_1 / rho_0) + min(1.0, rho_2 / rho_0))
+
+
+@inline
+def wind(a, tau):
+    """``a tau_a``, N m^-2: the wind stress tau (one component, N m^-2) on the covered fraction a."""
+    return a * tau
+
+
+@inline
+def water_drag(a, cw_cos, cw_sin):
+    """``(a C_w cos b, a C_w sin b)``, kg m^-2 s^-1: the water drag's coefficient along the face's
+    own velocity (it opposes it) and across, on the other component (it turns the ice)."""
+    return a * cw_cos, a * cw_sin
+
+
+@inline
+def coriolis(m, f):
+    """``M f``, kg m^-2 s^-1: the Coriolis force per unit area is ``M f (v, -u)`` (``-f k x v``)."""
+    return m * f

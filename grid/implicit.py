@@ -44,11 +44,11 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from . import kernels
+from . import kernels, momentum
 
 #: an iteration that has not found a smaller largest change for this many iterations has stalled:
 #: the step is reported unconverged at once (the solver then halves it) instead of at grid.max_iter
-#: (the jammed corner at dt = 1 h: its largest change hovers at 1e-3 to 1e-1 m/s for 60 iterations)
+#: (the jammed corner at dt = 1 h stalls so: its largest change hovers without falling; docs/grid.md)
 STALL = 15
 
 
@@ -111,20 +111,14 @@ class _System:
             kernels.continuity(self.rho_n, m.sea, wk.ru, wk.rv, wk.uk, wk.vk, dt, prm, wk.rho_k)
             wk.up[:] = wk.uk
             wk.vp[:] = wk.vk
-        kernels.linearise(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny, prm,
-                          wk.p, wk.slope, wk.d, wk.eta, wk.exy, wk.exy_ok)
-        kernels.corner_coefficients(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny, prm,
-                                    wk.p, wk.d, wk.eta, wk.exy, wk.exy_ok, wk.kz)
-        rows, cols, vals, b, diag = kernels.assemble(
+        momentum.linearise(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny, prm,
+                           wk.p, wk.slope, wk.d, wk.eta, wk.exy, wk.exy_ok)
+        momentum.corner_coefficients(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny,
+                                     prm, wk.p, wk.d, wk.eta, wk.exy, wk.exy_ok, wk.kz)
+        rows, cols, vals, b, diag = momentum.assemble(
             self.rho_n, wk.rho_k, m.sea, wk.ru, wk.rv, self.u_n, self.v_n, wk.up, wk.vp, wk.uid, wk.vid,
             m.ctype, m.cnx, m.cny, prm, dt, self.n, wk.p, wk.slope, wk.d, wk.eta, wk.kz)
         return sp.csc_matrix((vals, (rows, cols)), shape=(self.n, self.n)), b, diag
-
-    def residual(self, x, scale) -> float:
-        """Largest residual of the nonlinear equations at x (the Picard system about x applied to
-        x), each row in m s^-1: divided by the row's mass-and-drag coefficient ``scale``."""
-        a, b, diag = self.linearise(x)
-        return float(np.linalg.norm((a @ x - b) * diag / scale))
 
     factorisations = 0
     fallbacks = 0
@@ -132,10 +126,8 @@ class _System:
     def solve(self, a, b):
         """``a x = b`` by a fresh LU factorisation: SuperLU with the minimum-degree ordering of
         ``a + a^T`` (the pattern is symmetric) and threshold pivoting that prefers the diagonal
-        (the rows are scaled by it). Measured on the corner coast at 7.1 km (1680 unknowns, a
-        busy machine): 6 steps in 15 s, against 21 s with SuperLU's default COLAMD ordering and
-        18 s with GMRES preconditioned by an earlier iteration's factors (scipy's GMRES is
-        Python); same iterates to 1e-9."""
+        (the rows are scaled by it): the fastest of the orderings and solvers tried, all giving
+        the same iterates (docs/grid.md, "The implicit step")."""
         self.factorisations += 1
         try:
             return splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1,

@@ -13,11 +13,9 @@ import sys
 import numpy as np
 import pytest
 
-import analytic
 import grid
 import scenes
 from comparisons import edges, metrics, runner
-from grid.forcing import free_drift_velocity
 
 CORNER_COARSE = ["ice.spacing=14200.0", "coast.corner_radius=14200.0", "time.output_interval=10800.0"]
 
@@ -38,13 +36,6 @@ def corner():
     return run("corner_coast", CORNER_COARSE + ["time.t_end=172800.0"])
 
 
-def test_free_drift_velocity_is_the_analytic_balance():
-    sc = scenes.load("free_drift")
-    for rho in (910.0, 723.45):
-        assert np.allclose(free_drift_velocity(sc.physics, sc.wind, rho),
-                           analytic.free_drift_velocity(sc.physics, sc.wind, rho / 910.0), rtol=1e-12)
-
-
 def test_free_drift_is_exact():
     result, s = run("free_drift", ["time.t_end=43200.0"], {"tol": 1e-10})
     assert s["status"] == "ok"
@@ -56,7 +47,7 @@ def test_free_drift_is_exact():
 def test_straight_coast_against_eqs_41_and_39(straight):
     result, s = straight
     assert s["status"] == "ok"
-    assert s["v_rel_error_late"] < 0.01          # issue 14: within 1 % of Eq. 41 at dx = 7 km
+    assert s["v_rel_error_late"] < 0.01          # within 1 % of Eq. 41 at dx = 7 km
     assert s["p_slope_rel_error"] < 0.03         # and dP/dx within 3 % of Eq. 39
     assert s["last_change_max_m_per_s"] <= 1e-5  # every step taken converged to grid.tol
     assert abs(s["mass_rel_change"]) < 1e-13
@@ -301,7 +292,8 @@ def test_the_auto_box_follows_a_channel_downwind_to_its_end():
     from grid.numerics import GridNumerics
     strait = scenes.load("strait", {"grid.dx": 10000.0})
     num = GridNumerics.from_scene(strait)
-    u, v = free_drift_velocity(strait.physics, strait.wind, strait.rho_pack)
+    u, v = scenes.free_drift_velocity(strait.physics, strait.wind,
+                                      mass_per_area=strait.rho_pack * strait.physics.h_ice)
     assert v < 0 and abs(v) > abs(u)
     x0, x1, y0, y1 = strait.ice.bounds()
     assert num.y0 <= -150e3 < num.y0 + num.dx                      # the channel's end, to a cell
