@@ -13,13 +13,28 @@ than that code has its summary and tables derived again from its snapshots when 
 Layout: ``<cache>/<method>/<scene>/<label>-<hash>/`` holding the common run format
 (``params.json``, ``summary.json``, ``run.json``, ``snapshots.npz``, ...). The label is made of
 the overrides that define the case (``C0.05-eta_max5e9``), so a folder says what it holds.
-Entries are written under a temporary name and renamed, so a half-written run is never served;
-an interrupted computation leaves ``.<label>-<hash>.partial/checkpoint.npz`` and the next
-request resumes from it.
+Entries are written under a temporary name (``.<label>-<hash>.tmp-<pid>``) and renamed, so a
+half-written run is never served, however its writer died (SIGKILL included); an interrupted
+computation leaves ``.<label>-<hash>.partial/checkpoint.npz`` and the next request resumes
+from it, and the temporaries a killed writer left beside the entry are removed by the next
+computation of that entry.
+
+Several processes may share one cache (two sweeps, a sweep and a figure call, runs from
+Python). An entry is computed under an exclusive lock on ``.<label>-<hash>.lock`` beside it
+(``fcntl.flock``), held from the check that the entry is missing until it is written. A second
+caller of the same entry finds the lock taken, says ``waiting for another process computing
+<entry>`` through its progress callback's ``note`` (a sweep's or figure call's progress lines;
+nothing without one), waits, and then reads the entry the first wrote instead of computing it
+again. The kernel drops a lock whose holder died, however it died, so a killed computation
+never blocks the next one (a pid file could be left naming a dead or reused pid); the next
+holder resumes from the checkpoint. The lock files stay (empty): removing one while another
+process waits on it would let a third lock a new file of the same name beside them.
 """
 
 from __future__ import annotations
 
+import contextlib
+import glob
 import hashlib
 import json
 import os
@@ -33,7 +48,13 @@ import numpy as np
 
 import scenes
 
+try:
+    import fcntl
+except ImportError:    # not POSIX: entries are still written atomically, but not locked
+    fcntl = None
+
 from . import metrics, output, runner
+from .progress import compile_note
 from .version import run_code_version, summary_code_version
 
 ENV = "BROKEN_ICE_CACHE"
@@ -94,20 +115,78 @@ def entry_dir(cache_dir: Path, scene: scenes.Scene, method: str, overrides=(), n
 def get_run(scene: scenes.Scene, method: str, *, overrides=(), numerics: dict | None = None,
             cache_dir: Path | None = None, force: bool = False, progress=None,
             checkpoint_every_s: float = 300.0) -> CachedRun:
-    """The run of ``scene`` with ``method``: read from the cache, or computed and stored."""
+    """The run of ``scene`` with ``method``: read from the cache, or computed and stored.
+
+    ``progress`` (optional) is called as the run advances (:class:`comparisons.progress.Progress`);
+    its ``note`` method, when it has one, is given a line before a wait for another process
+    computing the same entry and before the kernels compile in a cold numba cache.
+    """
     cache_dir = default_dir() if cache_dir is None else Path(cache_dir)
     path = entry_dir(cache_dir, scene, method, overrides, numerics)
     if path.exists() and not force:
         result, summary = load_run(path)
         return CachedRun(path, result, summary, computed=False)
-    partial = path.parent / f".{path.name}.partial"
-    result = runner.execute(scene, method, numerics, progress=progress, checkpoint_dir=partial,
-                            checkpoint_every_s=checkpoint_every_s, resume=not force)
-    summary = metrics.summarize(result)
-    output.write_run(result, summary, path, run_code_version(method))
-    if partial.exists():
-        shutil.rmtree(partial, ignore_errors=True)
+    before = _entry_stamp(path)
+    with entry_lock(path, progress):
+        # Another process may have written the entry while this one waited for the lock: read
+        # it (with ``force`` too, since it was computed after this request by the current code).
+        if path.exists() and (not force or _entry_stamp(path) != before):
+            result, summary = load_run(path)
+            return CachedRun(path, result, summary, computed=False)
+        _remove_debris(path)
+        partial = path.parent / f".{path.name}.partial"
+        _note(progress, compile_note(method, scene.numerics(method) if numerics is None else numerics))
+        result = runner.execute(scene, method, numerics, progress=progress, checkpoint_dir=partial,
+                                checkpoint_every_s=checkpoint_every_s, resume=not force)
+        summary = metrics.summarize(result)
+        output.write_run(result, summary, path, run_code_version(method))
+        if partial.exists():
+            shutil.rmtree(partial, ignore_errors=True)
     return CachedRun(path, result, summary, computed=True)
+
+
+@contextlib.contextmanager
+def entry_lock(path: Path, progress=None):
+    """Hold the exclusive lock of the cache entry ``path`` (module docstring), waiting for it with
+    a note through ``progress`` when another process holds it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if fcntl is None:
+        yield
+        return
+    with open(path.parent / f".{path.name}.lock", "a+b") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            _note(progress, f"waiting for another process computing {path.parent.name}/{path.name}")
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _entry_stamp(path: Path):
+    """What tells one written entry from the next: the folder's inode and change time (a new entry
+    is a new folder renamed into place), or None when there is none."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return st.st_ino, st.st_ctime_ns
+
+
+def _remove_debris(path: Path) -> None:
+    """Remove what killed writers of entry ``path`` left beside it: the temporary folders of
+    :func:`comparisons.output.write_run` (``.<name>.tmp-<pid>``, ``.<name>.old-<pid>``). Called
+    with the entry's lock held, so no living writer owns them; they are never read either way."""
+    for kind in ("tmp", "old"):
+        for stale in path.parent.glob(f".{glob.escape(path.name)}.{kind}-*"):
+            shutil.rmtree(stale, ignore_errors=True)
+
+
+def _note(progress, text: str | None) -> None:
+    if text and progress is not None and hasattr(progress, "note"):
+        progress.note(text)
 
 
 def _corrupt(path: Path, err: Exception) -> CacheError:

@@ -17,7 +17,7 @@ import numpy as np
 
 import scenes
 
-from .progress import Progress
+from .progress import Progress, compile_note
 
 EXIT_OK, EXIT_INPUT, EXIT_UNSTABLE = 0, 2, 3
 
@@ -229,6 +229,10 @@ def cmd_run(args) -> int:
         output.check_out_dir(out_dir)
     progress = Progress(f"{args.method} {scene.name}", enabled=not args.quiet)
     progress.note("estimate: " + budget.estimate(scene, args.method).describe())
+    if progress.enabled:
+        note = compile_note(args.method, scene.numerics(args.method))
+        if note:
+            progress.note(note)
     try:
         result = runner.execute(scene, args.method, progress=progress, checkpoint_dir=out_dir,
                                 checkpoint_every_s=args.checkpoint_every, resume=args.resume is not None)

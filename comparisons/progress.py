@@ -3,6 +3,16 @@
 ``broken-ice run`` redraws one line on a terminal (and writes a line every 10 % otherwise); each
 case of a sweep, running in its own worker process, writes whole lines once it has run for a few
 seconds, so short cases stay quiet and several workers do not overwrite each other's line.
+
+Before a method's first run in an environment its numba kernels compile, 3 to 50 s of
+silence after an estimate of a few seconds; :func:`compile_note` gives the line that says so,
+printed by the commands (``broken-ice run``, ``sweep``, ``figures``) and by the library only
+through a progress callback's ``note``. The cache is cold when none of the method's compiled
+functions has a current entry in numba's on-disk index (``<function>-<line>.pyXY.nbi``, in the
+package's ``__pycache__`` or under ``NUMBA_CACHE_DIR``), read through the functions' own cache
+objects so the rules are numba's: an index of another numba version or of an edited source
+file does not count, nor one a method's ``jit.refresh_stale_caches`` flushed. A choice of
+numerics whose kernels live apart (:data:`COLD_PARTS`) is judged by that module alone.
 """
 
 from __future__ import annotations
@@ -12,6 +22,15 @@ import sys
 import time
 
 from scenes.limits import human_duration
+
+from .methods import package_of, simulation_class
+
+#: Wall time of a method's compilation in a cold cache, s: its first run less a warm one, on the
+#: 2-core machine of docs/performance.md (section "Compiling the kernels").
+COMPILE_S = {"sph": 22.0, "dem": 9.0, "pymunk": 3.0, "grid": 8.0}
+#: Numerics choices whose kernels live in a module of their own, compiled on the first run that
+#: makes the choice: ``(method, key, value): (module, compile s)``.
+COLD_PARTS = {("sph", "stress", "implicit"): ("sph.implicit", 28.0)}
 
 
 class Progress:
@@ -95,3 +114,44 @@ class Progress:
         if self.enabled and self.redraw and self.drawn:
             self.stream.write("\n")
             self.stream.flush()
+
+
+def compile_note(method: str, numerics: dict | None = None) -> str | None:
+    """``"compiling kernels (first run of this method in this environment, about N s)"`` when
+    ``method``'s numba cache is cold for a run with ``numerics`` (module docstring), else None."""
+    numerics = numerics or {}
+    parts = [(module, s) for (m, k, v), (module, s) in COLD_PARTS.items()
+             if m == method and str(numerics.get(k)) == v]
+    if kernels_cold(method):
+        seconds = COMPILE_S.get(method, 0.0) + sum(s for _, s in parts)
+    else:
+        seconds = sum(s for module, s in parts if kernels_cold(method, module))
+    if not seconds:
+        return None
+    return f"compiling kernels (first run of this method in this environment, about {seconds:.0f} s)"
+
+
+def kernels_cold(method: str, module: str | None = None) -> bool:
+    """Whether none of the cached numba functions of ``method``'s package (or of ``module`` of
+    it alone) has a current entry in numba's on-disk cache; False when it cannot tell."""
+    # numba is imported here, not with this module, so that the command line stays quick to
+    # start for runs it refuses; the method's import below pays for it anyway.
+    from numba.core.registry import CPUDispatcher
+
+    simulation_class(method)     # imports the method's modules (compiling nothing)
+    prefix = module or package_of(method)
+    found = False
+    for name, mod in list(sys.modules.items()):
+        if name != prefix and not name.startswith(prefix + "."):
+            continue
+        for obj in list(vars(mod).values()):
+            index = getattr(getattr(obj, "_cache", None), "_cache_file", None)
+            if not isinstance(obj, CPUDispatcher) or index is None:   # not cached on disk
+                continue
+            found = True
+            try:
+                if index._load_index():
+                    return False
+            except Exception:    # an index being written, numba's internals changed: say nothing
+                return False
+    return found

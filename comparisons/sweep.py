@@ -6,14 +6,37 @@ numba's threads), each through :func:`comparisons.cache.get_run`, so a case alre
 cache costs a file read and a sweep interrupted half-way resumes where it stopped. With a
 Dask scheduler address the same function runs on a ``distributed`` cluster instead
 (optional extra ``[distributed]``); the table is the same either way.
+
+Workers die with the process that started them, whatever killed it (SIGKILL included, which
+no handler in the parent can see). On Linux each worker asks the kernel for a parent-death
+signal (``prctl(PR_SET_PDEATHSIG, SIGKILL)``) first thing in its initializer and then checks
+``os.getppid()``, which closes the race of a parent that died before the request was made.
+The kernel delivers the signal however busy the worker is (inside a compiled loop, say), and
+SIGKILL because a worker's only reader is gone: nothing it computes further can be returned,
+and what it has is safe without a word from it (the cache's periodic checkpoints, and entries
+that appear whole or not at all, :mod:`comparisons.cache`). Elsewhere, or where ``prctl`` is
+refused, a daemon thread polls ``os.getppid()`` twice a second and ends the worker once it
+changed (the orphan was adopted). A process group would not do: a group is signalled only by
+whoever signals the group (a terminal's Ctrl-C), not when its leader is killed alone. The
+parent-death signal follows the *thread* that started the worker; the pool here lives and is
+waited on inside one call of :func:`run_cases`, in the caller's thread, so the two coincide.
+Dask's workers are the cluster's to manage.
+
+Two sweeps (or a sweep and a figure call) sharing one cache each take a case's entry lock
+before computing it (:func:`comparisons.cache.get_run`): the second finds the case being
+computed, says ``waiting for another process computing <case>`` on its progress line, and
+reads the entry when the first has written it.
 """
 
 from __future__ import annotations
 
 import itertools
+import ctypes
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -32,6 +55,9 @@ THREADED_METHODS = ("sph", "dem")
 #: A case prints progress lines once it has run this long, then every 10 % or this often, s.
 CASE_PROGRESS_DELAY_S = 5.0
 CASE_PROGRESS_EVERY_S = 30.0
+#: How often a worker without a parent-death signal looks for its parent, s.
+PARENT_POLL_S = 0.5
+PR_SET_PDEATHSIG = 1   # linux/prctl.h
 
 
 @dataclass(frozen=True)
@@ -147,7 +173,8 @@ def run_cases(cases: Sequence[Case], *, jobs: int | None = None, cache_dir: Path
             out[c] = (Path(path), summary)
             bar.tick(c, summary)
     elif todo:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"),
+                                 initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
             futures = {pool.submit(_compute, case, str(cache_dir), force, threads, progress): case for case in todo}
             for fut in as_completed(futures):
                 try:
@@ -165,6 +192,31 @@ def run_cases(cases: Sequence[Case], *, jobs: int | None = None, cache_dir: Path
                          f"running, the other {len(out)} computed and cached; {case.label}: {err}"
                          + (f"; {others}" if others else "")) from err
     return {case: out[case] for case in cases}
+
+
+def die_with_parent(parent: int, *, prctl: bool = True) -> str:
+    """Make this process end when process ``parent`` (its parent) ends, however that ends: the
+    kernel's parent-death signal on Linux, else a thread polling the parent (module docstring).
+    The initializer of every sweep worker. Returns ``"pdeathsig"`` or ``"watchdog"``."""
+    how = "watchdog"
+    if prctl and sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0:
+                how = "pdeathsig"
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:       # the parent died before the signal was asked for
+        os._exit(1)
+    if how == "watchdog":
+        threading.Thread(target=_watch_parent, args=(parent,), name="parent-watchdog", daemon=True).start()
+    return how
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)
 
 
 def cached_cases(cases: Sequence[Case], cache_dir: Path | None = None) -> dict[Case, tuple[Path, dict]]:
