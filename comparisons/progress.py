@@ -152,6 +152,6 @@ def kernels_cold(method: str, module: str | None = None) -> bool:
             try:
                 if index._load_index():
                     return False
-            except Exception:    # an index being written, numba's internals changed: say nothing
+            except Exception:  # noqa: BLE001 (an index being written, numba's internals changed: say nothing)
                 return False
     return found

@@ -30,8 +30,8 @@ reads the entry when the first has written it.
 
 from __future__ import annotations
 
-import itertools
 import ctypes
+import itertools
 import json
 import os
 import signal

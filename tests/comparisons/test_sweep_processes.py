@@ -98,7 +98,7 @@ def test_sweep_workers_die_with_a_killed_parent_and_a_rerun_completes(tmp_path):
     if not last.exists():
         debris.mkdir(parents=True, exist_ok=True)
         (debris / "params.json").write_text("{")
-    rerun = subprocess.run(CLI + args, capture_output=True, text=True, timeout=120)
+    rerun = subprocess.run(CLI + args, check=False, capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
     with open(table) as fh:
         rows = list(csv.DictReader(fh))
@@ -170,7 +170,7 @@ def test_two_concurrent_runs_of_one_case_compute_it_once(tmp_path):
     assert not second.computed and second.path == entry
     assert f"waiting for another process computing two_floes/{entry.name}" in progress.notes
     # Both have the entry the first wrote, whole.
-    result, summary = cache.load_run(entry)
+    _, summary = cache.load_run(entry)
     assert summary == second.summary and summary["status"] == "ok"
     (row,) = csv.DictReader(out.splitlines())
     assert float(row["wall_time_s"]) == summary["wall_time_s"]     # the first computed it
@@ -180,11 +180,23 @@ def test_two_concurrent_runs_of_one_case_compute_it_once(tmp_path):
 def test_the_compile_line_comes_before_a_cold_first_run(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
     args = CLI + ["run", "two_floes", "--method", "pymunk", "--set", "time.t_end=600"]
-    cold = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120)
+    cold = subprocess.run(args, check=False, capture_output=True, text=True, env=env, timeout=120)
     assert cold.returncode == 0, cold.stderr
     lines = cold.stderr.splitlines()
     at = [i for i, line in enumerate(lines) if COMPILE_LINE in line]
     assert len(at) == 1, cold.stderr
     assert "estimate" in lines[at[0] - 1] and all("%" not in line for line in lines[: at[0]])
-    warm = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120)
+    warm = subprocess.run(args, check=False, capture_output=True, text=True, env=env, timeout=120)
     assert warm.returncode == 0 and COMPILE_LINE not in warm.stderr, warm.stderr
+
+
+def test_a_scheme_whose_kernels_live_apart_is_judged_by_its_module(monkeypatch):
+    """The explicit SPH's kernels cached, the implicit stress's not: a first implicit run says so."""
+    from comparisons import progress
+
+    monkeypatch.setattr(progress, "kernels_cold", lambda method, module=None: module == "sph.implicit")
+    assert progress.compile_note("sph", {"stress": "explicit"}) is None
+    note = progress.compile_note("sph", {"stress": "implicit"})
+    assert note == f"{COMPILE_LINE}{progress.COLD_PARTS[('sph', 'stress', 'implicit')][1]:.0f} s)"
+    monkeypatch.setattr(progress, "kernels_cold", lambda method, module=None: True)
+    assert progress.compile_note("dem", {}) == f"{COMPILE_LINE}{progress.COMPILE_S['dem']:.0f} s)"
