@@ -21,7 +21,7 @@ from scenes.methods import METHODS
 
 from . import budget, commands, metrics, output, runner
 from .formats import parse, require
-from .progress import Progress
+from .progress import Progress, compile_note
 from .version import run_code_version
 
 EXIT_OK, EXIT_INPUT, EXIT_UNSTABLE = 0, 2, 3
@@ -226,6 +226,10 @@ def cmd_run(args) -> int:
         output.check_out_dir(out_dir)
     progress = Progress(f"{args.method} {scene.name}", enabled=not args.quiet)
     progress.note("estimate: " + budget.estimate(scene, args.method).describe())
+    if progress.enabled:
+        note = compile_note(args.method, scene.numerics(args.method))
+        if note:
+            progress.note(note)
     try:
         result = runner.execute(scene, args.method, progress=progress, checkpoint_dir=out_dir,
                                 checkpoint_every_s=args.checkpoint_every, resume=args.resume is not None)
