@@ -21,7 +21,7 @@ from sph import kernels, stepping
 from sph.gmres import gmres
 from sph.solver import disordered, on_threads
 
-from .. import metrics, runner
+from .. import jam, metrics, runner, sweep
 from ..baselines import sph_sparse
 from .timing import all_threads, best_time, in_fresh_process, reset_peak_rss, rss_bytes, set_threads
 
@@ -293,8 +293,9 @@ def _linear_solvers(sim, dt, step, rtol: float, direct: bool) -> dict:
 def bench_implicit(quick: bool) -> dict:
     """The implicit SPH step (``sph.stress = "implicit"``): one Newton linear solve on the corner's
     jammed pack (839 particles, eta_max = 1e11, C = 1) and on a patch of 1e5 particles, matrix-free
-    against scipy.sparse; and the chatter of the jammed pack for both schemes. (The corner speed-up of
-    the implicit scheme is a number of the ``corner_speed_vs_accuracy`` figure, in REPORT.md.)"""
+    against scipy.sparse; the chatter of the jammed pack for both schemes; and the implicit step's
+    speed-up, on a short jam computed with its own reference (:func:`bench_jam_speedup`) and on the
+    --long figure's corner priced by step costs measured side by side (:func:`bench_corner_step_costs`)."""
     res = {}
     t_jam = 21600.0 if quick else 86400.0
     corner = scenes.load("corner_coast", ["sph.stress=implicit", "sph.C=1", "time.t_end=%g" % t_jam])
@@ -312,7 +313,105 @@ def bench_implicit(quick: bool) -> dict:
             res[f"sph_implicit_la_patch_{k}"] = v
     res["sph_implicit_la_patch_n"] = psim.n
     res.update(bench_chatter(quick))
+    res.update(bench_jam_speedup(quick))
+    res.update(bench_corner_step_costs(quick))
     return res
+
+
+class _Summaries:
+    """Summaries by case, as :mod:`comparisons.jam` reads them (``summary(case)``, ``case in``)."""
+
+    def __init__(self, table: dict):
+        self.table = table
+
+    def summary(self, c):
+        return self.table[c]
+
+    def __contains__(self, c):
+        return c in self.table
+
+
+def bench_jam_speedup(quick: bool) -> dict:
+    """The implicit step's speed-up on a jam, every run of it computed here, one after the other
+    in this process on the same threads: :data:`comparisons.jam.BENCH_PLAN` (the coarse corner,
+    eta_max = 1e11, two days; ``--quick``: the figure's quick plan, one day at 1e10). The reference
+    is the explicit sequence below Eq. 34 extrapolated to dt = 0 (its finest run where the
+    sequence is not geometric), and the speed-up the wall time of the cheapest explicit run within
+    15 % of it over that of the cheapest implicit run within 15 % (:func:`comparisons.jam.speedups`)."""
+    mode = True if quick else jam.BENCH
+    table = {}
+    for c in jam.cases(mode):
+        result = runner.execute(c.load_scene(), c.method)
+        table[c] = metrics.summarize(result)
+    runs = _Summaries(table)
+    out = {}
+    for eta, sp in jam.speedups(runs, mode).items():
+        ref = jam.reference(runs, mode, eta)
+        out["sph_implicit_jam_speedup"] = sp["speedup"]
+        out["sph_implicit_jam_eta_max"] = eta
+        out["sph_implicit_jam_runs"] = (
+            f"explicit {_numerics_label(sp['explicit'])} {sp['explicit_wall_s']:.1f} s, "
+            f"implicit {_numerics_label(sp['implicit'])} {sp['implicit_wall_s']:.1f} s "
+            f"(reference: explicit dt = {', '.join(f'{d:g}' for d in jam.plan(mode)[eta]['dt'])} s, "
+            f"{'extrapolated' if ref['probe_ratio'] and 0 < ref['probe_ratio'] < 0.9 else 'the finest run'})")
+        out["sph_implicit_jam_errors"] = {_numerics_label(c): jam.error(runs.summary(c), ref) for c in table}
+    return out
+
+
+def _numerics_label(c) -> str:
+    if c is None:
+        return "none within 15 %"
+    sets = dict(o.split("=", 1) for o in c.overrides)
+    kind = "implicit " if sets.get("sph.stress") == "implicit" else ""
+    return kind + (f"dt = {sets['sph.dt']} s" if "sph.dt" in sets else f"C = {sets['sph.C']}")
+
+
+#: The --long figure's pair at eta_max = 1e11 (the corner, four days): the explicit scheme at
+#: dt = 0.36 s, just below Eq. 34, and the implicit at C = 2, the cheapest runs within 15 % of
+#: the reference there (figures/REPORT.md, corner_speed_vs_accuracy).
+CORNER_EXPLICIT_DT, CORNER_IMPLICIT_C, CORNER_ETA = 0.36, 2.0, 1e11
+
+
+def bench_corner_step_costs(quick: bool) -> dict:
+    """The --long figure's speed-up priced from step costs measured side by side: the implicit
+    run of the figure (the corner, eta_max = 1e11, C = 2, four days; ``--quick``: six hours)
+    computed whole, and the explicit scheme at dt = 0.36 s timed over 20,000 steps (``--quick``:
+    2,000) from the state of an explicit run at C = 0.1 after three days (``--quick``: six hours),
+    when the pack is jammed as it is over most of the figure's run; the explicit run's cost is
+    its step count over four days times that cost per step (its steps do not iterate, so their
+    cost does not depend on the state). Beside it, the figure's own value when its runs are cached."""
+    t_end = 21600.0 if quick else jam.FOUR_DAYS
+    t_warm = 21600.0 if quick else 3 * 86400.0
+    n_steps = 2_000 if quick else 20_000
+    base = [f"sph.eta_max={CORNER_ETA:g}", f"time.t_end={t_end:g}"]
+    implicit = runner.execute(scenes.load("corner_coast", base + ["sph.stress=implicit", f"sph.C={CORNER_IMPLICIT_C:g}"]),
+                              "sph")
+    warm = sph.Simulation(scenes.load("corner_coast", base + ["sph.C=0.1"]))
+    warm.advance(t_warm, 10**9)
+    explicit = sph.Simulation(scenes.load("corner_coast", base + [f"sph.dt={CORNER_EXPLICIT_DT:g}"]))
+    explicit.restore(warm.state())
+    explicit.advance(explicit.t + 10 * CORNER_EXPLICIT_DT, 10)   # the first steps after a restore re-sort
+    t0 = time.perf_counter()
+    steps0 = explicit.steps
+    explicit.advance(explicit.t + 1e9, n_steps)
+    per_step = (time.perf_counter() - t0) / max(explicit.steps - steps0, 1)
+    explicit_steps = math.ceil(t_end / CORNER_EXPLICIT_DT)
+    out = {"sph_implicit_corner_priced_speedup": explicit_steps * per_step / implicit.wall_time_s,
+           "sph_implicit_corner_priced_runs": (
+               f"explicit dt = {CORNER_EXPLICIT_DT:g} s: {explicit_steps} steps x {1e3 * per_step:.3f} ms "
+               f"(timed over {explicit.steps - steps0}); implicit C = {CORNER_IMPLICIT_C:g}: {implicit.steps} steps "
+               f"in {implicit.wall_time_s:.1f} s; {t_end / 86400:g} days, eta_max = {CORNER_ETA:g}"),
+           "sph_implicit_corner_priced_status": f"{implicit.status} / {explicit.status}"}
+    cached = sweep.cached_cases(jam.cases(False))
+    if len(cached) == len(set(jam.cases(False))):
+        runs = _Summaries({c: summary for c, (_, summary) in cached.items()})
+        sp = jam.speedups(runs, False).get(CORNER_ETA, {})
+        out["sph_implicit_corner_figure_speedup"] = sp.get("speedup")
+    else:
+        out["sph_implicit_corner_figure_note"] = (
+            "the --long figure's own speed-up is not cached here (broken-ice figures --long computes its runs: "
+            "hours); the priced value above is measured")
+    return out
 
 
 def chatter(scene, numerics: dict, t_start: float, steps: int = 200, box: str = "jammed") -> dict:

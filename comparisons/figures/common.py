@@ -22,41 +22,8 @@ import analytic
 
 from .. import cache, metrics
 from . import layout
+from ..cases import CORNER, QUICK, STRAIGHT, STRAIT, case, fmt  # noqa: F401 (the figures' names)
 from ..sweep import Case
-
-STRAIGHT = "straight_coast"
-CORNER = "corner_coast"
-STRAIT = "strait"
-
-# Quick mode: the straight coast for 4 h (not steady: a smoke test), the corner coast at twice
-# the spacing and floe size for one day.
-QUICK = {
-    STRAIGHT: {"time.t_end": 14400.0},
-    CORNER: {"ice.spacing": 14200.0, "coast.corner_radius": 14200.0, "ice.floe_diameter": "[8000.0, 20000.0]",
-             "time.t_end": 86400.0, "time.output_interval": 10800.0},
-    # the strait at twice the spacing and floe size (its coasts' corner radius stays 5 km) for one
-    # day: too short to tell an arch, a smoke test of the figure
-    STRAIT: {"ice.spacing": 10000.0, "ice.floe_diameter": "[5600.0, 14000.0]", "time.t_end": 86400.0,
-             "time.output_interval": 10800.0, "grid.dx": 10000.0},
-}
-
-
-def fmt(value) -> str:
-    """The shortest text that reads back as exactly this value (``1e+11``, ``0.005``)."""
-    if isinstance(value, float):
-        for digits in range(1, 18):
-            text = f"{value:.{digits}g}"
-            if float(text) == value:
-                return text
-        return repr(value)
-    return str(value)
-
-
-def case(scene: str, method: str = "sph", quick: bool = False, **sets) -> Case:
-    """A case of a shipped scene with overrides given as ``section__key=value`` keywords."""
-    items = dict(QUICK.get(scene, {})) if quick else {}
-    items.update({k.replace("__", "."): v for k, v in sets.items()})
-    return Case(scene, method, tuple(sorted(f"{k}={fmt(v)}" for k, v in items.items())))
 
 
 @dataclass
@@ -124,12 +91,12 @@ def colour_top(grids, q: float = 0.99) -> float:
     return math.ceil(top / 10**e) * 10**e
 
 
-def ticks_at(ax, values, axis: str = "x", fmt: str = "{:.3g}") -> None:
+def ticks_at(ax, values, axis: str = "x", template: str = "{:.3g}") -> None:
     """Label a (log) axis at ``values`` only: a log axis spanning less than a decade labels its
     minor ticks too, and in a narrow panel those labels run into each other."""
     values = sorted(set(float(v) for v in values if np.isfinite(v)))
     target = ax.xaxis if axis == "x" else ax.yaxis
-    (ax.set_xticks if axis == "x" else ax.set_yticks)(values, [fmt.format(v) for v in values])
+    (ax.set_xticks if axis == "x" else ax.set_yticks)(values, [template.format(v) for v in values])
     target.set_minor_formatter(NullFormatter())
 
 

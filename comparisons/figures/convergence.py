@@ -122,7 +122,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     ax.semilogy(rows, ev, "o-", label="v_mean vs Eq. 41")
     ax.semilogy(rows, ep, "s-", label="dP/dx vs Eq. 39")
     ax.set(xlabel="rows in the periodic strip", ylabel="relative error", title="(c) against the strip's rows", xscale="log")
-    ticks_at(ax, rows, fmt="{:.0f}")
+    ticks_at(ax, rows, template="{:.0f}")
     ax.legend(fontsize=7)
     # (d) the grid against its cell size
     gdx, gev, gep = [], [], []

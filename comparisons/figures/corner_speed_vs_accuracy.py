@@ -12,133 +12,15 @@ reference for each eta_max is the explicit scheme at fixed steps below Eq. 34 (d
 
 from __future__ import annotations
 
-import math
-
 import matplotlib.pyplot as plt
 from matplotlib import ticker
-import numpy as np
-
-from .. import metrics
-from .common import CORNER, Section, case, fmt, save
+from ..jam import (TOLERANCE, error, explicit_C_case, explicit_dt_case, halving_change,
+                   implicit_case, missing_reference, plan, reference, speedups)
+from ..jam import cases as cases  # noqa: F401 (the figure's cases are the study's)
+from .common import Section, fmt, save
 
 NAME = "corner_speed_vs_accuracy"   # in LONG_FIGURES: drawn by ``figures --long`` (and ``--quick``)
 PARTIAL = True   # ``figures --cached`` draws it from the runs there are (see ``draw``)
-
-FOUR_DAYS = 4 * 86400.0
-TOLERANCE = 0.15   # the accuracy asked of the jammed state: within 15 % of the reference
-#: per eta_max: the explicit fixed steps (s, below Eq. 34: 3.65 s at 1e10 and 0.365 s at 1e11 for
-#: the corner's Delta = 7.1 km and rho_0 = 723 kg m^-3), the explicit Courant numbers, the
-#: implicit Courant numbers
-FULL = {
-    1e10: {"dt": (3.6, 1.8, 0.9, 0.45), "C": (0.1, 0.025), "implicit": (0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 4.0)},
-    1e11: {"dt": (0.36, 0.18, 0.09), "C": (0.1, 0.025), "implicit": (0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 4.0)},
-}
-# --quick: the coarse corner (Delta = 14.2 km, Eq. 34 at 14.6 s for 1e10) over one day
-QUICK = {1e10: {"dt": (12.0, 6.0, 3.0), "C": (0.1,), "implicit": (0.5, 1.0, 2.0)}}
-
-
-def plan(quick: bool) -> dict:
-    return QUICK if quick else FULL
-
-
-def _days(quick: bool) -> dict:
-    return {} if quick else {"time__t_end": FOUR_DAYS}
-
-
-def explicit_dt_case(quick, eta, dt):
-    return case(CORNER, quick=quick, sph__eta_max=eta, sph__dt=dt, **_days(quick))
-
-
-def explicit_C_case(quick, eta, C):
-    return case(CORNER, quick=quick, sph__eta_max=eta, sph__C=C, **_days(quick))
-
-
-def implicit_case(quick, eta, C):
-    return case(CORNER, quick=quick, sph__eta_max=eta, sph__C=C, sph__stress="implicit", **_days(quick))
-
-
-def cases(quick: bool):
-    out = []
-    for eta, p in plan(quick).items():
-        out += [explicit_dt_case(quick, eta, dt) for dt in p["dt"]]
-        out += [explicit_C_case(quick, eta, C) for C in p["C"]]
-        out += [implicit_case(quick, eta, C) for C in p["implicit"]]
-    return out
-
-
-def converged(values) -> tuple[float, float, float | None]:
-    """The dt -> 0 limit of a sequence at steps halved each time: ``(limit, uncertainty, ratio)``.
-
-    Richardson extrapolation from the last three values with the observed ratio of successive
-    differences ``r = (f2 - f3) / (f1 - f2)`` (the error then falls as dt^p with 2^-p = r): the
-    limit ``f3 - (f2 - f3) r / (1 - r)``, and as its uncertainty the distance from the finest
-    value. Where the sequence does not converge geometrically (r outside (0, 0.9)) the finest value
-    is the limit and the last change the uncertainty.
-    """
-    f = [float(v) for v in values]
-    if len(f) < 3:
-        return f[-1], abs(f[-1] - f[-2]) if len(f) > 1 else float("nan"), None
-    f1, f2, f3 = f[-3:]
-    if f1 == f2:
-        return f3, abs(f3 - f2), None
-    r = (f2 - f3) / (f1 - f2)
-    if not 0.0 < r < 0.9:
-        return f3, abs(f3 - f2), r
-    limit = f3 - (f2 - f3) * r / (1.0 - r)
-    return limit, abs(limit - f3), r
-
-
-def _state(summary) -> tuple[float, float]:
-    js = metrics.jammed_state(summary)
-    return js["probe_v_last_day"], js["box_speed"]
-
-
-def reference(runs, quick, eta) -> dict:
-    """The converged reference of one eta_max (see ``converged``) and the explicit sequence."""
-    seq = [runs.summary(explicit_dt_case(quick, eta, dt)) for dt in plan(quick)[eta]["dt"]]
-    ok = all(s.get("status") == "ok" for s in seq)
-    probe = [_state(s)[0] for s in seq]
-    box = [_state(s)[1] for s in seq]
-    pl, pu, pr = converged(probe)
-    bl, bu, br = converged(box)
-    return {"ok": ok, "probe": pl, "probe_unc": pu, "probe_ratio": pr, "box": bl, "box_unc": bu, "box_ratio": br,
-            "probe_seq": probe, "box_seq": box}
-
-
-def missing_reference(runs, quick, eta) -> list[float]:
-    """The steps (s) of the explicit reference sequence of ``eta`` whose runs ``runs`` lacks."""
-    return [dt for dt in plan(quick)[eta]["dt"] if explicit_dt_case(quick, eta, dt) not in runs]
-
-
-def error(summary, ref) -> float:
-    """The larger relative error of the probe's last-day v and of the jammed box's speed."""
-    if summary.get("status") != "ok":
-        return float("nan")
-    probe, box = _state(summary)
-    return max(abs(probe - ref["probe"]) / abs(ref["probe"]), abs(box - ref["box"]) / abs(ref["box"]))
-
-
-def cheapest_within(runs, cs, ref, tol=TOLERANCE):
-    """The run of ``cs`` with the least wall time whose error is below ``tol``: (case, wall) or (None, nan)."""
-    best = (None, float("nan"))
-    for c in cs:
-        s = runs.summary(c)
-        e = error(s, ref)
-        wall = float(s.get("wall_time_s") or float("nan"))
-        if e == e and e < tol and not (best[1] <= wall):
-            best = (c, wall)
-    return best
-
-
-def halving_change(runs, quick, eta, C: float = 0.1) -> dict | None:
-    """The relative change of the probe and box metrics of the implicit run at ``C`` when its step
-    is halved (C / 2), or None when either run is missing or the plan lacks them."""
-    a, b = implicit_case(quick, eta, C), implicit_case(quick, eta, C / 2)
-    if C / 2 not in plan(quick)[eta]["implicit"] or a not in runs or b not in runs:
-        return None
-    (pa, ba), (pb, bb) = _state(runs.summary(a)), _state(runs.summary(b))
-    return {"C": C, "probe": abs(pb - pa) / abs(pa), "box": abs(bb - ba) / abs(ba)}
-
 
 def _plain_log_ticks(axis, values):
     """Log-axis ticks at 1, 2, 5 per decade (1 per decade beyond two decades), written plainly ("20",
@@ -149,24 +31,6 @@ def _plain_log_ticks(axis, values):
     axis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0,) if wide else (1.0, 2.0, 5.0)))
     axis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
     axis.set_minor_formatter(ticker.NullFormatter())
-
-
-def speedups(runs, quick) -> dict:
-    """Per eta_max: the wall time of the cheapest explicit run within 15 % of the reference over
-    that of the cheapest implicit run within 15 % (``sph_implicit_corner_speedup``)."""
-    out = {}
-    for eta, p in plan(quick).items():
-        if missing_reference(runs, quick, eta):
-            continue
-        ref = reference(runs, quick, eta)
-        exp = [explicit_dt_case(quick, eta, dt) for dt in p["dt"]] + [explicit_C_case(quick, eta, C) for C in p["C"]]
-        imp = [implicit_case(quick, eta, C) for C in p["implicit"]]
-        exp, imp = [c for c in exp if c in runs], [c for c in imp if c in runs]
-        ce, we = cheapest_within(runs, exp, ref)
-        ci, wi = cheapest_within(runs, imp, ref)
-        out[eta] = {"explicit": ce, "explicit_wall_s": we, "implicit": ci, "implicit_wall_s": wi,
-                    "speedup": we / wi if ce is not None and ci is not None else None}
-    return out
 
 
 def _label(run) -> str:

@@ -8,7 +8,7 @@ KEYS = ("sph_pairs_per_s_per_core", "sph_strain_pairs_per_s_per_core", "sph_forc
         "sph_parallel_speedup", "sph_parallel_same_bits", "sph_cost_ratio_1e6_vs_1e3", "sph_bytes_per_particle",
         "straight_coast_wall_s", "straight_coast_steps", "sph_vs_numpy_speedup", "sph_vs_numpy_max_rel_diff",
         "auto_steps", "cfl_0005_steps", "auto_v_rel_diff", "dem_bytes_per_floe", "pymunk_bytes_per_floe",
-        "grid_cell_steps_per_s")
+        "grid_cell_steps_per_s", "sph_implicit_jam_speedup", "sph_implicit_corner_priced_speedup")
 
 
 def test_bench_quick_writes_every_key(tmp_path):
@@ -32,3 +32,5 @@ def test_bench_quick_writes_every_key(tmp_path):
     else:
         assert "sph_vs_pysph_speedup" not in res and "pysph_note" in res
     assert not [k for k in res if k.endswith("_note") and "failed" in str(res[k])]
+    # every key the table lists that the run wrote holds a number or a text, never None
+    assert not [k for k in res if res[k] is None], [k for k in res if res[k] is None]

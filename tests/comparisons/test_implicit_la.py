@@ -8,7 +8,7 @@ import scenes
 import sph
 from comparisons import bench
 from comparisons.baselines import sph_sparse
-from comparisons.figures.corner_speed_vs_accuracy import converged
+from comparisons.jam import converged
 from sph import implicit_operator as op
 
 
