@@ -2,24 +2,22 @@
 
 ``dem.Simulation`` (method "dem"): disks with latching-spring normal contacts and
 incrementally slipping friction (Walton & Braun 1986), fixed coast particles, wind, water
-drag, Coriolis and a water-drag torque; kernels in :mod:`dem.contacts`.
+drag, Coriolis and a water-drag torque. Its rooms: :mod:`dem.numerics` (the ``[dem]`` and
+``[pymunk]`` sections and the cost estimates), :mod:`dem.floes` and :mod:`dem.packing` (the
+floe field), :mod:`dem.contacts` (contact laws), :mod:`dem.forcing` (external forces),
+:mod:`dem.neighbours` (cell and Verlet lists), :mod:`dem.kernels` (the compiled time loop),
+:mod:`dem.solver` (the class) and :mod:`dem.jit` (numba options, the cache refresh).
 ``dem.rigid.PymunkSimulation`` (method "pymunk"): the same floes as rigid pymunk circles with
-impulse-based hard contacts. Both read only ``scenes`` (never another method).
-
-Imports are lazy so that ``import dem`` stays cheap and pymunk is loaded only when used.
+impulse-based hard contacts; pymunk is imported only when one is built. Both read only
+``scenes`` (never another method).
 """
 
+from . import kernels, packing  # noqa: F401  (so the cache refresh sees every compiled function)
+from .jit import refresh_stale_caches
+from .numerics import DEMNumerics, PymunkNumerics
+from .rigid import PymunkSimulation
+from .solver import Simulation
+
+refresh_stale_caches(__name__)
+
 __all__ = ["Simulation", "PymunkSimulation", "DEMNumerics", "PymunkNumerics"]
-
-
-def __getattr__(name):
-    if name == "Simulation":
-        from .solver import Simulation
-        return Simulation
-    if name == "PymunkSimulation":
-        from .rigid import PymunkSimulation
-        return PymunkSimulation
-    if name in ("DEMNumerics", "PymunkNumerics"):
-        from . import numerics
-        return getattr(numerics, name)
-    raise AttributeError(f"module 'dem' has no attribute {name!r}")

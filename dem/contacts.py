@@ -1,31 +1,9 @@
-"""DEM kernels (numba): contact laws, neighbour search, external forces and the time loop.
-
-Every kernel the compiled time loop calls lives in this file, because numba's cache does
-not notice edits to jitted functions in other files (:mod:`dem.jit`). No I/O, no callables
-passed in; arrays and scalars only.
+"""Contact forces of the DEM (numba): the contact laws and the pass that sums them.
 
 Model: the discrete-particle method of Gutfraind & Savage (1997), Section 5, with the contact
 laws of Walton & Braun (1986) as reconstructed in ``physics-notes.md`` ("DEM contact laws,
-reconstructed"; the 1986 text was not available to us).
-
-Equations of motion of floe i (Eq. 35 with the signs of Eqs. 4-5, see erratum 6; Eq. 36)::
-
-    m du/dt = sum_c F_x + A C_a (U_a cos a - V_a sin a) + A C_w (v sin b - u cos b) + m f v
-    m dv/dt = sum_c F_y + A C_a (U_a sin a + V_a cos a) - A C_w (v cos b + u sin b) - m f u
-    I dw/dt = sum_c r_i T_c - C_w cos(b) w pi r^4 / 2
-
-with A = pi r^2 the floe area, m = rho h_ice A, I = m r^2 / 2. Each term is a small function
-below (:func:`wind_drag_force`, :func:`water_drag_force`, :func:`coriolis_force`,
-:func:`water_drag_torque`) and a term the scene does not need is not computed.
-
-Water-drag torque. Eq. 3 applied locally, ``tau_w = -C_w (cos b + sin b k x) v_local``, with
-the velocity of the floe's bottom at r' from its centre ``v_local = w k x r'``: since
-``k x (k x r') = -r'``, ``tau_w = -C_w w (cos b k x r' - sin b r')``. The torque density
-``r' x tau_w`` has z-component ``-C_w cos b w |r'|^2`` (the sin b part is radial and gives
-none), so ``Gamma = -C_w cos b w int_0^r rho^2 2 pi rho drho = -C_w cos b w pi r^4 / 2``.
-A translation adds a uniform stress (no torque about the centroid) and the spin adds no net
-force (``int k x r' dA = 0``), so the two decouple. With ``I = rho h pi r^4 / 2``,
-``dw/dt = -C_w cos(b) w / (rho h)``: spin decays with the same e-folding time as drift.
+reconstructed"; the 1986 text was not available to us). No I/O, no callables passed in; arrays
+and scalars only.
 
 Normal contact, latching spring (Fig. 3): overlap ``a = r_i + r_j - |x_j - x_i|``, largest
 overlap reached in this contact ``a_max``::
@@ -47,27 +25,15 @@ along ``t = (-n_y, n_x)``, n the unit vector from i to j, with turning-point for
     T <- T + K_T ds,   then |T| <= mu N
 
 (base clipped to [0, 1], so K_T falls from K_T0 to 0 as T approaches the Coulomb limit).
-Kinematics in 2D: ``ds = [(v_j - v_i).t - (r_i w_i + r_j w_j)] dt``; the force on i is
-``-N n + T t`` and on j its opposite; the torques are ``r_i T`` on i and ``r_j T`` on j.
-Fixed coast particles (Fig. 10b) act through the same laws with v = w = 0 and the coast's
-friction coefficient.
+Kinematics in 2D: ``ds = [(v_j - v_i).t - (r_i w_i + r_j w_j)] dt`` (:func:`slip_increment`);
+the force on i is ``-N n + T t`` (:func:`pair_force`) and on j its opposite; the torques are
+``r_i T`` on i and ``r_j T`` on j. Fixed coast particles (Fig. 10b) act through the same laws
+with v = w = 0 and the coast's friction coefficient.
 
-Time integration: velocity Verlet (kick-drift-kick) with the forces of the end of the last
-step stored in the state. Slip increments use the half-step velocities that moved the
-floes, so T is the integral of the tangential spring along the path actually taken. The
-velocity-dependent terms (water drag, Coriolis, drag torque) are evaluated with the same
-half-step velocities, a first-order lag of dt/2 that changes the drag decay rate by a
-relative ``k dt / 4`` (k = C_w cos b / rho h; 0.2 % at dt = 13 s) and leaves steady states
-exact.
-
-Neighbour search: Verlet lists (:func:`neighbour_lists`). Each floe lists the floes j > i and
-the coast particles within contact distance plus a skin, found through cell lists; the lists
-are rebuilt only once a floe has moved 0.45 skin from where they were built
-(:func:`lists_stale`), so no pair outside them can overlap. Rows are sorted by partner, so a
-step meets its contacts, opens their slots and sums their forces in one order whenever the
-lists were built: results do not depend on the skin or on when lists were rebuilt, and a
-restored run rebuilds them without changing a bit. The hot loop of :func:`compute_forces`
-passes no arrays to helper calls (each such call costs numba reference counting).
+Slip increments use the half-step velocities that moved the floes (:mod:`dem.kernels`), so T
+is the integral of the tangential spring along the path actually taken. The pair loops of
+:func:`compute_forces` pass no arrays to helper calls (each such call costs numba reference
+counting): the per-pair arithmetic is in small functions of scalars.
 """
 
 from __future__ import annotations
@@ -75,19 +41,18 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-import numpy as np
 from numba import njit
 
+from .forcing import add_external
 from .jit import JIT
+from .neighbours import separation
 
-# Return codes of :func:`advance`.
-REACHED, MAX_STEPS, TOO_FAST, NON_FINITE, CROSSED_COAST, INTERPENETRATION, SLOTS_FULL = range(7)
+# Codes of :func:`compute_forces` (0: none); they continue the numbering of the time loop's
+# codes in :mod:`dem.kernels`, so one code names one cause.
+CROSSED_COAST, INTERPENETRATION, SLOTS_FULL = 4, 5, 6
 
 ContactLaw = namedtuple("ContactLaw", "K1 K2 KT0 gamma_t mu mu_coast")
 ContactLaw.__doc__ = """Contact constants: K1, K2, KT0 (N m^-1), gamma_t, mu (floe-floe), mu_coast."""
-Forcing = namedtuple("Forcing", "tau_ax tau_ay C_w cos_b sin_b f use_wind use_drag use_coriolis")
-Forcing.__doc__ = """External forcing: wind stress (N m^-2), C_w (kg m^-2 s^-1), cos/sin beta,
-f (s^-1), and which terms the scene needs."""
 
 # Columns of the running maxima array.
 MAX_FLOE_OVERLAP, MAX_COAST_OVERLAP, MAX_SPEED, MAX_CONTACTS = range(4)
@@ -204,271 +169,31 @@ def _slip_finish(T, kt, ds, muN):
     return T
 
 
-# -- external forces (Eqs. 2-5, 35) ---------------------------------------------------------
+# -- the per-pair arithmetic -----------------------------------------------------------------
 
-@njit(**JIT)
-def wind_drag_force(area, tau_ax, tau_ay):
-    """Wind drag on a floe, ``A tau_a`` (Eq. 2 in the component form of Eqs. 4-5), N.
-
-    ``tau_a = C_a (U_a cos a - V_a sin a, U_a sin a + V_a cos a)`` in N m^-2 (precomputed,
-    independent of the ice velocity); ``area`` in m^2.
-    """
-    return area * tau_ax, area * tau_ay
-
-
-@njit(**JIT)
-def water_drag_force(u, v, area, C_w, cos_b, sin_b):
-    """Water drag on a floe, ``-A tau_w`` (Eq. 3 in the component form of Eqs. 4-5), N.
-
-    ``A C_w (v sin b - u cos b, -(v cos b + u sin b))`` with u, v in m s^-1, C_w in
-    kg m^-2 s^-1; it opposes the motion (erratum 6 on Eq. 35).
-    """
-    return area * C_w * (v * sin_b - u * cos_b), -area * C_w * (v * cos_b + u * sin_b)
-
-
-@njit(**JIT)
-def coriolis_force(u, v, m, f):
-    """Coriolis force ``-m f k x v = (m f v, -m f u)`` (Eqs. 1, 4-5; erratum 6), N."""
-    return m * f * v, -m * f * u
-
-
-@njit(**JIT)
-def water_drag_torque(w, r, C_w, cos_b):
-    """Water-drag torque on a floe spinning at w (s^-1), ``-C_w cos(b) w pi r^4 / 2``, N m.
-
-    Derived in the module docstring from Eq. 3 integrated over the floe's bottom.
-    """
-    return -C_w * cos_b * w * math.pi * r**4 / 2.0
-
-
-@njit(**JIT)
-def _external(u, v, w, r, m, area, forcing, fcx, fcy, tcz):
-    """Total force and torque on a floe: contacts plus the terms the scene needs.
-
-    Scalars only (a floe's u, v, w, r, m, area), so the per-floe call passes no arrays.
-    """
-    wx = wy = dx = dy = cx = cy = dtq = 0.0
-    if forcing.use_wind:
-        wx, wy = wind_drag_force(area, forcing.tau_ax, forcing.tau_ay)
-    if forcing.use_drag:
-        dx, dy = water_drag_force(u, v, area, forcing.C_w, forcing.cos_b, forcing.sin_b)
-        dtq = water_drag_torque(w, r, forcing.C_w, forcing.cos_b)
-    if forcing.use_coriolis:
-        cx, cy = coriolis_force(u, v, m, forcing.f)
-    # Eq. 35 (signs of Eqs. 4-5) and Eq. 36: one visible sum.
-    return fcx + wx + dx + cx, fcy + wy + dy + cy, tcz + dtq
-
-
-@njit(**JIT)
-def external_forces(u, v, w, r, m, area, forcing, fx, fy, tq):
-    """External force and torque on every floe (no contacts), written into fx, fy, tq.
-
-    The rigid-body baseline applies these through pymunk; same terms as the DEM.
-    """
-    for i in range(u.shape[0]):
-        fx[i], fy[i], tq[i] = _external(u[i], v[i], w[i], r[i], m[i], area[i], forcing,
-                                        0.0, 0.0, 0.0)
-
-
-# -- neighbour search ------------------------------------------------------------------------
-
-@njit(**JIT)
-def cell_list(x, y, cell, period, y0, max_cells):
-    """Counting-sort cell list of points.
-
-    Cells are ``cell`` wide in x and at least ``cell`` tall in y (a whole number of rows per
-    period when ``period > 0``); the cell size grows until there are at most ``max_cells``.
-
-    Returns
-    -------
-    (x_lo, y_lo, cell_x, cell_y, nx, ny, start, items)
-        Points of cell c = gx * ny + gy are ``items[start[c]:start[c + 1]]``, in index order.
-    """
-    n = x.shape[0]
-    if n == 0:
-        return 0.0, y0, cell, cell, 0, 0, np.zeros(1, np.int64), np.zeros(0, np.int64)
-    x_lo = x.min()
-    width = x.max() - x_lo
-    y_lo = y0 if period > 0.0 else y.min()
-    height = period if period > 0.0 else y.max() - y_lo
-    while True:
-        nx = int(width / cell) + 1
-        if period > 0.0:
-            ny = max(1, int(period / cell))
-            cell_y = period / ny
-        else:
-            ny = int(height / cell) + 1
-            cell_y = cell
-        if nx * ny <= max_cells:
-            break
-        cell *= 2.0
-    counts = np.zeros(nx * ny + 1, np.int64)
-    home = np.empty(n, np.int64)
-    for i in range(n):
-        gx = min(nx - 1, max(0, int((x[i] - x_lo) / cell)))
-        gy = min(ny - 1, max(0, int((y[i] - y_lo) / cell_y)))
-        home[i] = gx * ny + gy
-        counts[home[i] + 1] += 1
-    start = np.cumsum(counts)
-    fill = start[:-1].copy()
-    items = np.empty(n, np.int64)
-    for i in range(n):
-        items[fill[home[i]]] = i
-        fill[home[i]] += 1
-    return x_lo, y_lo, cell, cell_y, nx, ny, start, items
+@njit(inline="always", **JIT)
+def pair_geometry(xi, yi, ri, xj, yj, rj, period):
+    """Overlap ``a``, distance ``d`` and unit normal from disk i to disk j (m); minimum image
+    in y when ``period > 0``."""
+    dx, dy = separation(xi, yi, xj, yj, period)
+    d = math.sqrt(dx * dx + dy * dy)
+    return ri + rj - d, d, dx / d, dy / d
 
 
 @njit(inline="always", **JIT)
-def _nearest_image_dy(dy, period):
-    """``dy`` (m) reduced to its nearest periodic image in y when ``period > 0``."""
-    if period > 0.0:
-        dy -= period * math.floor(dy / period + 0.5)
-    return dy
+def slip_increment(ui, vi, rwi, uj, vj, rwj, nx, ny, h):
+    """Slip ``ds = [(v_j - v_i).t - (r_i w_i + r_j w_j)] h`` of the contact point of j relative
+    to i along ``t = (-n_y, n_x)``, m, over a step of h (s); ``rw`` a disk's rim speed r w."""
+    return ((uj - ui) * (-ny) + (vj - vi) * nx - (rwi + rwj)) * h
 
 
-@njit(**JIT)
-def _stencil_cells(gxi, gyi, nx, ny, periodic, cells):
-    """The cells of the 3 x 3 stencil around cell (gxi, gyi) of an nx x ny grid, each once
-    (a periodic strip with fewer than three rows does not revisit a row), written to
-    ``cells`` in order of x offset, then y offset. Returns how many."""
-    m = 0
-    for ox in range(-1, 2):
-        gx = gxi + ox
-        if gx < 0 or gx >= nx:
-            continue
-        for oy in range(-1, 2):
-            if periodic and ((ny == 1 and oy != 0) or (ny == 2 and oy == 1)):
-                continue
-            gy = gyi + oy
-            if periodic:
-                gy = gy % ny
-            elif gy < 0 or gy >= ny:
-                continue
-            cells[m] = gx * ny + gy
-            m += 1
-    return m
+@njit(inline="always", **JIT)
+def pair_force(N, T, nx, ny):
+    """Contact force on disk i, ``-N n + T t`` with ``t = (-n_y, n_x)``, N (on j: its opposite)."""
+    return -N * nx - T * ny, -N * ny + T * nx
 
 
-@njit(**JIT)
-def _sort_row(a, lo, hi):
-    """Insertion sort of ``a[lo:hi]`` in place (rows are short)."""
-    for p in range(lo + 1, hi):
-        key = a[p]
-        q = p - 1
-        while q >= lo and a[q] > key:
-            a[q + 1] = a[q]
-            q -= 1
-        a[q + 1] = key
-
-
-@njit(**JIT)
-def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
-    """Verlet lists: the partners each floe may touch while no floe moves more than skin/2.
-
-    Floe i lists every floe j > i with ``|x_j - x_i| < r_i + r_j + skin`` and every coast
-    particle k with ``|c_k - x_i| < r_i + r_k + skin``; each row is sorted by partner index, so
-    the order in which :func:`compute_forces` meets contacts (and sums forces) does not depend
-    on where the lists were built. The coast cell list ``cgrid`` must have cells at least
-    ``r_max + r_coast_max + skin`` wide.
-
-    Returns
-    -------
-    (index, work)
-        ``index = (nb_start, nb_i, nb_j, cb_start, cb_i, cb_k, c_i, c_s, c_e, p_idx)``: the floe
-        partners of i are ``nb_j[nb_start[i]:nb_start[i + 1]]`` and its coast particles
-        ``cb_k[cb_start[i]:cb_start[i + 1]]``; ``nb_i``, ``cb_i`` the owner of each entry. The
-        rest, and ``work`` (float arrays), are per-entry work arrays of
-        :func:`compute_forces`, allocated here so that a step allocates nothing.
-    """
-    n = x.shape[0]
-    periodic = period > 0.0
-    cx, cy, cr = coast
-    c_xlo, c_ylo, c_cell, c_celly, c_nx, c_ny, c_start, c_items = cgrid
-    x_lo, y_lo, cell, cell_y, nx, ny, start, items = cell_list(
-        x, y, (2.0 * r.max() + skin) * (1.0 + 1e-12), period, y0, 4 * n + 64)
-    nb_start = np.zeros(n + 1, np.int64)
-    cb_start = np.zeros(n + 1, np.int64)
-    nb_i = nb_j = cb_i = cb_k = np.empty(0, np.int64)
-    cells = np.empty(9, np.int64)
-    # Pass 0 counts, pass 1 fills.
-    for fill in range(2):
-        if fill == 1:
-            for i in range(n):
-                nb_start[i + 1] += nb_start[i]
-                cb_start[i + 1] += cb_start[i]
-            nb_i = np.empty(nb_start[n], np.int64)
-            nb_j = np.empty(nb_start[n], np.int64)
-            cb_i = np.empty(cb_start[n], np.int64)
-            cb_k = np.empty(cb_start[n], np.int64)
-        for i in range(n):
-            fn = nb_start[i] if fill == 1 else 0
-            fc = cb_start[i] if fill == 1 else 0
-            gxi = min(nx - 1, max(0, int((x[i] - x_lo) / cell)))
-            gyi = min(ny - 1, max(0, int((y[i] - y_lo) / cell_y)))
-            for q in range(_stencil_cells(gxi, gyi, nx, ny, periodic, cells)):
-                c = cells[q]
-                for kk in range(start[c], start[c + 1]):
-                    j = items[kk]
-                    if j <= i:
-                        continue
-                    dx = x[j] - x[i]
-                    dy = _nearest_image_dy(y[j] - y[i], period)
-                    reach = r[i] + r[j] + skin
-                    if dx * dx + dy * dy < reach * reach:
-                        if fill == 1:
-                            nb_i[fn] = i
-                            nb_j[fn] = j
-                        fn += 1
-            if c_nx > 0:
-                gxi = int(math.floor((x[i] - c_xlo) / c_cell))
-                yy = y[i] - c_ylo
-                if periodic:
-                    yy -= period * math.floor(yy / period)
-                gyi = int(math.floor(yy / c_celly))
-                for q in range(_stencil_cells(gxi, gyi, c_nx, c_ny, periodic, cells)):
-                    c = cells[q]
-                    for kk in range(c_start[c], c_start[c + 1]):
-                        k = c_items[kk]
-                        dx = cx[k] - x[i]
-                        dy = _nearest_image_dy(cy[k] - y[i], period)
-                        reach = r[i] + cr[k] + skin
-                        if dx * dx + dy * dy < reach * reach:
-                            if fill == 1:
-                                cb_i[fc] = i
-                                cb_k[fc] = k
-                            fc += 1
-            if fill == 0:
-                nb_start[i + 1] = fn
-                cb_start[i + 1] = fc
-            else:
-                _sort_row(nb_j, nb_start[i], fn)
-                _sort_row(cb_k, cb_start[i], fc)
-    size = nb_start[n] + cb_start[n]
-    index = (nb_start, nb_i, nb_j, cb_start, cb_i, cb_k, np.empty(size, np.int64),
-             np.empty(size, np.int64), np.empty(size, np.int64), np.empty(size, np.int64))
-    work = (np.empty(size), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-            np.empty(size), np.empty(size), np.empty(size))
-    return index, work
-
-
-@njit(**JIT)
-def lists_stale(x, y, ref, period, limit):
-    """Whether a floe has moved more than ``limit`` (m) from where the lists were built.
-
-    With ``limit < skin / 2`` two floes not listed together are still more than
-    ``r_i + r_j`` apart, and a floe is still clear of every coast particle it does not list.
-    """
-    xr, yr = ref
-    lim2 = limit * limit
-    for i in range(x.shape[0]):
-        dx = x[i] - xr[i]
-        dy = _nearest_image_dy(y[i] - yr[i], period)
-        if dx * dx + dy * dy > lim2:
-            return True
-    return False
-
-
-# -- forces ------------------------------------------------------------------------------
+# -- the contact pass --------------------------------------------------------------------------
 
 @njit(**JIT)
 def _drop_unseen(partner, n_used, direction, hist, seen, maxima):
@@ -494,16 +219,6 @@ def _drop_unseen(partner, n_used, direction, hist, seen, maxima):
             n_used[i] = last
         if n_used[i] > maxima[MAX_CONTACTS]:
             maxima[MAX_CONTACTS] = n_used[i]
-
-
-@njit(inline="always", **JIT)
-def _pair_geometry(xi, yi, ri, xj, yj, rj, period):
-    """Overlap ``a``, distance ``d`` and unit normal from disk i to disk j (m); minimum image
-    in y when ``period > 0``. Scalars only: a call passing arrays costs reference counting."""
-    dx = xj - xi
-    dy = _nearest_image_dy(yj - yi, period)
-    d = math.sqrt(dx * dx + dy * dy)
-    return ri + rj - d, d, dx / d, dy / d
 
 
 @njit(**JIT)
@@ -532,7 +247,7 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
     coast : tuple of ndarray
         Fixed coast particles ``(cx, cy, cr)``.
     nbr : tuple of ndarray
-        :func:`neighbour_lists` output, valid for the current positions (no floe moved more
+        :func:`dem.neighbours.neighbour_lists` output, valid for the current positions (no floe moved more
         than skin/2 since it was built).
     law, forcing : ContactLaw, Forcing
     period : float
@@ -572,13 +287,13 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
     for e in range(n_fe):
         i = nb_i[e]
         j = nb_j[e]
-        g_a[e], g_d[e], g_nx[e], g_ny[e] = _pair_geometry(x[i], y[i], r[i], x[j], y[j], r[j],
+        g_a[e], g_d[e], g_nx[e], g_ny[e] = pair_geometry(x[i], y[i], r[i], x[j], y[j], r[j],
                                                           period)
     for e in range(cb_k.shape[0]):
         i = cb_i[e]
         kc = cb_k[e]
         q = n_fe + e
-        g_a[q], g_d[q], g_nx[q], g_ny[q] = _pair_geometry(x[i], y[i], r[i], cx[kc], cy[kc], cr[kc],
+        g_a[q], g_d[q], g_nx[q], g_ny[q] = pair_geometry(x[i], y[i], r[i], cx[kc], cy[kc], cr[kc],
                                                           period)
 
     # 2. Contact laws. Each pair once, from its lower index i: its record lives in the slots
@@ -650,8 +365,7 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
                 direction[i, s] = 0
             nxv = g_nx[e]
             nyv = g_ny[e]
-            vt = (pu - ui) * (-nyv) + (pv - vi) * nxv - (rwi + prw)
-            ds = vt * h
+            ds = slip_increment(ui, vi, rwi, pu, pv, prw, nxv, nyv, h)
             if a > amax[i, s]:
                 amax[i, s] = a
             N = normal_force(a, amax[i, s], law.K1, law.K2)
@@ -697,8 +411,7 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
             N = Nold[i, s]
             nxv = g_nx[e]
             nyv = g_ny[e]
-            cfx = -N * nxv - T * nyv
-            cfy = -N * nyv + T * nxv
+            cfx, cfy = pair_force(N, T, nxv, nyv)
             fxi += cfx
             fyi += cfy
             tqi += ri * T
@@ -719,133 +432,6 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
 
     # External forces.
     for i in range(n):
-        fx[i], fy[i], tq[i] = _external(u[i], v[i], w[i], r[i], m[i], area[i], forcing,
-                                        fx[i], fy[i], tq[i])
+        fx[i], fy[i], tq[i] = add_external(u[i], v[i], w[i], r[i], m[i], area[i], forcing,
+                                           fx[i], fy[i], tq[i])
     return code, bad_i, bad_j
-
-
-# -- the time loop ---------------------------------------------------------------------------
-
-@njit(**JIT)
-def advance(kin, load, props, partner, n_used, direction, hist, seen, coast, cgrid, nbr, ref,
-            law, forcing, period, y0, skin, max_speed, maxima, t, t_target, dt, max_steps):
-    """Advance by velocity-Verlet steps until ``t == t_target`` or ``max_steps`` were taken.
-
-    A step is: half kick with the stored forces, drift, :func:`compute_forces`, half kick.
-    The neighbour lists ``nbr`` are rebuilt after a drift that leaves a floe more than
-    0.45 skin from its position ``ref`` at the last build (``ref`` is then updated); the
-    forces do not depend on when that happens. The last step is shortened to land exactly on
-    ``t_target``; a remainder within 1e-9 of dt is taken as a full step of dt (t is set to
-    ``t_target``), so the steps do not depend on which step-grid times were targets. The run
-    stops at the first sign of instability.
-
-    Returns
-    -------
-    (code, i, j, steps, t, nbr, builds)
-        ``REACHED`` or ``MAX_STEPS``, else the instability code with the floe (and partner)
-        that caused it; steps taken, the new time (s), the neighbour lists now and how many
-        times they were rebuilt.
-    """
-    x, y, u, v, w = kin
-    fx, fy, tq, pn = load
-    r, m, inertia, area = props
-    xr, yr = ref
-    n = x.shape[0]
-    limit = 0.45 * skin
-    steps = 0
-    builds = 0
-    while t < t_target:
-        if steps >= max_steps:
-            return MAX_STEPS, -1, -1, steps, t, nbr, builds
-        remaining = t_target - t
-        last = remaining <= dt * (1.0 + 1e-9)
-        # A remainder within round-off of dt is a full step, so runs that stop at targets
-        # on the step grid and runs that do not take bit-identical steps.
-        h = dt if remaining >= dt * (1.0 - 1e-9) else remaining
-        bad = -1
-        for i in range(n):
-            u[i] += 0.5 * h * fx[i] / m[i]
-            v[i] += 0.5 * h * fy[i] / m[i]
-            w[i] += 0.5 * h * tq[i] / inertia[i]
-            x[i] += h * u[i]
-            y[i] += h * v[i]
-            if period > 0.0:
-                y[i] -= period * math.floor((y[i] - y0) / period)
-            if bad < 0 and not (math.isfinite(x[i]) and math.isfinite(y[i])):
-                bad = i
-        steps += 1
-        t = t_target if last else t + h
-        if bad >= 0:
-            return NON_FINITE, bad, -1, steps, t, nbr, builds
-        if lists_stale(x, y, ref, period, limit):
-            nbr = neighbour_lists(x, y, r, coast, cgrid, period, y0, skin)
-            xr[:] = x
-            yr[:] = y
-            builds += 1
-        code, bi, bj = compute_forces(kin, load, props, partner, n_used, direction, hist, seen,
-                                      coast, nbr, law, forcing, period, maxima, h)
-        for i in range(n):
-            u[i] += 0.5 * h * fx[i] / m[i]
-            v[i] += 0.5 * h * fy[i] / m[i]
-            w[i] += 0.5 * h * tq[i] / inertia[i]
-            speed = max(math.sqrt(u[i] * u[i] + v[i] * v[i]), abs(w[i]) * r[i])
-            if not math.isfinite(speed):
-                if bad < 0:
-                    bad = i
-                continue
-            if speed > maxima[MAX_SPEED]:
-                maxima[MAX_SPEED] = speed
-            if speed > max_speed and code == 0 and bad < 0:
-                code, bi, bj = TOO_FAST, i, -1
-        if bad >= 0:
-            return NON_FINITE, bad, -1, steps, t, nbr, builds
-        if code != 0:
-            return code, bi, bj, steps, t, nbr, builds
-    return REACHED, -1, -1, steps, t, nbr, builds
-
-
-# -- overlap statistics of the rigid-body baseline ----------------------------------------
-
-@njit(**JIT)
-def coast_overlaps(x, y, r, segments, maxima):
-    """Coast overlaps of pymunk floes, over the floe radius, by each centre's signed distance
-    to the coast (the floe pairs are :func:`dem.packing.max_overlap`).
-
-    Parameters
-    ----------
-    x, y, r : ndarray
-        Floe centres and radii, m.
-    segments : ndarray (K, 6)
-        Coast pieces ``x0, y0, x1, y1, nx, ny`` with n the normal into the water.
-    maxima : ndarray
-        Running maxima, updated (``MAX_COAST_OVERLAP``).
-
-    Returns
-    -------
-    int
-        The first floe whose centre is on the land side (-1 when none).
-    """
-    n = x.shape[0]
-    crossed = -1
-    for i in range(n):
-        best = math.inf
-        sign = 1.0
-        for k in range(segments.shape[0]):
-            ax, ay, bx, by, snx, sny = segments[k]
-            ex, ey = bx - ax, by - ay
-            t = ((x[i] - ax) * ex + (y[i] - ay) * ey) / (ex * ex + ey * ey)
-            t = min(1.0, max(0.0, t))
-            qx, qy = x[i] - (ax + t * ex), y[i] - (ay + t * ey)
-            d = math.sqrt(qx * qx + qy * qy)
-            if d < best:
-                best = d
-                sign = 1.0 if qx * snx + qy * sny >= 0.0 else -1.0
-        gap = sign * best
-        if gap < r[i]:
-            ratio = (r[i] - gap) / r[i]
-            if ratio > maxima[MAX_COAST_OVERLAP]:
-                maxima[MAX_COAST_OVERLAP] = ratio
-        if gap < 0.0 and crossed < 0:
-            crossed = i
-    return crossed
-

@@ -4,114 +4,19 @@ Used by :mod:`dem.floes` to fill an ice region with non-overlapping disks. Rando
 placement jams near an area fraction of 0.55, far below the 0.795 of the corner coast, so the
 generator places all disks at once with shrunken radii ``s r`` and lets them grow (s -> 1)
 while these kernels push overlapping pairs apart (Gauss-Seidel projection) and keep the disks
-inside the region. The kernels are self-contained (their own cell list): see :mod:`dem.jit`
-for why kernels in different files must not call each other.
+inside the region. The candidate pairs of each sweep come from :mod:`dem.neighbours`.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from .jit import JIT
+from .neighbours import candidate_pairs, separation
 
 OMEGA = 1.8
-
-
-@njit(inline="always", **JIT)
-def _nearest_image_dy(dy, period):
-    """``dy`` (m) reduced to its nearest periodic image in y when ``period > 0``."""
-    if period > 0.0:
-        dy -= period * math.floor(dy / period + 0.5)
-    return dy
-
-
-@njit(**JIT)
-def _cells(x, y, cell, period, y0):
-    """Counting-sort cell list. Returns (x_lo, y_lo, cell_y, nx, ny, start, items, cx, cy)."""
-    n = x.shape[0]
-    x_lo = x.min()
-    nx = int((x.max() - x_lo) / cell) + 1
-    if period > 0.0:
-        y_lo = y0
-        ny = max(1, int(period / cell))
-        cell_y = period / ny
-    else:
-        y_lo = y.min()
-        ny = int((y.max() - y_lo) / cell) + 1
-        cell_y = cell
-    cx = np.empty(n, np.int64)
-    cy = np.empty(n, np.int64)
-    counts = np.zeros(nx * ny + 1, np.int64)
-    for i in range(n):
-        cx[i] = min(nx - 1, max(0, int((x[i] - x_lo) / cell)))
-        cy[i] = min(ny - 1, max(0, int((y[i] - y_lo) / cell_y)))
-        counts[cx[i] * ny + cy[i] + 1] += 1
-    start = np.cumsum(counts)
-    fill = start[:-1].copy()
-    items = np.empty(n, np.int64)
-    for i in range(n):
-        c = cx[i] * ny + cy[i]
-        items[fill[c]] = i
-        fill[c] += 1
-    return x_lo, y_lo, cell_y, nx, ny, start, items, cx, cy
-
-
-@njit(**JIT)
-def _half_stencil(ny, periodic):
-    """Cell offsets (ox, oy) that visit each neighbouring pair of cells once.
-
-    The own cell (0, 0) pairs i with j > i; in a periodic strip with fewer than three rows
-    the offsets that would repeat a row are left out.
-    """
-    if periodic and ny == 1:
-        return np.array([[0, 0], [1, 0]])
-    if periodic and ny == 2:
-        return np.array([[0, 0], [0, 1], [1, 0], [1, 1]])
-    return np.array([[0, 0], [0, 1], [1, -1], [1, 0], [1, 1]])
-
-
-@njit(**JIT)
-def candidate_pairs(x, y, cell, period, y0):
-    """The pairs (i, j) of disks in the same or neighbouring cells of width ``cell``, each once,
-    in the order of a sweep over i and the half stencil.
-
-    Returns ``(pi, pj)``; a pair of the own cell has j > i.
-    """
-    n = x.shape[0]
-    periodic = period > 0.0
-    x_lo, y_lo, cell_y, nx, ny, start, items, cx, cy = _cells(x, y, cell, period, y0)
-    stencil = _half_stencil(ny, periodic)
-    pi = np.empty(0, np.int64)
-    pj = np.empty(0, np.int64)
-    # Pass 0 counts, pass 1 fills.
-    for fill in range(2):
-        m = 0
-        for i in range(n):
-            for o in range(stencil.shape[0]):
-                gx = cx[i] + stencil[o, 0]
-                gy = cy[i] + stencil[o, 1]
-                if gx >= nx:
-                    continue
-                if periodic:
-                    gy = gy % ny
-                elif gy < 0 or gy >= ny:
-                    continue
-                c = gx * ny + gy
-                for k in range(start[c], start[c + 1]):
-                    j = items[k]
-                    if o == 0 and j <= i:
-                        continue
-                    if fill == 1:
-                        pi[m] = i
-                        pj[m] = j
-                    m += 1
-        if fill == 0:
-            pi = np.empty(m, np.int64)
-            pj = np.empty(m, np.int64)
-    return pi, pj
 
 
 @njit(**JIT)
@@ -165,8 +70,7 @@ def separate(x, y, r, scale, margin, omega, period, y0, sweeps, px, py, open_edg
         for q in range(pi.shape[0]):
             i = pi[q]
             j = pj[q]
-            dx = x[j] - x[i]
-            dy = _nearest_image_dy(y[j] - y[i], period)
+            dx, dy = separation(x[i], y[i], x[j], y[j], period)
             contact = scale * (r[i] + r[j])
             target = contact * (1.0 + margin)
             d2 = dx * dx + dy * dy
@@ -217,8 +121,7 @@ def max_overlap(x, y, r, period, y0):
     for q in range(pi.shape[0]):
         i = pi[q]
         j = pj[q]
-        dx = x[j] - x[i]
-        dy = _nearest_image_dy(y[j] - y[i], period)
+        dx, dy = separation(x[i], y[i], x[j], y[j], period)
         ov = r[i] + r[j] - math.sqrt(dx * dx + dy * dy)
         if ov > 0.0:
             count += 1

@@ -5,7 +5,7 @@ with the floes of :mod:`dem.floes` (same generator, same seed) as dynamic circle
 ``rho h_ice pi r^2`` and moment ``m r^2 / 2``, and the coast as static segments (rounded
 corners as chords spanning at most ``arc_segment_deg``). Every step the same external forces
 as the DEM (wind, water drag and Coriolis of Eqs. 4-5, and the water-drag torque; see
-:mod:`dem.contacts`) are computed for all floes in one compiled call and handed to pymunk in
+:mod:`dem.forcing`) are computed for all floes in one compiled call and handed to pymunk in
 bulk with ``pymunk.batch`` (no Python loop over bodies). Zero gravity, no pymunk damping.
 
 How it differs from the DEM:
@@ -41,10 +41,12 @@ import math
 
 import numpy as np
 
-from scenes import Scene, wind_drag
+from scenes import Scene
 
-from . import contacts as k
 from . import floes as floe_mod
+from .contacts import MAX_COAST_OVERLAP, MAX_CONTACTS, MAX_FLOE_OVERLAP, MAX_SPEED
+from .forcing import external_forces, scene_forcing
+from .kernels import coast_overlaps
 from .numerics import PymunkNumerics
 from .packing import max_overlap
 
@@ -139,10 +141,7 @@ class PymunkSimulation:
         self._set_buf = pymunk.batch.Buffer()
         self._set_buf.set_float_buf(self._set_arr)
 
-        tau_ax, tau_ay = wind_drag(ph, scene.wind)
-        self.forcing = k.Forcing(tau_ax, tau_ay, ph.C_w, math.cos(ph.beta), math.sin(ph.beta), ph.f,
-                                 bool(tau_ax != 0.0 or tau_ay != 0.0), bool(ph.C_w > 0.0),
-                                 bool(ph.f != 0.0))
+        self.forcing = scene_forcing(scene)
         nb = len(self.bodies)
         self._f = (np.zeros(nb), np.zeros(nb), np.zeros(nb))
         self.maxima = np.zeros(4)
@@ -186,7 +185,7 @@ class PymunkSimulation:
             last = remaining <= self.dt * (1.0 + 1e-9)
             h = self.dt if remaining >= self.dt * (1.0 - 1e-9) else remaining
             x, y, u, v, w = self._now
-            k.external_forces(u, v, w, r, m, area, self.forcing, fx, fy, tq)
+            external_forces(u, v, w, r, m, area, self.forcing, fx, fy, tq)
             self._set_arr[rows * stride + o_f] = fx
             self._set_arr[rows * stride + o_f + 1] = fy
             self._set_arr[rows * stride + o_t] = tq
@@ -258,12 +257,12 @@ class PymunkSimulation:
         """Overlap statistics over every step (all bodies, copies included)."""
         mx = self.maxima
         return {
-            "max_overlap_ratio": float(max(mx[k.MAX_FLOE_OVERLAP], mx[k.MAX_COAST_OVERLAP])),
-            "max_floe_overlap_ratio": float(mx[k.MAX_FLOE_OVERLAP]),
-            "max_coast_overlap_ratio": float(mx[k.MAX_COAST_OVERLAP]),
+            "max_overlap_ratio": float(max(mx[MAX_FLOE_OVERLAP], mx[MAX_COAST_OVERLAP])),
+            "max_floe_overlap_ratio": float(mx[MAX_FLOE_OVERLAP]),
+            "max_coast_overlap_ratio": float(mx[MAX_COAST_OVERLAP]),
             "n_floes": self.n, "n_bodies": len(self.bodies), "dt_s": self.dt,
             "concentration": self.concentration, "collision_slop_m": self.slop,
-            "max_speed_seen": float(mx[k.MAX_SPEED]), "n_contacts": int(mx[k.MAX_CONTACTS]),
+            "max_speed_seen": float(mx[MAX_SPEED]), "n_contacts": int(mx[MAX_CONTACTS]),
         }
 
     # -- helpers -----------------------------------------------------------------------------
@@ -308,11 +307,11 @@ class PymunkSimulation:
         if not finite.all():
             i = int(np.flatnonzero(~finite)[0])
             return self._fail(f"body {i} (floe {i % self.n}) has a non-finite position or velocity")
-        self.maxima[k.MAX_SPEED] = max(self.maxima[k.MAX_SPEED], float(speed.max()))
+        self.maxima[MAX_SPEED] = max(self.maxima[MAX_SPEED], float(speed.max()))
         ratio, contacts = max_overlap(x, y, r, 0.0, 0.0)
-        self.maxima[k.MAX_FLOE_OVERLAP] = max(self.maxima[k.MAX_FLOE_OVERLAP], ratio)
-        self.maxima[k.MAX_CONTACTS] = contacts
-        crossed = k.coast_overlaps(x, y, r, self.coast_segments, self.maxima)
+        self.maxima[MAX_FLOE_OVERLAP] = max(self.maxima[MAX_FLOE_OVERLAP], ratio)
+        self.maxima[MAX_CONTACTS] = contacts
+        crossed = coast_overlaps(x, y, r, self.coast_segments, self.maxima)
         if crossed >= 0:
             return self._fail(f"body {crossed} (floe {crossed % self.n}) crossed the coast")
         if speed.max() > self.num.max_speed:

@@ -2,9 +2,11 @@
 
 Gutfraind & Savage (1997), Section 5: each floe obeys Eq. 35 (with the signs of Eqs. 4-5)
 and Eq. 36; contacts follow Walton & Braun (1986). The kernels and their equations are in
-:mod:`dem.contacts`; the floe field and the coast particles in :mod:`dem.floes`; the numerics
-in :mod:`dem.numerics`. This class validates, sets up and orchestrates; the time loop runs in
-compiled code (:func:`dem.contacts.advance`), so Python is called once per ``advance``.
+:mod:`dem.contacts` (contact laws), :mod:`dem.forcing` (external forces), :mod:`dem.neighbours`
+(Verlet lists) and :mod:`dem.kernels` (the time loop); the floe field and the coast particles
+in :mod:`dem.floes`; the numerics in :mod:`dem.numerics`. This class validates, sets up and
+orchestrates; the time loop runs in compiled code (:func:`dem.kernels.advance`), so Python is
+called once per ``advance``.
 
 Floe pressure: in a granular assembly the mean stress over an area A is
 ``sigma = (1/A) sum_c f_c (x) l_c``, l_c the branch vector from the centre to the contact;
@@ -21,10 +23,11 @@ import math
 import numba
 import numpy as np
 
-from scenes import Scene, SceneError, wind_drag
+from scenes import Scene, SceneError
 
-from . import contacts as k
+from . import contacts, kernels, neighbours
 from . import floes as floe_mod
+from .forcing import scene_forcing
 from .numerics import DEMNumerics
 
 OVERLAP_NOTE_THRESHOLD = 0.1
@@ -77,17 +80,14 @@ class Simulation:
                                  f"must exceed twice the largest contact distance ({2 * reach:g} m) "
                                  "for the minimum image")
         # Verlet-list skin: lists of partners within contact distance plus the skin, rebuilt
-        # once a floe has moved 0.45 skin (:func:`dem.contacts.neighbour_lists`).
+        # once a floe has moved 0.45 skin (:func:`dem.neighbours.neighbour_lists`).
         self.skin = SKIN_OVER_MIN_RADIUS * float(r.min())
         c_cell = (float(r.max()) + (float(cr.max()) if len(cr) else 0.0) + self.skin) * (1 + 1e-12)
-        self.cgrid = k.cell_list(cx, cy, c_cell, self.period, self.y0, 4 * len(cx) + 64)
+        self.cgrid = neighbours.cell_list(cx, cy, c_cell, self.period, self.y0, 4 * len(cx) + 64)
 
         mu_coast = scene.coast.mu if scene.coast is not None else 0.0
-        self.law = k.ContactLaw(num.K1, num.K2, num.KT0, num.gamma_t, num.mu, mu_coast)
-        tau_ax, tau_ay = wind_drag(ph, scene.wind)
-        self.forcing = k.Forcing(tau_ax, tau_ay, ph.C_w, math.cos(ph.beta), math.sin(ph.beta), ph.f,
-                                 bool(tau_ax != 0.0 or tau_ay != 0.0), bool(ph.C_w > 0.0),
-                                 bool(ph.f != 0.0))
+        self.law = contacts.ContactLaw(num.K1, num.K2, num.KT0, num.gamma_t, num.mu, mu_coast)
+        self.forcing = scene_forcing(scene)
 
         # The contact period of the lightest pair on the stiffer (unloading) branch.
         ms = np.sort(m)
@@ -145,7 +145,7 @@ class Simulation:
         if self.t >= t_target:
             return self.t == t_target
         self._set_threads()
-        code, i, j, taken, t, self.nbr, builds = k.advance(
+        code, i, j, taken, t, self.nbr, builds = kernels.advance(
             self.kin, self.load, self.props, self.partner, self.n_used, self.direction, self.hist,
             self.seen, self.coast, self.cgrid, self.nbr, self.ref, self.law, self.forcing,
             self.period, self.y0, self.skin, self.num.max_speed, self.maxima, float(self.t),
@@ -153,12 +153,12 @@ class Simulation:
         self.list_builds += int(builds)
         self.steps += int(taken)
         self.t = float(t)
-        if code not in (k.REACHED, k.MAX_STEPS):
+        if code not in (kernels.REACHED, kernels.MAX_STEPS):
             self._fail(code, i, j)
             return False
         if not self._on_water_side():
             return False
-        return code == k.REACHED
+        return code == kernels.REACHED
 
     def _on_water_side(self) -> bool:
         """Whether every floe centre is on the water side of the coast (checked when control
@@ -230,16 +230,16 @@ class Simulation:
     def diagnostics(self) -> dict:
         """Run statistics over all steps so far, and the current contact network."""
         mx = self.maxima
-        ratio = float(max(mx[k.MAX_FLOE_OVERLAP], mx[k.MAX_COAST_OVERLAP]))
+        ratio = float(max(mx[contacts.MAX_FLOE_OVERLAP], mx[contacts.MAX_COAST_OVERLAP]))
         now = self.contact_stats()
         out = {
             "max_overlap_ratio": ratio,
-            "max_floe_overlap_ratio": float(mx[k.MAX_FLOE_OVERLAP]),
-            "max_coast_overlap_ratio": float(mx[k.MAX_COAST_OVERLAP]),
+            "max_floe_overlap_ratio": float(mx[contacts.MAX_FLOE_OVERLAP]),
+            "max_coast_overlap_ratio": float(mx[contacts.MAX_COAST_OVERLAP]),
             "n_floes": self.n, "dt_s": self.dt, "contact_period_s": self.contact_period,
             "concentration": self.concentration, "n_coast_particles": int(len(self.coast[0])),
-            "K1": self.num.K1, "K2": self.num.K2, "max_speed_seen": float(mx[k.MAX_SPEED]),
-            "max_contacts_per_floe": int(mx[k.MAX_CONTACTS]),
+            "K1": self.num.K1, "K2": self.num.K2, "max_speed_seen": float(mx[contacts.MAX_SPEED]),
+            "max_contacts_per_floe": int(mx[contacts.MAX_CONTACTS]),
             **now,
         }
         if ratio > OVERLAP_NOTE_THRESHOLD:
@@ -276,7 +276,7 @@ class Simulation:
         first half kick uses forces consistent with them. Rebuilds the neighbour lists.
         """
         self._build_lists()
-        code, i, j = k.compute_forces(self.kin, self.load, self.props, self.partner, self.n_used,
+        code, i, j = contacts.compute_forces(self.kin, self.load, self.props, self.partner, self.n_used,
                                       self.direction, self.hist, self.seen, self.coast, self.nbr,
                                       self.law, self.forcing, self.period, self.maxima, 0.0)
         if code != 0:
@@ -284,7 +284,7 @@ class Simulation:
 
     def _build_lists(self) -> None:
         x, y = self.kin[0], self.kin[1]
-        self.nbr = k.neighbour_lists(x, y, self.props[0], self.coast, self.cgrid, self.period,
+        self.nbr = neighbours.neighbour_lists(x, y, self.props[0], self.coast, self.cgrid, self.period,
                                      self.y0, self.skin)
         self.ref[0][:] = x
         self.ref[1][:] = y
@@ -298,18 +298,18 @@ class Simulation:
     def _fail(self, code: int, i: int, j: int) -> None:
         self.status = "unstable"
         n = self.n
-        if code == k.TOO_FAST:
+        if code == kernels.TOO_FAST:
             u, v, w = self.kin[2][i], self.kin[3][i], self.kin[4][i]
             rim = abs(w) * self.props[0][i]
             what = (f"floe {i} moves at {math.hypot(u, v):.3g} m/s (rim {rim:.3g} m/s), "
                     f"faster than dem.max_speed = {self.num.max_speed:g} m/s")
-        elif code == k.NON_FINITE:
+        elif code == kernels.NON_FINITE:
             what = f"floe {i} has a non-finite position or velocity"
-        elif code == k.CROSSED_COAST:
+        elif code == contacts.CROSSED_COAST:
             what = f"floe {i} crossed the coast (its centre passed coast particle {j - n})"
-        elif code == k.INTERPENETRATION:
+        elif code == contacts.INTERPENETRATION:
             what = f"floes {i} and {j} overlap by more than the smaller radius"
-        elif code == k.SLOTS_FULL:
+        elif code == contacts.SLOTS_FULL:
             what = (f"floe {i} has more than dem.max_contacts = {self.num.max_contacts} contacts")
         else:
             what = f"kernel code {code}"

@@ -1,4 +1,5 @@
-"""External forces on a lone floe: free drift, spin decay, Coriolis sense."""
+"""External forces (dem.forcing): each term's formula, their sum, and a lone floe's free drift,
+spin decay and Coriolis sense."""
 
 import math
 
@@ -7,6 +8,35 @@ import pytest
 
 import analytic
 import dem
+from dem import forcing
+
+
+def test_the_external_force_is_the_sum_of_the_terms_the_scene_needs(make_lone_floe):
+    scene = make_lone_floe()
+    fc = forcing.scene_forcing(scene)
+    assert fc.use_wind and fc.use_drag and fc.use_coriolis
+    u, v, w, r = 0.1, -0.05, 2e-4, 3000.0
+    area = math.pi * r * r
+    m = scene.physics.rho * scene.physics.h_ice * area
+    terms = [forcing.wind_drag_force(area, fc.tau_ax, fc.tau_ay),
+             forcing.water_drag_force(u, v, area, fc.C_w, fc.cos_b, fc.sin_b),
+             forcing.coriolis_force(u, v, m, fc.f)]
+    fx, fy, tq = forcing.add_external(u, v, w, r, m, area, fc, 1.0, 2.0, 3.0)
+    assert fx == pytest.approx(1.0 + sum(t[0] for t in terms), rel=1e-14)
+    assert fy == pytest.approx(2.0 + sum(t[1] for t in terms), rel=1e-14)
+    assert tq == 3.0 + forcing.water_drag_torque(w, r, fc.C_w, fc.cos_b)
+    # The formulas of Eqs. 2-5 (erratum 6), written out here.
+    ph = scene.physics
+    assert terms[1] == pytest.approx((area * ph.C_w * (v * math.sin(ph.beta) - u * math.cos(ph.beta)),
+                                      -area * ph.C_w * (v * math.cos(ph.beta) + u * math.sin(ph.beta))))
+    assert terms[2] == pytest.approx((m * ph.f * v, -m * ph.f * u))
+    # A term the scene does not need adds nothing: no wind, no water, no rotation.
+    calm = forcing.scene_forcing(make_lone_floe({"wind.speed": 0.0, "physics.C_w": 0.0, "physics.f": 0.0}))
+    assert not (calm.use_wind or calm.use_drag or calm.use_coriolis)
+    assert forcing.add_external(u, v, w, r, m, area, calm, 1.0, 2.0, 3.0) == (1.0, 2.0, 3.0)
+    fx_all, fy_all, tq_all = (np.zeros(1) for _ in range(3))
+    forcing.external_forces(*(np.array([q]) for q in (u, v, w, r, m, area)), fc, fx_all, fy_all, tq_all)
+    assert (fx_all[0], fy_all[0], tq_all[0]) == forcing.add_external(u, v, w, r, m, area, fc, 0.0, 0.0, 0.0)
 
 
 def test_lone_floe_reaches_the_analytic_free_drift(make_lone_floe):

@@ -1,4 +1,5 @@
-"""The DEM's Verlet neighbour lists: they bound the contact search and never change a result."""
+"""dem.neighbours: the packing's candidate pairs miss no close pair, and the DEM's Verlet lists
+bound the contact search and never change a result."""
 
 import numpy as np
 import pytest
@@ -6,6 +7,37 @@ import pytest
 import dem
 import dem.solver
 import scenes
+from dem import neighbours
+
+
+@pytest.mark.parametrize("period", [0.0, 30e3, 12e3, 6e3])
+def test_candidate_pairs_hold_every_pair_within_a_cell_once(period):
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0.0, 50e3, 400)
+    y = rng.uniform(0.0, period or 40e3, 400)
+    cell = 5e3
+    pi, pj = neighbours.candidate_pairs(x, y, cell, period, 0.0)
+    pairs = {(min(i, j), max(i, j)) for i, j in zip(pi.tolist(), pj.tolist())}
+    if int(period / cell) != 2:
+        # Each pair once (a strip two cells tall meets its cross-row pairs from either row,
+        # so the packing's sweeps push those twice; the floe fields are made that way).
+        assert len(pairs) == len(pi)
+    dx = x[:, None] - x
+    dy = y[:, None] - y
+    if period:
+        dy -= period * np.floor(dy / period + 0.5)
+    i, j = np.nonzero(np.triu(np.hypot(dx, dy) < cell, 1))
+    assert set(zip(i.tolist(), j.tolist())) <= pairs
+
+
+def test_lists_go_stale_past_the_limit_through_the_periodic_seam():
+    x = np.array([0.0, 1000.0])
+    y = np.array([0.0, 9990.0])
+    ref = (x.copy(), y.copy())
+    y[1] = 10.0  # 20 m on through the seam of a 10 km period, not 9980 m back
+    assert not neighbours.lists_stale(x, y, ref, 10e3, 25.0)
+    assert neighbours.lists_stale(x, y, ref, 10e3, 15.0)
+    assert neighbours.lists_stale(x, y, ref, 0.0, 25.0)
 
 
 def short(name, hours, **over):
