@@ -57,6 +57,13 @@ PYMUNK_KEYS = ("dt", "iterations", "collision_slop", "slop_fraction", "e", "mu",
                "max_speed", "periodic_copies", "arc_segment_deg")
 
 
+def _section(scene: Scene, table: Mapping | None, name: str, keys) -> dict:
+    """``table`` (default: the scene's ``[name]`` section) as a dict, refusing unknown keys."""
+    table = scene.numerics(name) if table is None else dict(table)
+    check_keys(table, set(keys), name)
+    return table
+
+
 def _step(value, field: str) -> tuple[str, float]:
     """``"auto"`` or a step in seconds."""
     if isinstance(value, str):
@@ -118,15 +125,9 @@ class DEMNumerics:
 
     @classmethod
     def from_scene(cls, scene: Scene, table: Mapping | None = None) -> "DEMNumerics":
-        """Validate ``table`` (default: the scene's ``[dem]`` section).
-
-        Raises
-        ------
-        SceneError
-            Naming ``dem.<key>``, the value and the allowed range.
-        """
-        table = scene.numerics("dem") if table is None else dict(table)
-        check_keys(table, set(DEM_KEYS), "dem")
+        """Validate ``table`` (default: the scene's ``[dem]`` section); a bad value raises
+        SceneError naming ``dem.<key>``, the value and the allowed range."""
+        table = _section(scene, table, "dem", DEM_KEYS)
         K1 = number(table.get("K1", 2.5e5), "dem.K1", lo=0, lo_open=True, hi=1e15, unit="N m^-1")
         e = number(table.get("e", 0.7), "dem.e", lo=0, lo_open=True, hi=1.0)
         mu = number(table.get("mu", 0.3), "dem.mu", lo=0, hi=10)
@@ -197,15 +198,9 @@ class PymunkNumerics:
 
     @classmethod
     def from_scene(cls, scene: Scene, table: Mapping | None = None) -> "PymunkNumerics":
-        """Validate ``table`` (default: the scene's ``[pymunk]`` section).
-
-        Raises
-        ------
-        SceneError
-            Naming ``pymunk.<key>``, the value and the allowed range.
-        """
-        table = scene.numerics("pymunk") if table is None else dict(table)
-        check_keys(table, set(PYMUNK_KEYS), "pymunk")
+        """Validate ``table`` (default: the scene's ``[pymunk]`` section); a bad value raises
+        SceneError naming ``pymunk.<key>``, the value and the allowed range."""
+        table = _section(scene, table, "pymunk", PYMUNK_KEYS)
         slop = table.get("collision_slop", "auto")
         if isinstance(slop, str):
             if slop != "auto":

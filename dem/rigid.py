@@ -49,9 +49,10 @@ from .forcing import external_forces, scene_forcing
 from .kernels import coast_overlaps
 from .numerics import PymunkNumerics
 from .packing import max_overlap
+from .run import FloeRun
 
 
-class PymunkSimulation:
+class PymunkSimulation(FloeRun):
     """A pymunk run of a scene (the interface of ``comparisons.methods``).
 
     Parameters
@@ -144,12 +145,7 @@ class PymunkSimulation:
         self.forcing = scene_forcing(scene)
         nb = len(self.bodies)
         self._f = (np.zeros(nb), np.zeros(nb), np.zeros(nb))
-        self.maxima = np.zeros(4)
-        self.t = 0.0
-        self.steps = 0
-        self.status = "ok"
-        self.reason = ""
-        self.dt = num.dt
+        self._start_clock(num.dt)
         self._last_h = num.dt
         self._p_saved = np.zeros(n)
         self._stepped = False
@@ -213,15 +209,12 @@ class PymunkSimulation:
         and the floe pressures of the last step (pymunk's contact impulses are not included)."""
         x, y, u, v, w = (a.copy() for a in self._now)
         return {"x": x, "y": y, "u": u, "v": v, "omega": w, "angle": self._angle.copy(),
-                "p": self._pressure(), "maxima": self.maxima.copy(), "t": np.float64(self.t),
-                "steps": np.int64(self.steps), "dt": np.float64(self.dt),
-                "status": np.str_(self.status), "reason": np.str_(self.reason)}
+                "p": self._pressure(), **self._clock_state()}
 
     def restore(self, state: dict) -> None:
         """Put every body where the state says. Contacts restart cold (not bit-identical)."""
         nb = len(self.bodies)
-        if float(state["dt"]) != self.dt:
-            raise ValueError(f"the state's dt {float(state['dt'])} s is not this run's {self.dt} s")
+        self._check_dt(state)
         arrays = {key: np.asarray(state[key], dtype=float) for key in ("x", "y", "u", "v", "omega", "angle")}
         for key, a in arrays.items():
             if a.shape != (nb,):
@@ -244,13 +237,9 @@ class PymunkSimulation:
         self._batch.set_space_bodies(self.space, self._state_fields, holder)
         for body in self.bodies:
             self.space.reindex_shapes_for_body(body)
-        _copy(self.maxima, state["maxima"], "maxima")
+        self._restore_clock(state)
         self._p_saved = np.asarray(state["p"], dtype=float).copy()
         self._stepped = False
-        self.t = float(state["t"])
-        self.steps = int(state["steps"])
-        self.status = str(state["status"])
-        self.reason = str(state["reason"])
         self._read()
 
     def diagnostics(self) -> dict:
@@ -306,24 +295,19 @@ class PymunkSimulation:
         finite = np.isfinite(x) & np.isfinite(y) & np.isfinite(speed)
         if not finite.all():
             i = int(np.flatnonzero(~finite)[0])
-            return self._fail(f"body {i} (floe {i % self.n}) has a non-finite position or velocity")
+            return self._unstable(f"body {i} (floe {i % self.n}) has a non-finite position or velocity")
         self.maxima[MAX_SPEED] = max(self.maxima[MAX_SPEED], float(speed.max()))
         ratio, contacts = max_overlap(x, y, r, 0.0, 0.0)
         self.maxima[MAX_FLOE_OVERLAP] = max(self.maxima[MAX_FLOE_OVERLAP], ratio)
         self.maxima[MAX_CONTACTS] = contacts
         crossed = coast_overlaps(x, y, r, self.coast_segments, self.maxima)
         if crossed >= 0:
-            return self._fail(f"body {crossed} (floe {crossed % self.n}) crossed the coast")
+            return self._unstable(f"body {crossed} (floe {crossed % self.n}) crossed the coast")
         if speed.max() > self.num.max_speed:
             i = int(np.argmax(speed))
-            return self._fail(f"body {i} (floe {i % self.n}) moves at {speed[i]:.3g} m/s, faster "
+            return self._unstable(f"body {i} (floe {i % self.n}) moves at {speed[i]:.3g} m/s, faster "
                               f"than pymunk.max_speed = {self.num.max_speed:g} m/s")
         return True
-
-    def _fail(self, what: str) -> bool:
-        self.status = "unstable"
-        self.reason = f"step {self.steps}, t = {self.t:.6g} s, dt = {self.dt:.4g} s: {what}"
-        return False
 
     def _pressure(self) -> np.ndarray:
         """Floe pressure p_j = sum_c r_j N_c / (2 h_ice A_rep) of the middle copy, Pa, with
@@ -347,10 +331,3 @@ class PymunkSimulation:
                 ok = who >= 0
                 np.add.at(rN, who[ok], self.props[0][who[ok]] * N[ok])
         return rN[self.middle] / (2.0 * self.scene.physics.h_ice * self.area_rep)
-
-
-def _copy(dst: np.ndarray, src, name: str) -> None:
-    src = np.asarray(src)
-    if src.shape != dst.shape:
-        raise ValueError(f"state field {name!r} has shape {src.shape}, this run needs {dst.shape}")
-    dst[...] = src

@@ -29,6 +29,7 @@ from . import contacts, kernels, neighbours
 from . import floes as floe_mod
 from .forcing import scene_forcing
 from .numerics import DEMNumerics
+from .run import FloeRun, copy_into
 
 OVERLAP_NOTE_THRESHOLD = 0.1
 # Skin of the neighbour lists over the smallest floe radius (200 m for 4-10 km floes): at
@@ -36,7 +37,7 @@ OVERLAP_NOTE_THRESHOLD = 0.1
 SKIN_OVER_MIN_RADIUS = 0.1
 
 
-class Simulation:
+class Simulation(FloeRun):
     """A DEM run of a scene (the interface of ``comparisons.methods``).
 
     Parameters
@@ -98,9 +99,10 @@ class Simulation:
             # steps and no step is shortened.
             raw = num.dt_fraction * self.contact_period
             interval = scene.time.output_interval
-            self.dt = interval / math.ceil(interval / raw * (1 - 1e-12))
+            dt = interval / math.ceil(interval / raw * (1 - 1e-12))
         else:
-            self.dt = num.dt_fixed
+            dt = num.dt_fixed
+        self._start_clock(dt)
 
         S = num.max_contacts
         self.kin = (field.x.copy(), field.y.copy(), field.u.copy(), field.v.copy(), np.zeros(n))
@@ -112,11 +114,6 @@ class Simulation:
         self.seen = np.zeros((n, S), dtype=np.bool_)
         self.ref = (np.zeros(n), np.zeros(n))
         self.list_builds = 0
-        self.maxima = np.zeros(4)
-        self.t = 0.0
-        self.steps = 0
-        self.status = "ok"
-        self.reason = ""
         self._set_threads()
         self.refresh_forces()
 
@@ -175,12 +172,9 @@ class Simulation:
         i = int(np.argmin(gap))
         if gap[i] >= 0.0:
             return True
-        self.status = "unstable"
-        self.reason = (f"step {self.steps}, t = {self.t:.6g} s, dt = {self.dt:.4g} s: floe {i} "
-                       f"at ({x[i]:.6g}, {y[i]:.6g}) m crossed the coast: its centre is "
-                       f"{-gap[i]:.4g} m on the land side (detected at this output; the floe "
-                       f"passed beyond the reach of the coast particles)")
-        return False
+        return self._unstable(f"floe {i} at ({x[i]:.6g}, {y[i]:.6g}) m crossed the coast: its "
+                              f"centre is {-gap[i]:.4g} m on the land side (detected at this output; "
+                              f"the floe passed beyond the reach of the coast particles)")
 
     def fields(self) -> dict[str, np.ndarray]:
         """Per-floe arrays in the initial order (SI units); ``p`` and ``area`` as in the
@@ -203,27 +197,16 @@ class Simulation:
         out.update({name: a.copy() for name, a in zip(self._LOAD, self.load)})
         out.update({name: a.copy() for name, a in zip(self._HIST, self.hist)})
         out.update({"partner": self.partner.copy(), "n_used": self.n_used.copy(),
-                    "direction": self.direction.copy(),
-                    "maxima": self.maxima.copy(), "t": np.float64(self.t),
-                    "steps": np.int64(self.steps), "dt": np.float64(self.dt),
-                    "status": np.str_(self.status), "reason": np.str_(self.reason)})
+                    "direction": self.direction.copy(), **self._clock_state()})
         return out
 
     def restore(self, state: dict) -> None:
         """Continue from :meth:`state`; raises ValueError if it belongs to another setup."""
-        if float(state["dt"]) != self.dt:
-            raise ValueError(f"the state's dt {float(state['dt'])} s is not this run's {self.dt} s")
-        for name, a in zip(self._KIN + self._LOAD + self._HIST,
-                           self.kin + self.load + self.hist):
-            _copy_into(a, state[name], name)
-        _copy_into(self.partner, state["partner"], "partner")
-        _copy_into(self.n_used, state["n_used"], "n_used")
-        _copy_into(self.direction, state["direction"], "direction")
-        _copy_into(self.maxima, state["maxima"], "maxima")
-        self.t = float(state["t"])
-        self.steps = int(state["steps"])
-        self.status = str(state["status"])
-        self.reason = str(state["reason"])
+        self._check_dt(state)
+        for name, a in zip(self._KIN + self._LOAD + self._HIST + ("partner", "n_used", "direction"),
+                           self.kin + self.load + self.hist + (self.partner, self.n_used, self.direction)):
+            copy_into(a, state[name], name)
+        self._restore_clock(state)
         # The lists only bound the search (forces do not depend on them): rebuilt here.
         self._build_lists()
 
@@ -296,7 +279,6 @@ class Simulation:
             numba.set_num_threads(min(self.num.threads, numba.config.NUMBA_NUM_THREADS))
 
     def _fail(self, code: int, i: int, j: int) -> None:
-        self.status = "unstable"
         n = self.n
         if code == kernels.TOO_FAST:
             u, v, w = self.kin[2][i], self.kin[3][i], self.kin[4][i]
@@ -313,11 +295,4 @@ class Simulation:
             what = (f"floe {i} has more than dem.max_contacts = {self.num.max_contacts} contacts")
         else:
             what = f"kernel code {code}"
-        self.reason = f"step {self.steps}, t = {self.t:.6g} s, dt = {self.dt:.4g} s: {what}"
-
-
-def _copy_into(dst: np.ndarray, src, name: str) -> None:
-    src = np.asarray(src)
-    if src.shape != dst.shape:
-        raise ValueError(f"state field {name!r} has shape {src.shape}, this run needs {dst.shape}")
-    dst[...] = src
+        self._unstable(what)

@@ -1,0 +1,62 @@
+"""What the two discrete methods' ``Simulation`` classes share: a run's clock, its status and
+running maxima, and their part of a checkpoint (the interface of ``comparisons.methods``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class FloeRun:
+    """Base of :class:`dem.Simulation` and :class:`dem.rigid.PymunkSimulation`.
+
+    Attributes
+    ----------
+    t, dt : float
+        Time reached and the step, s.
+    steps : int
+        Steps taken.
+    status, reason : str
+        ``"ok"``, or ``"unstable"`` with the reason (step, time, step size and what happened).
+    maxima : ndarray (4,)
+        Running maxima, columns ``MAX_*`` of :mod:`dem.contacts`.
+    """
+
+    def _start_clock(self, dt: float) -> None:
+        self.dt = dt
+        self.maxima = np.zeros(4)
+        self.t = 0.0
+        self.steps = 0
+        self.status = "ok"
+        self.reason = ""
+
+    def _clock_state(self) -> dict:
+        """The clock's part of :meth:`state`."""
+        return {"maxima": self.maxima.copy(), "t": np.float64(self.t), "steps": np.int64(self.steps),
+                "dt": np.float64(self.dt), "status": np.str_(self.status), "reason": np.str_(self.reason)}
+
+    def _check_dt(self, state: dict) -> None:
+        """Refuse (ValueError) a state of a run with another step."""
+        if float(state["dt"]) != self.dt:
+            raise ValueError(f"the state's dt {float(state['dt'])} s is not this run's {self.dt} s")
+
+    def _restore_clock(self, state: dict) -> None:
+        """The clock's part of :meth:`restore`."""
+        copy_into(self.maxima, state["maxima"], "maxima")
+        self.t = float(state["t"])
+        self.steps = int(state["steps"])
+        self.status = str(state["status"])
+        self.reason = str(state["reason"])
+
+    def _unstable(self, what: str) -> bool:
+        """Stop the run, saying when and ``what`` happened; returns False (not reached)."""
+        self.status = "unstable"
+        self.reason = f"step {self.steps}, t = {self.t:.6g} s, dt = {self.dt:.4g} s: {what}"
+        return False
+
+
+def copy_into(dst: np.ndarray, src, name: str) -> None:
+    """Copy a checkpoint's array into the run's, refusing (ValueError) another shape."""
+    src = np.asarray(src)
+    if src.shape != dst.shape:
+        raise ValueError(f"state field {name!r} has shape {src.shape}, this run needs {dst.shape}")
+    dst[...] = src
