@@ -39,6 +39,13 @@ than a lone pair; at ``dt_fraction = 0.02`` their ``omega dt`` is still below 0.
 the velocity-Verlet limit of 2.
 
 ``[pymunk]``: see :class:`PymunkNumerics`.
+
+Cost estimates (:func:`estimate` for the DEM, :func:`pymunk_estimate`; the dict of
+``comparisons.budget``): the floe count the packing will be asked for, the memory of the floes,
+their contact slots and the coast particles, the steps to the end time and their wall time,
+from the resolved scene alone (never by building the floe field). The per-item figures are
+measured with ``broken-ice bench`` (docs/dem.md, "Cost estimates"): they tell a run of minutes
+from one of days and megabytes from terabytes, not a run's cost to 10 %.
 """
 
 from __future__ import annotations
@@ -50,11 +57,30 @@ from dataclasses import asdict, dataclass
 from scenes import Scene, SceneError
 from scenes.errors import check_keys, integer, number
 
+from .floes import floe_count
+
 DEM_KEYS = ("K1", "e", "mu", "KT0_over_K1", "gamma_t", "dt", "dt_fraction", "max_fill",
             "coast_particle_diameter", "coast_particle_spacing", "max_speed", "max_contacts",
             "threads")
 PYMUNK_KEYS = ("dt", "iterations", "collision_slop", "slop_fraction", "e", "mu", "max_fill",
                "max_speed", "periodic_copies", "arc_segment_deg")
+
+# -- measured per-item figures of the estimates (docs/dem.md, "Cost estimates") -----------------
+
+#: DEM bytes per floe (contact slots, histories, lists), B: the allocated peak, which the RSS
+#: reaches only once a jammed pack has touched its contact slots
+DEM_BYTES_PER_FLOE = 1850.0
+#: DEM wall time per floe-step in a jammed pack, s
+DEM_SECONDS_PER_FLOE_STEP = 3.1e-7
+#: packing of the initial field, s per floe (also pymunk's: the same floes)
+DEM_PACKING_SECONDS_PER_FLOE = 4e-3
+#: bytes per fixed coast particle on an open coast and on a periodic one (whose coast is sampled
+#: finely to find one period), B
+COAST_BYTES_OPEN, COAST_BYTES_PERIODIC = 100.0, 3000.0
+#: pymunk bytes per body (Chipmunk's own memory), B
+PYMUNK_BYTES_PER_BODY = 3700.0
+#: pymunk wall time per body-step, s
+PYMUNK_SECONDS_PER_BODY_STEP = 2.6e-6
 
 
 def _section(scene: Scene, table: Mapping | None, name: str, keys) -> dict:
@@ -237,3 +263,77 @@ class PymunkNumerics:
         if self.collision_slop_mode == "auto":
             d["collision_slop"] = "auto"
         return d
+
+
+# -- cost estimates ------------------------------------------------------------------------------
+
+def _floes(scene: Scene, max_fill: float) -> tuple[int, dict]:
+    """The floe count the packing will be asked for, and the lengths that set it."""
+    ice = scene.ice
+    if ice.floes:
+        return len(ice.floes), {}
+    d_min, d_max = ice.floe_diameter
+    n = floe_count(min(ice.concentration, max_fill), ice.area(), d_min, d_max)
+    return max(n, 1), {"ice.floe_diameter": (d_min, d_max)}
+
+
+def _lightest_mass(scene: Scene) -> float:
+    """Mass of the lightest floe the field can hold, kg: the smallest diameter."""
+    ice = scene.ice
+    d = min((f.diameter for f in ice.floes), default=ice.floe_diameter[0])
+    return scene.physics.rho * scene.physics.h_ice * math.pi * d * d / 4.0
+
+
+def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
+    """What a DEM run of ``scene`` asks of the machine, for ``comparisons.budget``: the floes,
+    their contact slots and the coast particles; the automatic step is ``dt_fraction`` times the
+    unloading contact period of two of the lightest floes, as :class:`dem.Simulation` sets it.
+
+    Raises
+    ------
+    SceneError
+        For bad ``[dem]`` values (the message the run would give).
+    """
+    table = scene.numerics("dem") if numerics is None else dict(numerics)
+    num = DEMNumerics.from_scene(scene, table)
+    n, lengths = _floes(scene, num.max_fill)
+    coast_bytes = 0.0
+    if scene.coast is not None:
+        period = scene.domain.periodic_y
+        n_coast = int(math.ceil((period or scene.coast.geometry.length) / num.coast_particle_spacing))
+        coast_bytes = n_coast * (COAST_BYTES_PERIODIC if period else COAST_BYTES_OPEN)
+        for key in ("coast_particle_spacing", "coast_particle_diameter"):
+            if key in table:  # the defaults follow the floe sizes
+                lengths[f"dem.{key}"] = getattr(num, key)
+    if num.dt_mode == "auto":
+        m = _lightest_mass(scene)
+        m_red = m / 2.0 if n >= 2 else m
+        dt = num.dt_fraction * 2.0 * math.pi * math.sqrt(m_red / num.K2)
+    else:
+        dt = num.dt_fixed
+    steps = math.ceil(scene.time.t_end / dt)
+    packing = 0.0 if scene.ice.floes else n * DEM_PACKING_SECONDS_PER_FLOE
+    return {"count": n, "what": "floes", "bytes": n * DEM_BYTES_PER_FLOE + coast_bytes,
+            "steps": float(steps), "seconds": steps * n * DEM_SECONDS_PER_FLOE_STEP + packing,
+            "lengths": lengths}
+
+
+def pymunk_estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
+    """What a pymunk run of ``scene`` asks of the machine, for ``comparisons.budget``: one body
+    per floe and periodic copy (a periodic strip runs as several copies), the middle copy's
+    floes recorded.
+
+    Raises
+    ------
+    SceneError
+        For bad ``[pymunk]`` values (the message the run would give).
+    """
+    num = PymunkNumerics.from_scene(scene, numerics)
+    n, lengths = _floes(scene, num.max_fill)
+    copies = num.periodic_copies if scene.domain.periodic_y else 1
+    bodies = n * copies
+    steps = math.ceil(scene.time.t_end / num.dt)
+    packing = 0.0 if scene.ice.floes else n * DEM_PACKING_SECONDS_PER_FLOE
+    return {"count": bodies, "what": "bodies", "bytes": bodies * PYMUNK_BYTES_PER_BODY,
+            "steps": float(steps), "seconds": steps * bodies * PYMUNK_SECONDS_PER_BODY_STEP + packing,
+            "lengths": lengths, "recorded": n}

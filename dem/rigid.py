@@ -47,7 +47,7 @@ from . import floes as floe_mod
 from .contacts import MAX_COAST_OVERLAP, MAX_CONTACTS, MAX_FLOE_OVERLAP, MAX_SPEED
 from .forcing import external_forces, scene_forcing
 from .kernels import coast_overlaps
-from .numerics import PymunkNumerics
+from .numerics import PymunkNumerics, pymunk_estimate
 from .packing import max_overlap
 from .run import FloeRun
 
@@ -63,6 +63,8 @@ class PymunkSimulation(FloeRun):
     """
 
     method = "pymunk"
+    #: what a run of a scene will ask of the machine, before anything is built
+    estimate = staticmethod(pymunk_estimate)
 
     def __init__(self, scene: Scene, numerics=None):
         import pymunk

@@ -28,7 +28,7 @@ from scenes import Scene, SceneError
 from . import contacts, kernels, neighbours
 from . import floes as floe_mod
 from .forcing import scene_forcing
-from .numerics import DEMNumerics
+from .numerics import DEMNumerics, estimate
 from .run import FloeRun, copy_into
 
 OVERLAP_NOTE_THRESHOLD = 0.1
@@ -53,6 +53,8 @@ class Simulation(FloeRun):
     """
 
     method = "dem"
+    #: what a run of a scene will ask of the machine, before anything is built
+    estimate = staticmethod(estimate)
 
     def __init__(self, scene: Scene, numerics=None):
         self.scene = scene
