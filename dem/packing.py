@@ -16,8 +16,6 @@ from numba import njit
 from .jit import JIT
 from .neighbours import candidate_pairs, separation
 
-OMEGA = 1.8
-
 
 @njit(**JIT)
 def separate(x, y, r, scale, margin, omega, period, y0, sweeps, px, py, open_edge,
@@ -25,10 +23,10 @@ def separate(x, y, r, scale, margin, omega, period, y0, sweeps, px, py, open_edg
     """Push overlapping disks apart in place and keep them in the region and off the coast.
 
     Each sweep moves every overlapping pair apart along the line of centres (Gauss-Seidel,
-    over-relaxed by ``omega``: 1.8 converges about ten times faster than 1 in dense packings),
-    then moves disks back inside the polygon (:func:`confine`) and at least their radius away
-    from the coast (:func:`coast_distance`). Doing all three in one sweep keeps the
-    constraints from undoing each other between calls.
+    over-relaxed by ``omega``, which converges much faster than plain projection in dense
+    packings; docs/dem.md), then moves disks back inside the polygon (:func:`confine`) and at
+    least their radius away from the coast (:func:`coast_distance`). Doing all three in one
+    sweep keeps the constraints from undoing each other between calls.
 
     Parameters
     ----------

@@ -32,8 +32,8 @@ from .numerics import DEMNumerics, estimate
 from .run import FloeRun, copy_into
 
 OVERLAP_NOTE_THRESHOLD = 0.1
-# Skin of the neighbour lists over the smallest floe radius (200 m for 4-10 km floes): at
-# 0.1-0.7 m/s and dt = 10-13 s the lists last tens of steps. Results do not depend on it.
+# Skin of the neighbour lists over the smallest floe radius: a wider skin rebuilds the lists
+# less often and lists more pairs (docs/dem.md, "Time stepping"). Results do not depend on it.
 SKIN_OVER_MIN_RADIUS = 0.1
 
 
