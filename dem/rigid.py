@@ -5,7 +5,7 @@ with the floes of :mod:`dem.floes` (same generator, same seed) as dynamic circle
 ``rho h_ice pi r^2`` and moment ``m r^2 / 2``, and the coast as static segments (rounded
 corners as chords spanning at most ``arc_segment_deg``). Every step the same external forces
 as the DEM (wind, water drag and Coriolis of Eqs. 4-5, and the water-drag torque; see
-:mod:`dem.contacts`) are computed for all floes in one compiled call and handed to pymunk in
+:mod:`dem.forcing`) are computed for all floes in one compiled call and handed to pymunk in
 bulk with ``pymunk.batch`` (no Python loop over bodies). Zero gravity, no pymunk damping.
 
 How it differs from the DEM:
@@ -41,15 +41,18 @@ import math
 
 import numpy as np
 
-from scenes import Scene, wind_drag
+from scenes import Scene
 
-from . import contacts as k
 from . import floes as floe_mod
-from .numerics import PymunkNumerics
+from .contacts import MAX_COAST_OVERLAP, MAX_CONTACTS, MAX_FLOE_OVERLAP, MAX_SPEED
+from .forcing import external_forces, scene_forcing
+from .kernels import coast_overlaps
+from .numerics import PymunkNumerics, pymunk_estimate
 from .packing import max_overlap
+from .run import FloeRun
 
 
-class PymunkSimulation:
+class PymunkSimulation(FloeRun):
     """A pymunk run of a scene (the interface of ``comparisons.methods``).
 
     Parameters
@@ -60,6 +63,8 @@ class PymunkSimulation:
     """
 
     method = "pymunk"
+    #: what a run of a scene will ask of the machine, before anything is built
+    estimate = staticmethod(pymunk_estimate)
 
     def __init__(self, scene: Scene, numerics=None):
         import pymunk
@@ -139,18 +144,10 @@ class PymunkSimulation:
         self._set_buf = pymunk.batch.Buffer()
         self._set_buf.set_float_buf(self._set_arr)
 
-        tau_ax, tau_ay = wind_drag(ph, scene.wind)
-        self.forcing = k.Forcing(tau_ax, tau_ay, ph.C_w, math.cos(ph.beta), math.sin(ph.beta), ph.f,
-                                 bool(tau_ax != 0.0 or tau_ay != 0.0), bool(ph.C_w > 0.0),
-                                 bool(ph.f != 0.0))
+        self.forcing = scene_forcing(scene)
         nb = len(self.bodies)
         self._f = (np.zeros(nb), np.zeros(nb), np.zeros(nb))
-        self.maxima = np.zeros(4)
-        self.t = 0.0
-        self.steps = 0
-        self.status = "ok"
-        self.reason = ""
-        self.dt = num.dt
+        self._start_clock(num.dt)
         self._last_h = num.dt
         self._p_saved = np.zeros(n)
         self._stepped = False
@@ -186,7 +183,7 @@ class PymunkSimulation:
             last = remaining <= self.dt * (1.0 + 1e-9)
             h = self.dt if remaining >= self.dt * (1.0 - 1e-9) else remaining
             x, y, u, v, w = self._now
-            k.external_forces(u, v, w, r, m, area, self.forcing, fx, fy, tq)
+            external_forces(u, v, w, r, m, area, self.forcing, fx, fy, tq)
             self._set_arr[rows * stride + o_f] = fx
             self._set_arr[rows * stride + o_f + 1] = fy
             self._set_arr[rows * stride + o_t] = tq
@@ -214,15 +211,12 @@ class PymunkSimulation:
         and the floe pressures of the last step (pymunk's contact impulses are not included)."""
         x, y, u, v, w = (a.copy() for a in self._now)
         return {"x": x, "y": y, "u": u, "v": v, "omega": w, "angle": self._angle.copy(),
-                "p": self._pressure(), "maxima": self.maxima.copy(), "t": np.float64(self.t),
-                "steps": np.int64(self.steps), "dt": np.float64(self.dt),
-                "status": np.str_(self.status), "reason": np.str_(self.reason)}
+                "p": self._pressure(), **self._clock_state()}
 
     def restore(self, state: dict) -> None:
         """Put every body where the state says. Contacts restart cold (not bit-identical)."""
         nb = len(self.bodies)
-        if float(state["dt"]) != self.dt:
-            raise ValueError(f"the state's dt {float(state['dt'])} s is not this run's {self.dt} s")
+        self._check_dt(state)
         arrays = {key: np.asarray(state[key], dtype=float) for key in ("x", "y", "u", "v", "omega", "angle")}
         for key, a in arrays.items():
             if a.shape != (nb,):
@@ -245,25 +239,21 @@ class PymunkSimulation:
         self._batch.set_space_bodies(self.space, self._state_fields, holder)
         for body in self.bodies:
             self.space.reindex_shapes_for_body(body)
-        _copy(self.maxima, state["maxima"], "maxima")
+        self._restore_clock(state)
         self._p_saved = np.asarray(state["p"], dtype=float).copy()
         self._stepped = False
-        self.t = float(state["t"])
-        self.steps = int(state["steps"])
-        self.status = str(state["status"])
-        self.reason = str(state["reason"])
         self._read()
 
     def diagnostics(self) -> dict:
         """Overlap statistics over every step (all bodies, copies included)."""
         mx = self.maxima
         return {
-            "max_overlap_ratio": float(max(mx[k.MAX_FLOE_OVERLAP], mx[k.MAX_COAST_OVERLAP])),
-            "max_floe_overlap_ratio": float(mx[k.MAX_FLOE_OVERLAP]),
-            "max_coast_overlap_ratio": float(mx[k.MAX_COAST_OVERLAP]),
+            "max_overlap_ratio": float(max(mx[MAX_FLOE_OVERLAP], mx[MAX_COAST_OVERLAP])),
+            "max_floe_overlap_ratio": float(mx[MAX_FLOE_OVERLAP]),
+            "max_coast_overlap_ratio": float(mx[MAX_COAST_OVERLAP]),
             "n_floes": self.n, "n_bodies": len(self.bodies), "dt_s": self.dt,
             "concentration": self.concentration, "collision_slop_m": self.slop,
-            "max_speed_seen": float(mx[k.MAX_SPEED]), "n_contacts": int(mx[k.MAX_CONTACTS]),
+            "max_speed_seen": float(mx[MAX_SPEED]), "n_contacts": int(mx[MAX_CONTACTS]),
         }
 
     # -- helpers -----------------------------------------------------------------------------
@@ -307,24 +297,19 @@ class PymunkSimulation:
         finite = np.isfinite(x) & np.isfinite(y) & np.isfinite(speed)
         if not finite.all():
             i = int(np.flatnonzero(~finite)[0])
-            return self._fail(f"body {i} (floe {i % self.n}) has a non-finite position or velocity")
-        self.maxima[k.MAX_SPEED] = max(self.maxima[k.MAX_SPEED], float(speed.max()))
+            return self._unstable(f"body {i} (floe {i % self.n}) has a non-finite position or velocity")
+        self.maxima[MAX_SPEED] = max(self.maxima[MAX_SPEED], float(speed.max()))
         ratio, contacts = max_overlap(x, y, r, 0.0, 0.0)
-        self.maxima[k.MAX_FLOE_OVERLAP] = max(self.maxima[k.MAX_FLOE_OVERLAP], ratio)
-        self.maxima[k.MAX_CONTACTS] = contacts
-        crossed = k.coast_overlaps(x, y, r, self.coast_segments, self.maxima)
+        self.maxima[MAX_FLOE_OVERLAP] = max(self.maxima[MAX_FLOE_OVERLAP], ratio)
+        self.maxima[MAX_CONTACTS] = contacts
+        crossed = coast_overlaps(x, y, r, self.coast_segments, self.maxima)
         if crossed >= 0:
-            return self._fail(f"body {crossed} (floe {crossed % self.n}) crossed the coast")
+            return self._unstable(f"body {crossed} (floe {crossed % self.n}) crossed the coast")
         if speed.max() > self.num.max_speed:
             i = int(np.argmax(speed))
-            return self._fail(f"body {i} (floe {i % self.n}) moves at {speed[i]:.3g} m/s, faster "
+            return self._unstable(f"body {i} (floe {i % self.n}) moves at {speed[i]:.3g} m/s, faster "
                               f"than pymunk.max_speed = {self.num.max_speed:g} m/s")
         return True
-
-    def _fail(self, what: str) -> bool:
-        self.status = "unstable"
-        self.reason = f"step {self.steps}, t = {self.t:.6g} s, dt = {self.dt:.4g} s: {what}"
-        return False
 
     def _pressure(self) -> np.ndarray:
         """Floe pressure p_j = sum_c r_j N_c / (2 h_ice A_rep) of the middle copy, Pa, with
@@ -348,10 +333,3 @@ class PymunkSimulation:
                 ok = who >= 0
                 np.add.at(rN, who[ok], self.props[0][who[ok]] * N[ok])
         return rN[self.middle] / (2.0 * self.scene.physics.h_ice * self.area_rep)
-
-
-def _copy(dst: np.ndarray, src, name: str) -> None:
-    src = np.asarray(src)
-    if src.shape != dst.shape:
-        raise ValueError(f"state field {name!r} has shape {src.shape}, this run needs {dst.shape}")
-    dst[...] = src
