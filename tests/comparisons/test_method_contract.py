@@ -45,10 +45,8 @@ def _run(runs, scene, method):
 
 
 def _estimate_of(method):
-    """The method's own ``Simulation.estimate``; until every method has one, the estimate
-    :mod:`comparisons.budget` holds for it."""
-    cls = simulation_class(method)
-    return cls.estimate if hasattr(cls, "estimate") else budget.estimator(method)
+    """The method's own ``Simulation.estimate`` (a class without one fails here)."""
+    return simulation_class(method).estimate
 
 
 def test_the_protocol_names_what_the_registry_checks():
