@@ -31,8 +31,13 @@ class SceneError(ValueError):
         self.value = value
         self.allowed = allowed
         self.source = source
+        super().__init__(self._text(field, value, allowed, source))
+
+    @staticmethod
+    def _text(field: str, value: Any, allowed: str, source: str | None) -> str:
+        """The one-line message: ``field = value in source: allowed``."""
         where = f" in {source}" if source else ""
-        super().__init__(f"{field} = {_show(value)}{where}: {allowed}")
+        return f"{field} = {_show(value)}{where}: {allowed}"
 
     def __reduce__(self):
         # The default pickling calls ``cls(*self.args)`` with the one message string, which this

@@ -12,9 +12,10 @@ and compared with the caps of ``[run]``:
 * ``max_hours`` [24]: the longest estimated wall time, hours ("about a day").
 
 A demand above a cap is refused with :class:`ResourceError` (a :class:`SceneError`, so the
-command line exits with status 2): one message with the count, the estimate, what the machine
-has, the key that raises the cap and, where a length is some thousand times smaller than the
-scene's usual scale, the hint that scene lengths are in metres. The caps never change a
+command line exits with status 2): one message that leads, where a length is some thousand times
+smaller than the scene's usual scale, with that length and the override probably meant (scene
+lengths are in metres), then gives the count, the estimate, what the machine has and the key
+that raises the cap. The caps never change a
 result, so they are not part of the scene's physical key (cache entries do not depend on them).
 """
 
@@ -139,7 +140,16 @@ class Demand:
 
 
 class ResourceError(SceneError):
-    """A run refused because its estimate exceeds a cap of ``[run]``."""
+    """A run refused because its estimate exceeds a cap of ``[run]``.
+
+    ``field`` is the cap exceeded (``run.max_memory_gb`` or ``run.max_hours``); the message is
+    ``allowed`` alone, after the scene's source, because it leads with what the user most likely
+    has to change (a length given in kilometres) rather than with the cap.
+    """
+
+    @staticmethod
+    def _text(field, value, allowed, source) -> str:
+        return f"{source}: {allowed}" if source else allowed
 
 
 def check(scene, demand: Demand) -> None:
@@ -148,8 +158,8 @@ def check(scene, demand: Demand) -> None:
     Raises
     ------
     ResourceError
-        Naming the key that raises the cap, with the count, the estimate, what the machine
-        has and, where it applies, the metres hint.
+        Led by a length probably given in kilometres and the override meant (where one is),
+        then the count, the estimate, what the machine has and the key that raises the cap.
     """
     limits: RunLimits = scene.run
     cap, how = limits.memory_cap()
@@ -157,8 +167,7 @@ def check(scene, demand: Demand) -> None:
     over_time = demand.seconds is not None and demand.seconds > limits.max_hours * 3600.0
     if not (over_memory or over_time):
         return
-    lengths = ", ".join(f"{k} = {_length(v)} m" for k, v in demand.lengths.items())
-    asks = f"{demand.who} would need {demand.count:.3g} {demand.what}" + (f" ({lengths})" if lengths else "")
+    small = _small_lengths(scene, demand.lengths)
     est = [f"about {human_bytes(demand.bytes)} of memory"]
     if demand.steps is not None:
         est.append(f"{demand.steps:.3g} steps")
@@ -175,12 +184,17 @@ def check(scene, demand: Demand) -> None:
         keys.append(f"run.max_memory_gb={_round_up(demand.bytes / 1e9)}")
     if over_time:
         keys.append(f"run.max_hours={_round_up(demand.seconds / 3600.0)}")
-    text = (f"{asks}: {', '.join(est)}; {' and '.join(has)}. Refused before anything was built; "
-            f"if this is meant, raise the cap with --set {' --set '.join(keys)} (or a [run] section "
-            "in the scene file)")
-    hint = metres_hint(scene, demand.lengths)
-    if hint:
-        text += ". " + hint
+    sizes = (f"{', '.join(est)}; {' and '.join(has)}. Refused before anything was built; if this is meant, "
+             f"raise the cap with --set {' --set '.join(keys)} (or a [run] section in the scene file)")
+    if small:
+        # The likeliest fix first: the field and the length it probably meant; the sizes after.
+        given = ", ".join(f"{k} = {_length(v)} m" for k, v in small.items())
+        text = (f"{given} would need {demand.count:.3g} {demand.what} for {demand.who}. "
+                f"{metres_hint(scene, demand.lengths)}. As given: {sizes}")
+    else:
+        lengths = ", ".join(f"{k} = {_length(v)} m" for k, v in demand.lengths.items())
+        text = (f"{demand.who} would need {demand.count:.3g} {demand.what}" + (f" ({lengths})" if lengths else "")
+                + f": {sizes}")
     field_name = "run.max_memory_gb" if over_memory else "run.max_hours"
     value = float(f"{cap / 1e9:.3g}") if over_memory else limits.max_hours
     raise ResourceError(field_name, value, text)
@@ -196,19 +210,27 @@ def usual_length(scene) -> float | None:
     return side / USUAL_ACROSS if side > 0 else None
 
 
-def metres_hint(scene, lengths: Mapping[str, float]) -> str:
-    """The hint that scene lengths are in metres, for the lengths at least 300 times smaller than
-    the scene's usual resolution length (:func:`usual_length`); empty when none is."""
+def _small_lengths(scene, lengths: Mapping[str, float]) -> dict:
+    """The lengths at least 300 times smaller than the scene's usual resolution length
+    (:func:`usual_length`), which were probably meant in kilometres."""
     usual = usual_length(scene)
     if usual is None:
-        return ""
-    small = {k: v for k, v in lengths.items() if 0 < _smallest(v) and usual / _smallest(v) >= HINT_FACTOR}
+        return {}
+    return {k: v for k, v in lengths.items() if 0 < _smallest(v) and usual / _smallest(v) >= HINT_FACTOR}
+
+
+def metres_hint(scene, lengths: Mapping[str, float]) -> str:
+    """The hint that scene lengths are in metres, with the override that was probably meant, for
+    the lengths at least 300 times smaller than the scene's usual resolution length
+    (:func:`usual_length`); empty when none is."""
+    small = _small_lengths(scene, lengths)
     if not small:
         return ""
-    items = ", ".join(f"{k} = {_length(v)} m is {usual / _smallest(v):.0f} times smaller" for k, v in small.items())
+    usual = usual_length(scene)
     meant = " ".join(f"--set {k}={_length(v, 1000.0)}" for k, v in small.items())
-    return (f"Scene lengths are in metres: {items} than this scene's usual {usual:g} m (a twentieth "
-            f"of its ice region's smaller side); kilometres meant? then {meant}")
+    items = ", ".join(f"{_length(v)} m is {usual / _smallest(v):.0f} times smaller" for v in small.values())
+    return (f"Scene lengths are in metres: kilometres meant? then {meant} ({items} than this scene's usual "
+            f"{usual:g} m, a twentieth of its ice region's smaller side)")
 
 
 def _smallest(v) -> float:

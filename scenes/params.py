@@ -14,7 +14,30 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from .errors import check_keys, number
+from .errors import SceneError, check_keys, number
+
+
+#: The allowed range and unit of each key of ``[physics]`` and ``[wind]`` (keyword arguments of
+#: :func:`scenes.errors.number`); docs/scenes.md lists them.
+PHYSICS_LIMITS: dict[str, dict] = {
+    "rho": dict(lo=0, lo_open=True, unit="kg m^-3"),
+    "f": dict(lo=-1e-3, hi=1e-3, unit="s^-1"),
+    "C_a": dict(lo=0, unit="kg m^-2 s^-1"),
+    "C_w": dict(lo=0, unit="kg m^-2 s^-1"),
+    "h_ice": dict(lo=0, lo_open=True, unit="m"),
+    "alpha_deg": dict(lo=-90, hi=90, unit="deg"),
+    "beta_deg": dict(lo=-90, hi=90, unit="deg"),
+    "sin_phi": dict(lo=0, hi=1, lo_open=True, hi_open=True),
+}
+WIND_LIMITS: dict[str, dict] = {
+    "speed": dict(lo=0, hi=100, unit="m s^-1"),
+    "zeta_deg": dict(lo=-360, hi=360, unit="deg"),
+}
+
+
+def _numbers(table: Mapping, path: str, limits: Mapping[str, dict], defaults: Mapping) -> dict:
+    """Each key of ``limits`` read from ``table`` (else from ``defaults``) as a number in its range."""
+    return {k: number(table.get(k, defaults.get(k)), f"{path}.{k}", **lim) for k, lim in limits.items()}
 
 
 @dataclass(frozen=True)
@@ -64,20 +87,15 @@ class PhysicalParams:
 
     @classmethod
     def from_mapping(cls, table: Mapping, path: str = "physics") -> "PhysicalParams":
-        defaults = cls()
-        check_keys(table, set(cls.__dataclass_fields__), path)
-        get = lambda k: table.get(k, getattr(defaults, k))  # noqa: E731
-        return cls(
-            rho=number(get("rho"), f"{path}.rho", lo=0, lo_open=True, unit="kg m^-3"),
-            f=number(get("f"), f"{path}.f", lo=-1e-3, hi=1e-3, unit="s^-1"),
-            C_a=number(get("C_a"), f"{path}.C_a", lo=0, unit="kg m^-2 s^-1"),
-            C_w=number(get("C_w"), f"{path}.C_w", lo=0, unit="kg m^-2 s^-1"),
-            h_ice=number(get("h_ice"), f"{path}.h_ice", lo=0, lo_open=True, unit="m"),
-            alpha_deg=number(get("alpha_deg"), f"{path}.alpha_deg", lo=-90, hi=90, unit="deg"),
-            beta_deg=number(get("beta_deg"), f"{path}.beta_deg", lo=-90, hi=90, unit="deg"),
-            sin_phi=number(get("sin_phi"), f"{path}.sin_phi", lo=0, hi=1, lo_open=True,
-                           hi_open=True),
-        )
+        """Validate ``[physics]``; a key it does not give takes the paper's value (:meth:`defaulted`
+        names them, and the scene announces them)."""
+        check_keys(table, set(PHYSICS_LIMITS), path)
+        return cls(**_numbers(table, path, PHYSICS_LIMITS, defaults=cls().__dict__))
+
+    @staticmethod
+    def defaulted(table: Mapping) -> tuple[str, ...]:
+        """The keys of ``[physics]`` that ``table`` leaves to the paper's values."""
+        return tuple(k for k in PHYSICS_LIMITS if k not in table)
 
 
 @dataclass(frozen=True)
@@ -93,8 +111,8 @@ class Wind:
         (east); paper: 45, i.e. towards the north-east.
     """
 
-    speed: float = 9.3
-    zeta_deg: float = 45.0
+    speed: float
+    zeta_deg: float
 
     @property
     def zeta(self) -> float:
@@ -112,14 +130,17 @@ class Wind:
 
     @classmethod
     def from_mapping(cls, table: Mapping, path: str = "wind") -> "Wind":
-        defaults = cls()
-        check_keys(table, set(cls.__dataclass_fields__), path)
-        return cls(
-            speed=number(table.get("speed", defaults.speed), f"{path}.speed", lo=0, hi=100,
-                         unit="m s^-1"),
-            zeta_deg=number(table.get("zeta_deg", defaults.zeta_deg), f"{path}.zeta_deg",
-                            lo=-360, hi=360, unit="deg"),
-        )
+        """Validate ``[wind]``: ``speed`` is required (0.0 for calm air) and, unless the air is
+        calm, ``zeta_deg`` too; a scene never blows the paper's gale unasked."""
+        check_keys(table, set(WIND_LIMITS), path)
+        if "speed" not in table:
+            raise SceneError(f"{path}.speed", None, "is required: the wind speed |V_a| (m s^-1); "
+                             "0.0 for calm air")
+        calm = number(table["speed"], f"{path}.speed", **WIND_LIMITS["speed"]) == 0.0
+        if "zeta_deg" not in table and not calm:
+            raise SceneError(f"{path}.zeta_deg", None, "is required with a wind: the direction it blows "
+                             "towards, degrees counter-clockwise from east (the paper's 45: north-east)")
+        return cls(**_numbers(table, path, WIND_LIMITS, defaults={"zeta_deg": 0.0}))
 
 
 def wind_drag(physics: PhysicalParams, wind: Wind) -> tuple[float, float]:

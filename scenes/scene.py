@@ -1,12 +1,19 @@
 """A scene: what the world is, read from a TOML file and validated.
 
 A scene file has the physical sections ``[scene]``, ``[physics]``, ``[wind]``, ``[domain]``,
-``[coast]`` or ``[[coasts]]`` (optional: one coast, or several), ``[ice]``, ``[time]``,
-``[[probes]]``, ``[[boxes]]`` and ``[[gates]]`` (optional), and may carry one section of
-default numerics per method (``[sph]``, ``[dem]``, ``[pymunk]``, ``[grid]``) and ``[run]``, the
-caps on what a run may ask of the machine (:mod:`scenes.limits`). This module validates the
-physical sections; each method validates its own section, so a scene never holds solver
-numerics of its own.
+``[coast]`` or ``[[coasts]]`` (one coast, or several), ``[ice]``, ``[time]``, ``[[probes]]``,
+``[[boxes]]`` and ``[[gates]]``, and may carry one section of default numerics per method
+(``[sph]``, ``[dem]``, ``[pymunk]``, ``[grid]``) and ``[run]``, the caps on what a run may ask of
+the machine (:mod:`scenes.limits`). This module validates the physical sections; each method
+validates its own section, so a scene never holds solver numerics of its own.
+
+Which sections are optional is decided on purpose (docs/scenes.md lists every key): ``[ice]``,
+``[time]`` and ``[wind]`` are required (a missing wind is refused, with the hint that calm air is
+``speed = 0.0``, rather than blowing the paper's gale); a ``[physics]`` absent or without some of
+its keys runs with the paper's constants, and a scene without a coast lets the ice drift in open
+water: both are said in :attr:`Scene.notes`, which ``broken-ice run`` prints. ``[scene]``,
+``[domain]`` (open), ``[run]``, the arrays and the method sections default to what leaves the
+run unchanged or to the method's documented defaults.
 
 Nothing proportional to the ice field is built before it is known to fit: a scene refuses a
 lattice that would exceed its ``[run]`` caps before building it, and ``load`` takes a
@@ -40,7 +47,7 @@ from .errors import SceneError, check_keys, number, point, string
 from .ice import IceField
 from .limits import Demand, RunLimits
 from .limits import check as check_demand
-from .params import PhysicalParams, Wind
+from .params import PHYSICS_LIMITS, PhysicalParams, Wind
 
 METHOD_SECTIONS = ("sph", "dem", "pymunk", "grid")
 #: arrays of tables, not tables
@@ -198,6 +205,9 @@ class Scene:
     gates: tuple[Gate, ...] = ()
     source: str = ""
     run: RunLimits = field(default_factory=RunLimits)
+    #: What the scene took on the user's behalf that they might not expect (the paper's physics
+    #: for keys of ``[physics]`` not given, no coast): one line each, said by ``broken-ice run``.
+    notes: tuple[str, ...] = ()
 
     # -- construction -------------------------------------------------------------------
     @classmethod
@@ -226,7 +236,12 @@ class Scene:
         name = string(meta.get("name", Path(source).stem if source else "scene"), "scene.name")
         description = string(meta.get("description", ""), "scene.description")
         physics = PhysicalParams.from_mapping(data.get("physics", {}))
-        wind = Wind.from_mapping(data.get("wind", {}))
+        notes = _physics_note(data.get("physics", None))
+        if "wind" not in data:
+            raise SceneError("wind", None, "is required: the geostrophic wind, [wind] speed (m s^-1) and "
+                             "zeta_deg (deg counter-clockwise from east, where it blows to); for calm air "
+                             "give [wind] speed = 0.0")
+        wind = Wind.from_mapping(data["wind"])
         domain = Domain.from_mapping(data.get("domain", {}))
         if "ice" not in data:
             raise SceneError("ice", None, "is required: the initial ice field")
@@ -241,6 +256,8 @@ class Scene:
             coast = _coasts(data["coasts"], ice.spacing, physics.sin_phi)
             if domain.periodic_y is not None:
                 raise SceneError("coasts", len(coast.coasts), "a periodic domain takes one [coast]")
+        if coast is None:
+            notes += ("note: the scene has no coast ([coast] or [[coasts]]): the ice drifts in open water",)
         if "time" not in data:
             raise SceneError("time", None, "is required: t_end and output_interval (s)")
         time = TimeSpec.from_mapping(data["time"])
@@ -251,7 +268,7 @@ class Scene:
         run = RunLimits.from_mapping(data.get("run", {}))
         scene = cls(name=name, description=description, physics=physics, wind=wind,
                     domain=domain, coast=coast, ice=ice, time=time, probes=probes,
-                    sections=sections, source=source, boxes=boxes, gates=gates, run=run)
+                    sections=sections, source=source, boxes=boxes, gates=gates, run=run, notes=notes)
         if precheck is not None:
             precheck(scene)
         scene._check_lattice_size()
@@ -383,52 +400,80 @@ class Scene:
         return json.dumps(data, sort_keys=True, separators=(",", ":"))
 
 
-def _probes(items) -> tuple[Probe, ...]:
+def _physics_note(table) -> tuple[str, ...]:
+    """The warning that ``[physics]`` (absent, or without some keys) runs with the paper's values."""
+    keys = PhysicalParams.defaulted(table or {})
+    if not keys:
+        return ()
+    paper = PhysicalParams()
+    values = ", ".join(f"{k} = {getattr(paper, k):g}" + (f" {PHYSICS_LIMITS[k]['unit']}" if
+                                                        "unit" in PHYSICS_LIMITS[k] else "") for k in keys)
+    what = "the scene has no [physics] section" if table is None else "[physics] does not give " + ", ".join(keys)
+    return (f"warning: {what}: it runs with the paper's values (Gutfraind & Savage 1997, Section 2): "
+            f"{values}",)
+
+
+def _named_tables(items, section: str, noun: str, shape: str, keys: set[str], build) -> tuple:
+    """An array of tables ``[[section]]`` (each a ``noun``) with unique names: each table (keys
+    ``keys`` and ``name``, laid out as ``shape`` says) validated by ``build(item, path, name)``; a
+    table without a name is called by the noun's initial and its number (``P1``, ``B2``, ``G1``)."""
     if not isinstance(items, list):
-        raise SceneError("probes", items, "must be an array of tables [[probes]] with name, x, y")
+        raise SceneError(section, items, f"must be an array of tables [[{section}]] with {shape}")
     out = []
     for i, item in enumerate(items):
-        path = f"probes[{i}]"
+        path = f"{section}[{i}]"
         if not isinstance(item, Mapping):
-            raise SceneError(path, item, "must be a table with name, x, y")
-        check_keys(item, {"name", "x", "y"}, path)
-        for key in ("x", "y"):
-            if key not in item:
-                raise SceneError(f"{path}.{key}", None, "is required (m)")
-        out.append(Probe(name=string(item.get("name", f"P{i + 1}"), f"{path}.name"),
-                         x=number(item["x"], f"{path}.x", unit="m"),
-                         y=number(item["y"], f"{path}.y", unit="m")))
-    names = [p.name for p in out]
+            raise SceneError(path, item, f"must be a table with {shape}")
+        check_keys(item, keys | {"name"}, path)
+        name = string(item.get("name", f"{noun[0].upper()}{i + 1}"), f"{path}.name")
+        out.append(build(item, path, name))
+    names = [x.name for x in out]
     if len(set(names)) != len(names):
-        raise SceneError("probes", names, "probe names must be unique")
+        raise SceneError(section, names, f"{noun} names must be unique")
     return tuple(out)
+
+
+def _probe(item, path: str, name: str) -> Probe:
+    for key in ("x", "y"):
+        if key not in item:
+            raise SceneError(f"{path}.{key}", None, "is required (m)")
+    return Probe(name=name, x=number(item["x"], f"{path}.x", unit="m"), y=number(item["y"], f"{path}.y", unit="m"))
+
+
+def _box(item, path: str, name: str) -> Box:
+    sides = []
+    for key in ("x", "y"):
+        v = item.get(key)
+        if not isinstance(v, list) or len(v) != 2:
+            raise SceneError(f"{path}.{key}", v, "must be [lower, upper] in m")
+        lo = number(v[0], f"{path}.{key}[0]", unit="m")
+        hi = number(v[1], f"{path}.{key}[1]", unit="m")
+        if not hi > lo:
+            raise SceneError(f"{path}.{key}", v, "the upper end must exceed the lower")
+        sides.append((lo, hi))
+    return Box(name=name, x=sides[0], y=sides[1])
+
+
+def _gate(item, path: str, name: str) -> Gate:
+    for key in ("a", "b"):
+        if key not in item:
+            raise SceneError(f"{path}.{key}", None, "is required: an end point [x, y] (m)")
+    a, b = point(item["a"], f"{path}.a"), point(item["b"], f"{path}.b")
+    if a == b:
+        raise SceneError(f"{path}.b", list(b), "must differ from a: a gate is a line segment")
+    return Gate(name=name, a=a, b=b)
+
+
+def _probes(items) -> tuple[Probe, ...]:
+    return _named_tables(items, "probes", "probe", "name, x, y", {"x", "y"}, _probe)
 
 
 def _boxes(items) -> tuple[Box, ...]:
-    if not isinstance(items, list):
-        raise SceneError("boxes", items, "must be an array of tables [[boxes]] with name, x = [x0, x1], y = [y0, y1]")
-    out = []
-    for i, item in enumerate(items):
-        path = f"boxes[{i}]"
-        if not isinstance(item, Mapping):
-            raise SceneError(path, item, "must be a table with name, x = [x0, x1], y = [y0, y1]")
-        check_keys(item, {"name", "x", "y"}, path)
-        name = string(item.get("name", f"B{i + 1}"), f"{path}.name")
-        sides = []
-        for key in ("x", "y"):
-            v = item.get(key)
-            if not isinstance(v, list) or len(v) != 2:
-                raise SceneError(f"{path}.{key}", v, "must be [lower, upper] in m")
-            lo = number(v[0], f"{path}.{key}[0]", unit="m")
-            hi = number(v[1], f"{path}.{key}[1]", unit="m")
-            if not hi > lo:
-                raise SceneError(f"{path}.{key}", v, "the upper end must exceed the lower")
-            sides.append((lo, hi))
-        out.append(Box(name=name, x=sides[0], y=sides[1]))
-    names = [b.name for b in out]
-    if len(set(names)) != len(names):
-        raise SceneError("boxes", names, "box names must be unique")
-    return tuple(out)
+    return _named_tables(items, "boxes", "box", "name, x = [x0, x1], y = [y0, y1]", {"x", "y"}, _box)
+
+
+def _gates(items) -> tuple[Gate, ...]:
+    return _named_tables(items, "gates", "gate", "name, a = [x, y], b = [x, y]", {"a", "b"}, _gate)
 
 
 def _coasts(items, spacing: float, sin_phi: float) -> CoastSet:
@@ -445,28 +490,6 @@ def _coasts(items, spacing: float, sin_phi: float) -> CoastSet:
                              "the methods' walls have one friction coefficient")
     check_apart(coasts)
     return CoastSet(tuple(coasts))
-
-
-def _gates(items) -> tuple[Gate, ...]:
-    if not isinstance(items, list):
-        raise SceneError("gates", items, "must be an array of tables [[gates]] with name, a = [x, y], b = [x, y]")
-    out = []
-    for i, item in enumerate(items):
-        path = f"gates[{i}]"
-        if not isinstance(item, Mapping):
-            raise SceneError(path, item, "must be a table with name, a = [x, y], b = [x, y]")
-        check_keys(item, {"name", "a", "b"}, path)
-        for key in ("a", "b"):
-            if key not in item:
-                raise SceneError(f"{path}.{key}", None, "is required: an end point [x, y] (m)")
-        a, b = point(item["a"], f"{path}.a"), point(item["b"], f"{path}.b")
-        if a == b:
-            raise SceneError(f"{path}.b", list(b), "must differ from a: a gate is a line segment")
-        out.append(Gate(name=string(item.get("name", f"G{i + 1}"), f"{path}.name"), a=a, b=b))
-    names = [g.name for g in out]
-    if len(set(names)) != len(names):
-        raise SceneError("gates", names, "gate names must be unique")
-    return tuple(out)
 
 
 # -- files and overrides -----------------------------------------------------------------
