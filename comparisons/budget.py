@@ -40,6 +40,7 @@ import scenes
 from scenes.limits import Demand
 from scenes.limits import check as check_demand
 
+from . import sections
 from .methods import package_of
 
 # -- measured per-item figures ------------------------------------------------------------------
@@ -98,8 +99,12 @@ def check(scene: scenes.Scene, method: str, numerics: dict | None = None) -> Dem
 
 
 def load(name_or_path, overrides, method: str, numerics: dict | None = None) -> scenes.Scene:
-    """``scenes.load`` with :func:`check` run on the validated scene before its lattice is built."""
-    return scenes.load(name_or_path, overrides, precheck=lambda s: check(s, method, numerics))
+    """``scenes.load`` with every method section's keys checked (:func:`comparisons.sections.check`)
+    and :func:`check` run on the validated scene, both before its lattice is built."""
+    def precheck(scene):
+        sections.check(scene, method)
+        check(scene, method, numerics)
+    return scenes.load(name_or_path, overrides, precheck=precheck)
 
 
 def estimator(method: str):

@@ -37,9 +37,10 @@ def _scene_args(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="broken-ice",
-        description="Wind-driven broken ice against a coast, three ways: SPH with Mohr-Coulomb "
-                    "rheology, discrete floes (DEM and a pymunk baseline), and the closed-form "
-                    "straight-coast solution of Gutfraind & Savage (1997).",
+        description="Wind-driven broken ice against a coast, four ways: SPH with Mohr-Coulomb "
+                    "rheology, discrete floes (the DEM and its pymunk baseline), an Eulerian "
+                    "finite-difference grid, and the closed-form straight-coast solution of "
+                    "Gutfraind & Savage (1997).",
         epilog="Exit status: 0 done, 2 bad input, 3 unstable run, 130/143 interrupted.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
@@ -196,8 +197,15 @@ def _segments_beside_ice(scene: scenes.Scene) -> list[dict]:
     return out
 
 
+def announce(scene: scenes.Scene) -> None:
+    """Say on stderr what the scene took on the user's behalf (:attr:`scenes.Scene.notes`)."""
+    for note in scene.notes:
+        print(f"broken-ice: {note}", file=sys.stderr)
+
+
 def cmd_analytic(args) -> int:
     scene = scenes.load(args.scene, args.overrides)
+    announce(scene)
     out = analytic_summary(scene)
     if args.json:
         print(json.dumps(out, indent=2))
@@ -207,7 +215,7 @@ def cmd_analytic(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from . import budget, runner
+    from . import budget, runner, sections
 
     out_dir = args.resume or args.out
     if args.resume is not None and args.out is not None and args.out != args.resume:
@@ -223,6 +231,10 @@ def cmd_run(args) -> int:
         raise UsageError("--format", args.format, "applies to the files of --out DIR; give --out")
     # Checked before the heavier imports below, so a refused run costs about a second.
     scene = budget.load(args.scene, args.overrides, args.method)
+    announce(scene)
+    for text in sections.foreign(args.overrides, args.method):
+        print(f"broken-ice: warning: --set {text}: the {args.method} method does not read "
+              f"[{text.split('.')[0]}], so this run ignores it", file=sys.stderr)
     from . import metrics, output
     from .version import run_code_version
     if out_dir is not None:

@@ -58,9 +58,13 @@ def cmd_sweep(args) -> int:
     import scenes
 
     from . import sweep
+    from .cli import announce
     if args.jobs is not None and args.jobs < 1:
         raise scenes.SceneError("--jobs", args.jobs, "must be an integer >= 1")
     cases = sweep.grid_cases(args.scene, args.method, args.grid, args.overrides)
+    refuse_foreign(cases, args.method)
+    if cases:
+        announce(cases[0].load_scene())
     results = sweep.run_cases(cases, jobs=args.jobs, cache_dir=args.cache, force=args.force,
                               progress=not args.quiet, scheduler=args.scheduler)
     df = sweep.table(results)
@@ -73,6 +77,25 @@ def cmd_sweep(args) -> int:
     else:
         print(df.to_csv(index=False), end="")
     return 0
+
+
+def refuse_foreign(cases, method: str) -> None:
+    """Refuse a sweep that sets a key of a method section ``method`` does not read: its cases
+    would be identical (``run`` only warns: :func:`comparisons.sections.foreign`)."""
+    import scenes
+
+    from . import sections
+    ignored: dict[str, list] = {}
+    for case in cases:
+        for text in sections.foreign(case.overrides, method):
+            key, value = scenes.parse_override(text)
+            ignored.setdefault(key, []).append(value)
+    for key, values in ignored.items():
+        section, values = key.split(".")[0], list(dict.fromkeys(values))
+        what = "every case would be the same run" if len(values) > 1 else "every case would ignore it"
+        raise scenes.SceneError(key, values if len(values) > 1 else values[0],
+                                f"is a key of [{section}], which the {method} method does not read: {what}; "
+                                f"sweep it with --method {section}, or leave it out")
 
 
 def cmd_figures(args) -> int:

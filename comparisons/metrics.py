@@ -366,28 +366,37 @@ def steadiness(result) -> dict:
     ``steady`` when that drift is at most 2 % of the mean ice speed over the window (but at least
     2 % of 0.01 m/s, so a pack at rest is judged by 0.2 mm/s): a trend and a swing count alike,
     so a pack still compacting (a cross-coast mean speed decaying) and one in stick-slip
-    episodes are both not steady. ``steady`` is None with fewer than three outputs in the window
-    or non-finite fields. ``steady_speed_m_s`` is the window's mean ice speed.
+    episodes are both not steady. ``steady`` is None, and ``steady_reason`` says why, with fewer
+    than three outputs in the window (a run shorter than eight output intervals) or with no ice or
+    non-finite fields in it; ``steady_reason`` is None when ``steady`` is decided.
+    ``steady_speed_m_s`` is the window's mean ice speed.
     """
     t = np.asarray(result.t, dtype=float)
-    none = {"steady": None, "steady_drift_m_s": None, "steady_speed_m_s": None}
+
+    def undecided(reason: str) -> dict:
+        return {"steady": None, "steady_drift_m_s": None, "steady_speed_m_s": None, "steady_reason": reason}
+
     if len(t) == 0:
-        return none
-    window = np.nonzero(t >= (1.0 - STEADY_WINDOW) * t[-1] - 1e-9 * max(t[-1], 1.0))[0]
+        return undecided("the run has no outputs")
+    start = (1.0 - STEADY_WINDOW) * t[-1]
+    window = np.nonzero(t >= start - 1e-9 * max(t[-1], 1.0))[0]
     if len(window) < STEADY_MIN_OUTPUTS:
-        return none
+        return undecided(f"{len(window)} output(s) in the last quarter of the run (t >= {start:g} s), "
+                         f"{STEADY_MIN_OUTPUTS} needed: time.t_end of at least 8 time.output_interval")
     mean = np.array([mean_velocity(result, k) for k in window])
     speeds = []
     for k in window:
         w = ice_weights(result, k)
         if w.sum() > 0:
             speeds.append(float(np.dot(w, np.hypot(result.fields["u"][k], result.fields["v"][k])) / w.sum()))
-    if not np.all(np.isfinite(mean)) or not speeds or not np.all(np.isfinite(speeds)):
-        return none
+    if not speeds:
+        return undecided("no ice in the last quarter of the run")
+    if not np.all(np.isfinite(mean)) or not np.all(np.isfinite(speeds)):
+        return undecided("the velocities of the last quarter of the run are not finite")
     drift = float(np.max(np.abs(mean - mean.mean(axis=0))))
     speed = float(np.mean(speeds))
     return {"steady": bool(drift <= STEADY_TOLERANCE * max(speed, STEADY_SPEED_FLOOR)),
-            "steady_drift_m_s": drift, "steady_speed_m_s": speed}
+            "steady_drift_m_s": drift, "steady_speed_m_s": speed, "steady_reason": None}
 
 
 def ice_weights(result, k: int = -1) -> np.ndarray:
