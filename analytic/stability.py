@@ -2,7 +2,7 @@
 
 * Courant-Friedrichs-Lewy step, Eq. 29: ``dt = C h / (c + s)``, with the sound speed from
   differentiating the equation of state Eq. 9, ``P = gamma (rho - rho_0) / (rho_max - rho)``.
-  The printed Eq. 30 is dimensionally wrong (erratum 3 of physics-notes.md); the derivative is
+  The printed Eq. 30 is dimensionally wrong (erratum 3, docs/physics.md#misprints); the derivative is
   ``dP/drho = gamma (rho_max - rho_0) / (rho_max - rho)^2``, so
   ``c = sqrt(gamma (rho_max - rho_0)) / (rho_max - rho)``.
 * Viscous limit, Eq. 33: forward Euler on ``rho h dv/dt = h d/dx(eta dv/dx) + ... - C_w v cos b``

@@ -3,7 +3,7 @@
 The physical constants (rho, h_ice, C_a, C_w, f, the turning angles, the coast friction
 ``coast.mu``) come from the scene; these sections hold only how the floes are simulated.
 
-``[dem]`` (defaults in brackets; Section 5 of Gutfraind & Savage 1997 and physics-notes.md):
+``[dem]`` (defaults in brackets; Section 5 of Gutfraind & Savage 1997 and docs/physics.md):
 
 * ``K1`` [2.5e5 N/m]: loading stiffness of the latching spring (Walton & Braun 1986). The
   unloading stiffness is ``K2 = K1 / e^2`` so that the restitution is ``e = sqrt(K1/K2)``.

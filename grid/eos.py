@@ -3,7 +3,7 @@
 ``P = gamma (rho - rho_0) / (rho_max - rho)`` for rho > rho_0 and 0 below (the ice takes no
 tension), with rho the cell's 2D density (ice mass per unit area and unit thickness, kg m^-3)
 and ``rho_0 = rho_ice * concentration``. Its slope ``dP/drho = gamma (rho_max - rho_0) /
-(rho_max - rho)^2`` is the square of the sound speed (physics-notes erratum 3); the implicit
+(rho_max - rho)^2`` is the square of the sound speed (erratum 3 of docs/physics.md); the implicit
 step (``grid.implicit``) uses it to linearise the pressure through the continuity equation.
 """
 

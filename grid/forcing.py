@@ -7,7 +7,7 @@ of its two cells) and ``a`` the fraction of the face's sea covered by ice::
     M dv/dt = ... - M f u + a [tau_ay - C_w (v cos b + u sin b)]
 
 with ``tau_a = C_a (U_a cos a - V_a sin a, U_a sin a + V_a cos a)`` (Eq. 2) and the water drag
-of Eqs. 3 and 5 (``+ u sin b`` in the second component: physics-notes erratum 1).
+of Eqs. 3 and 5 (``+ u sin b`` in the second component: erratum 1 of docs/physics.md).
 
 The area fraction. A cell holds ``rho / rho_0`` of a pack at the scene's density rho_0 while
 that is below 1, and is covered when the ice is compressed: ``a = min(1, rho / rho_0)`` per

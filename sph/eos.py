@@ -2,7 +2,7 @@
 
 ``P = gamma (rho - rho_0) / (rho_max - rho)`` for rho > rho_0, and 0 below (the ice takes no
 tension). ``c = sqrt(dP/drho) = sqrt(gamma (rho_max - rho_0)) / (rho_max - rho)``; the printed
-Eq. 30 omits a power of (rho_max - rho) (physics-notes erratum 3). Below rho_0 the sound speed
+Eq. 30 omits a power of (rho_max - rho) (erratum 3 of docs/physics.md). Below rho_0 the sound speed
 of the compressed branch at rho_0 is used for the time step. The constants are chosen in
 ``sph.numerics``.
 """

@@ -1,6 +1,6 @@
 """The SPH method's numerics: the ``[sph]`` section of a scene, validated and resolved.
 
-Choices the paper leaves open (physics-notes.md), and why:
+Choices the paper leaves open (docs/physics.md#open-choices), and why:
 
 * Equation of state (Eq. 9), ``P = gamma (rho - rho_0) / (rho_max - rho)``, zero below rho_0:
   ``rho_max = 1.1 rho_0`` and ``gamma = 8e4 Pa``. The sound speed (corrected Eq. 30) is then

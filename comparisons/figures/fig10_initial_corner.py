@@ -39,7 +39,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
                       f"{b.result.scene.ice.floe_diameter[0] / 1e3:g}-{b.result.scene.ice.floe_diameter[1] / 1e3:g} km")
     path = save(fig, out_dir, NAME)
     return Section(NAME, "Fig. 10: initial particles, corner coast", [path],
-                   "Our reconstruction of the paper's corner (physics-notes.md; the figure itself is not in "
+                   "Our reconstruction of the paper's corner (docs/physics.md; the figure itself is not in "
                    "the text): a 20 x 42 lattice at Delta = 7.1 km against an east coast, a north coast and a "
                    "convex corner where the coast turns north again, both corners rounded with radius Delta. "
                    "The star is the probe at (140, 220) km. In (b) black disks are the fixed particles of the coast.",

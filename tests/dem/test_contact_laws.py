@@ -1,4 +1,4 @@
-"""The contact-law kernels against the plain formulas of physics-notes.md."""
+"""The contact-law kernels against the plain formulas of docs/physics.md and docs/dem.md."""
 
 import numpy as np
 import pytest
