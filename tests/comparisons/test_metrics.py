@@ -70,3 +70,15 @@ def test_steadiness_from_the_drift_of_the_mean_velocity_over_the_last_quarter():
     assert swing["steady"] is False and np.isclose(swing["steady_drift_m_s"], 0.006)
     # Fewer than three outputs in the window: cannot tell.
     assert metrics.steadiness(_drifting(lambda s: 0.1, [0.0, 3600.0]))["steady"] is None
+
+
+def test_steady_null_says_why_and_decided_says_nothing():
+    short = metrics.steadiness(_drifting(lambda s: 0.1, [0.0, 3600.0]))
+    assert short["steady"] is None
+    assert "1 output(s) in the last quarter" in short["steady_reason"]
+    assert "time.t_end of at least 8 time.output_interval" in short["steady_reason"]
+    assert metrics.steadiness(_drifting(lambda s: float("nan"), np.arange(0.0, 16 * 3600 + 1, 3600.0)))[
+        "steady_reason"] == "the velocities of the last quarter of the run are not finite"
+    t = np.arange(0.0, 16 * 3600 + 1, 3600.0)
+    decided = metrics.steadiness(_drifting(lambda s: 0.1, t))
+    assert decided["steady"] is True and decided["steady_reason"] is None
