@@ -231,3 +231,14 @@ def test_the_progress_line_shows_simulated_time_rate_and_time_left():
     lines = out.getvalue().splitlines()
     assert len(lines) == 10
     assert "t = 20.00 / 20.00 h" in lines[-1] and "steps/s" in lines[-1] and "left ~" in lines[-1]
+
+
+def test_the_unit_slip_message_leads_with_the_field_and_the_fix():
+    with pytest.raises(scenes.ResourceError) as err:
+        budget.load("corner_coast", ["ice.spacing=7"], "sph")
+    text = str(err.value)
+    assert err.value.field == "run.max_memory_gb"
+    assert text.startswith("corner_coast (shipped scene): ice.spacing = 7 m would need ")
+    fix = text.index("Scene lengths are in metres: kilometres meant? then --set ice.spacing=7000")
+    assert fix < text.index("of memory") < text.index("this machine has") < text.index("--set run.max_memory_gb=")
+    assert len(text) < 700
