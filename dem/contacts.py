@@ -5,8 +5,8 @@ not notice edits to jitted functions in other files (:mod:`dem.jit`). No I/O, no
 passed in; arrays and scalars only.
 
 Model: the discrete-particle method of Gutfraind & Savage (1997), Section 5, with the contact
-laws of Walton & Braun (1986) as reconstructed in docs/physics.md ("The discrete floes (Section 5)"; the 1986 text was
-not available to us).
+laws of Walton & Braun (1986) as reconstructed in docs/physics.md ("The discrete floes
+(Section 5)"; the 1986 text was not available to us).
 
 Equations of motion of floe i (Eq. 35 with the signs of Eqs. 4-5, see erratum 6; Eq. 36)::
 

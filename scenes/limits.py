@@ -193,8 +193,8 @@ def check(scene, demand: Demand) -> None:
                 f"{metres_hint(scene, demand.lengths)}. As given: {sizes}")
     else:
         lengths = ", ".join(f"{k} = {_length(v)} m" for k, v in demand.lengths.items())
-        text = (f"{demand.who} would need {demand.count:.3g} {demand.what}" + (f" ({lengths})" if lengths else "")
-                + f": {sizes}")
+        text = (f"{demand.who} would need {demand.count:.3g} {demand.what}"
+                + (f" ({lengths})" if lengths else "") + f": {sizes}")
     field_name = "run.max_memory_gb" if over_memory else "run.max_hours"
     value = float(f"{cap / 1e9:.3g}") if over_memory else limits.max_hours
     raise ResourceError(field_name, value, text)

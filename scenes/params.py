@@ -16,22 +16,21 @@ from dataclasses import dataclass
 
 from .errors import SceneError, check_keys, number
 
-
 #: The allowed range and unit of each key of ``[physics]`` and ``[wind]`` (keyword arguments of
 #: :func:`scenes.errors.number`); docs/scenes.md lists them.
 PHYSICS_LIMITS: dict[str, dict] = {
-    "rho": dict(lo=0, lo_open=True, unit="kg m^-3"),
-    "f": dict(lo=-1e-3, hi=1e-3, unit="s^-1"),
-    "C_a": dict(lo=0, unit="kg m^-2 s^-1"),
-    "C_w": dict(lo=0, unit="kg m^-2 s^-1"),
-    "h_ice": dict(lo=0, lo_open=True, unit="m"),
-    "alpha_deg": dict(lo=-90, hi=90, unit="deg"),
-    "beta_deg": dict(lo=-90, hi=90, unit="deg"),
-    "sin_phi": dict(lo=0, hi=1, lo_open=True, hi_open=True),
+    "rho": {"lo": 0, "lo_open": True, "unit": "kg m^-3"},
+    "f": {"lo": -1e-3, "hi": 1e-3, "unit": "s^-1"},
+    "C_a": {"lo": 0, "unit": "kg m^-2 s^-1"},
+    "C_w": {"lo": 0, "unit": "kg m^-2 s^-1"},
+    "h_ice": {"lo": 0, "lo_open": True, "unit": "m"},
+    "alpha_deg": {"lo": -90, "hi": 90, "unit": "deg"},
+    "beta_deg": {"lo": -90, "hi": 90, "unit": "deg"},
+    "sin_phi": {"lo": 0, "hi": 1, "lo_open": True, "hi_open": True},
 }
 WIND_LIMITS: dict[str, dict] = {
-    "speed": dict(lo=0, hi=100, unit="m s^-1"),
-    "zeta_deg": dict(lo=-360, hi=360, unit="deg"),
+    "speed": {"lo": 0, "hi": 100, "unit": "m s^-1"},
+    "zeta_deg": {"lo": -360, "hi": 360, "unit": "deg"},
 }
 
 

@@ -408,7 +408,8 @@ def _physics_note(table) -> tuple[str, ...]:
     paper = PhysicalParams()
     values = ", ".join(f"{k} = {getattr(paper, k):g}" + (f" {PHYSICS_LIMITS[k]['unit']}" if
                                                         "unit" in PHYSICS_LIMITS[k] else "") for k in keys)
-    what = "the scene has no [physics] section" if table is None else "[physics] does not give " + ", ".join(keys)
+    what = ("the scene has no [physics] section" if table is None
+            else "[physics] does not give " + ", ".join(keys))
     return (f"warning: {what}: it runs with the paper's values (Gutfraind & Savage 1997, Section 2): "
             f"{values}",)
 
@@ -437,7 +438,8 @@ def _probe(item, path: str, name: str) -> Probe:
     for key in ("x", "y"):
         if key not in item:
             raise SceneError(f"{path}.{key}", None, "is required (m)")
-    return Probe(name=name, x=number(item["x"], f"{path}.x", unit="m"), y=number(item["y"], f"{path}.y", unit="m"))
+    return Probe(name=name, x=number(item["x"], f"{path}.x", unit="m"),
+                 y=number(item["y"], f"{path}.y", unit="m"))
 
 
 def _box(item, path: str, name: str) -> Box:

@@ -240,5 +240,6 @@ def test_the_unit_slip_message_leads_with_the_field_and_the_fix():
     assert err.value.field == "run.max_memory_gb"
     assert text.startswith("corner_coast (shipped scene): ice.spacing = 7 m would need ")
     fix = text.index("Scene lengths are in metres: kilometres meant? then --set ice.spacing=7000")
-    assert fix < text.index("of memory") < text.index("this machine has") < text.index("--set run.max_memory_gb=")
+    assert fix < text.index("of memory") < text.index("this machine has")
+    assert text.index("this machine has") < text.index("--set run.max_memory_gb=")
     assert len(text) < 700

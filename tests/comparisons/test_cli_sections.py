@@ -50,8 +50,8 @@ def test_run_warns_of_a_valid_key_its_method_does_not_read():
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if "sph.C" in ln]
-    assert lines == ["broken-ice: warning: --set sph.C=0.05: the dem method does not read [sph], "
-                     "so this run ignores it"]
+    assert lines == [("broken-ice: warning: --set sph.C=0.05: the dem method does not read [sph], "
+                      "so this run ignores it")]
 
 
 @pytest.mark.parametrize("how", [["--grid", "sph.C=0.01,0.05"], ["--set", "sph.C=0.05"]])

@@ -11,7 +11,7 @@ from scenes.params import PHYSICS_LIMITS
 
 
 def _without(name, *sections, **changes):
-    data, label = scenes.read_table(name)
+    data, _ = scenes.read_table(name)
     data = copy.deepcopy(data)
     for s in sections:
         data.pop(s, None)
