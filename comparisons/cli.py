@@ -19,7 +19,7 @@ import analytic
 import scenes
 from scenes.methods import METHODS
 
-from . import budget, commands, metrics, output, runner
+from . import budget, commands, metrics, output, runner, sections
 from .formats import parse, require
 from .progress import Progress, compile_note
 from .version import run_code_version
@@ -42,9 +42,10 @@ def _scene_args(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="broken-ice",
-        description="Wind-driven broken ice against a coast, three ways: SPH with Mohr-Coulomb "
-                    "rheology, discrete floes (DEM and a pymunk baseline), and the closed-form "
-                    "straight-coast solution of Gutfraind & Savage (1997).",
+        description="Wind-driven broken ice against a coast, four ways: SPH with Mohr-Coulomb "
+                    "rheology, discrete floes (the DEM and its pymunk baseline), an Eulerian "
+                    "finite-difference grid, and the closed-form straight-coast solution of "
+                    "Gutfraind & Savage (1997).",
         epilog="Exit status: 0 done, 2 bad input, 3 unstable run, 130/143 interrupted.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
@@ -199,8 +200,15 @@ def _segments_beside_ice(scene: scenes.Scene) -> list[dict]:
     return out
 
 
+def announce(scene: scenes.Scene) -> None:
+    """Say on stderr what the scene took on the user's behalf (:attr:`scenes.Scene.notes`)."""
+    for note in scene.notes:
+        print(f"broken-ice: {note}", file=sys.stderr)
+
+
 def cmd_analytic(args) -> int:
     scene = scenes.load(args.scene, args.overrides)
+    announce(scene)
     out = analytic_summary(scene)
     if args.json:
         print(json.dumps(out, indent=2))
@@ -222,6 +230,10 @@ def cmd_run(args) -> int:
     if out_dir is None and formats != ("npz",):
         raise UsageError("--format", args.format, "applies to the files of --out DIR; give --out")
     scene = budget.load(args.scene, args.overrides, args.method)
+    announce(scene)
+    for text in sections.foreign(args.overrides, args.method):
+        print(f"broken-ice: warning: --set {text}: the {args.method} method does not read "
+              f"[{text.split('.')[0]}], so this run ignores it", file=sys.stderr)
     if out_dir is not None:
         output.check_out_dir(out_dir)
     progress = Progress(f"{args.method} {scene.name}", enabled=not args.quiet)

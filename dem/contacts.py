@@ -1,8 +1,8 @@
 """Contact forces of the DEM (numba): the contact laws and the pass that sums them.
 
 Model: the discrete-particle method of Gutfraind & Savage (1997), Section 5, with the contact
-laws of Walton & Braun (1986) as reconstructed in ``physics-notes.md`` ("DEM contact laws,
-reconstructed"; the 1986 text was not available to us). No I/O, no callables passed in; arrays
+laws of Walton & Braun (1986) as reconstructed in docs/physics.md ("The discrete floes
+(Section 5)"; the 1986 text was not available to us). No I/O, no callables passed in; arrays
 and scalars only.
 
 Normal contact, latching spring (Fig. 3): overlap ``a = r_i + r_j - |x_j - x_i|``, largest
