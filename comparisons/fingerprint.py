@@ -58,8 +58,9 @@ CASES: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
 #: varies between runs by round-off (docs/performance.md); its positions and velocities do not.
 ROUNDED = {"pymunk": ("p",)}
 
-#: Diagnostics that time or count the machine's work, not the physics: left out of the hash.
-_NOT_PHYSICS = ("time", "wall", "threads", "compile", "setup")
+#: Diagnostics that time or count the machine's work, or are texts for the reader (a note), not the
+#: physics: left out of the hash.
+_NOT_PHYSICS = ("time", "wall", "threads", "compile", "setup", "note")
 
 
 def _physics_diagnostics(diagnostics: dict) -> dict:
