@@ -15,7 +15,10 @@ $(STAMP): pyproject.toml
 # One pytest worker per core (pytest-xdist), tests handed out one at a time and stolen by an idle
 # worker: most tests, numba's compilation above all, run on one thread, and one pytest process
 # kept a 2-core machine half idle (16 min on CI; the bar is 10).
+# ruff first (the formatter's check and the linter, configured in pyproject.toml): seconds.
 test: $(STAMP)
+	$(BIN)/ruff format --check .
+	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q -n auto --dist worksteal
 
 figures: $(STAMP)

@@ -83,7 +83,7 @@ def deformation(e11, e22, e12, *, e: float):
         Ratio of the ellipse's axes, dimensionless (2 in the field).
     """
     e11, e22, e12 = (np.asarray(a, dtype=float) for a in (e11, e22, e12))
-    return np.sqrt((e11 + e22) ** 2 + ((e11 - e22) ** 2 + 4.0 * e12 ** 2) / (e * e))
+    return np.sqrt((e11 + e22) ** 2 + ((e11 - e22) ** 2 + 4.0 * e12**2) / (e * e))
 
 
 def regularised_deformation(delta, *, delta_min: float, regularisation: str = "max"):
@@ -97,13 +97,26 @@ def regularised_deformation(delta, *, delta_min: float, regularisation: str = "m
         return delta + delta_min
     if regularisation == "tanh":
         with np.errstate(divide="ignore"):
-            return np.where(delta > 0, delta_min / np.tanh(delta_min / np.where(delta > 0, delta, 1.0)),
-                            delta_min)
+            return np.where(
+                delta > 0, delta_min / np.tanh(delta_min / np.where(delta > 0, delta, 1.0)), delta_min
+            )
     raise ValueError(f"regularisation = {regularisation!r}; allowed: {', '.join(REGULARISATIONS)}")
 
 
-def viscosities(e11, e22, e12, h, A, *, P_star: float, C_strength: float, e: float, k_t: float,
-                delta_min: float, regularisation: str = "max"):
+def viscosities(
+    e11,
+    e22,
+    e12,
+    h,
+    A,
+    *,
+    P_star: float,
+    C_strength: float,
+    e: float,
+    k_t: float,
+    delta_min: float,
+    regularisation: str = "max",
+):
     """Bulk and shear viscosities and the replacement pressure: ``(zeta, eta, P_r)``.
 
     ``zeta = (1 + k_t) P / (2 Delta_reg)`` and ``eta = zeta / e^2`` in N s m^-1 (Pa s times m);
@@ -134,23 +147,57 @@ def viscosities(e11, e22, e12, h, A, *, P_star: float, C_strength: float, e: flo
     return zeta, zeta / (e * e), (1.0 - k_t) * P * delta / reg
 
 
-def stress(e11, e22, e12, h, A, *, P_star: float, C_strength: float, e: float, k_t: float,
-           delta_min: float, regularisation: str = "max"):
+def stress(
+    e11,
+    e22,
+    e12,
+    h,
+    A,
+    *,
+    P_star: float,
+    C_strength: float,
+    e: float,
+    k_t: float,
+    delta_min: float,
+    regularisation: str = "max",
+):
     """Stress ``(s11, s22, s12)`` of the elliptical law, N m^-1, tension positive.
 
     ``s11 = zeta (e11 + e22) + eta (e11 - e22) - P_r / 2``, ``s22`` with ``-eta``,
     ``s12 = 2 eta e12``. Arguments as :func:`viscosities`.
     """
-    zeta, eta, P_r = viscosities(e11, e22, e12, h, A, P_star=P_star, C_strength=C_strength, e=e,
-                                 k_t=k_t, delta_min=delta_min, regularisation=regularisation)
+    zeta, eta, P_r = viscosities(
+        e11,
+        e22,
+        e12,
+        h,
+        A,
+        P_star=P_star,
+        C_strength=C_strength,
+        e=e,
+        k_t=k_t,
+        delta_min=delta_min,
+        regularisation=regularisation,
+    )
     e11, e22, e12 = (np.asarray(a, dtype=float) for a in (e11, e22, e12))
     ep, em = e11 + e22, e11 - e22
     return zeta * ep + eta * em - 0.5 * P_r, zeta * ep - eta * em - 0.5 * P_r, 2.0 * eta * e12
 
 
-def stress_tangent(e11: float, e22: float, e12: float, h: float, A: float, *, P_star: float,
-                   C_strength: float, e: float, k_t: float, delta_min: float,
-                   regularisation: str = "max") -> np.ndarray:
+def stress_tangent(
+    e11: float,
+    e22: float,
+    e12: float,
+    h: float,
+    A: float,
+    *,
+    P_star: float,
+    C_strength: float,
+    e: float,
+    k_t: float,
+    delta_min: float,
+    regularisation: str = "max",
+) -> np.ndarray:
     """The consistent tangent ``d(s11, s22, s12) / d(e11, e22, e12)`` at one strain rate, N s m^-1.
 
     With ``q = P / Delta_reg`` the stress is ``q S(e)``, ``S = (1 + k_t) / 2 L e - (1 - k_t) / 2
@@ -339,7 +386,7 @@ def channel_speed(U_a: float, p: ChannelParams) -> float:
     forcing = p.air * U_a * U_a
     if U_a >= channel_threshold_wind(p):
         return math.sqrt((forcing - p.plastic_drag) / p.water)
-    B = (1.0 + p.k_t) * p.P / (p.water * p.e ** 2 * p.width ** 2 * p.delta_min)
+    B = (1.0 + p.k_t) * p.P / (p.water * p.e**2 * p.width**2 * p.delta_min)
     # -B + sqrt(B^2 + q) without the cancellation (B is some 1e8 times u at the field's values)
     q = forcing / p.water
     return q / (B + math.sqrt(B * B + q))
@@ -407,10 +454,24 @@ def _coast_terms(p, *, tax, tay, rho_w, C_dw, beta, f, rho_i, P_star, k_t, mu):
     return v, dvdp, F
 
 
-def straight_coast_elliptical(*, wind_speed: float, zeta_deg: float, width: float, rho_a: float,
-                              C_da: float, alpha_deg: float, rho_w: float, C_dw: float,
-                              beta_deg: float, f: float, rho_i: float, P_star: float, e: float,
-                              k_t: float, delta_min: float) -> EllipticalCoastSolution:
+def straight_coast_elliptical(
+    *,
+    wind_speed: float,
+    zeta_deg: float,
+    width: float,
+    rho_a: float,
+    C_da: float,
+    alpha_deg: float,
+    rho_w: float,
+    C_dw: float,
+    beta_deg: float,
+    f: float,
+    rho_i: float,
+    P_star: float,
+    e: float,
+    k_t: float,
+    delta_min: float,
+) -> EllipticalCoastSolution:
     """The straight coast of Eqs. 37-41 with the elliptical law and quadratic drag.
 
     Derivation (as Eqs. 37-41, in the field's tension-positive stress): with u = 0 and d/dy = 0
@@ -442,16 +503,45 @@ def straight_coast_elliptical(*, wind_speed: float, zeta_deg: float, width: floa
     mu = (1.0 + k_t) / (e * (1.0 - k_t))
     z = math.radians(zeta_deg)
     tax, tay = quadratic_air_stress_components(wind_speed, z, rho_a, C_da, alpha_deg)
-    params = {"tax": tax, "tay": tay, "rho_w": rho_w, "C_dw": C_dw, "beta": math.radians(beta_deg), "f": f,
-                  "rho_i": rho_i, "P_star": P_star, "k_t": k_t, "mu": mu}
+    params = {
+        "tax": tax,
+        "tay": tay,
+        "rho_w": rho_w,
+        "C_dw": C_dw,
+        "beta": math.radians(beta_deg),
+        "f": f,
+        "rho_i": rho_i,
+        "P_star": P_star,
+        "k_t": k_t,
+        "mu": mu,
+    }
     if not tay - mu * tax > 0:
-        return EllipticalCoastSolution(mu, width, False, "the wind does not drive the ice along the coast "
-                                       "(tau_ay - mu tau_ax <= 0)", None, params)
+        return EllipticalCoastSolution(
+            mu,
+            width,
+            False,
+            "the wind does not drive the ice along the coast (tau_ay - mu tau_ax <= 0)",
+            None,
+            params,
+        )
     if not _coast_terms(0.0, **params)[2] > 0:
-        return EllipticalCoastSolution(mu, width, False, "the ice is not pushed onto the coast (dp/dx <= 0 "
-                                       "at the free edge)", None, params)
-    ode = solve_ivp(lambda x, y: [_coast_terms(y[0], **params)[2]], (0.0, width), [0.0],
-                    method="DOP853", rtol=1e-13, atol=1e-12, dense_output=True)
+        return EllipticalCoastSolution(
+            mu,
+            width,
+            False,
+            "the ice is not pushed onto the coast (dp/dx <= 0 at the free edge)",
+            None,
+            params,
+        )
+    ode = solve_ivp(
+        lambda x, y: [_coast_terms(y[0], **params)[2]],
+        (0.0, width),
+        [0.0],
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-12,
+        dense_output=True,
+    )
     sol = EllipticalCoastSolution(mu, width, True, "", ode, params)
     xs = np.linspace(0.0, width, 201)
     _, dvdx, p, _ = sol.at(xs)
@@ -461,14 +551,20 @@ def straight_coast_elliptical(*, wind_speed: float, zeta_deg: float, width: floa
     if np.any(shear_rate < delta_min):
         where = xs[np.argmax(shear_rate < delta_min)]
         return EllipticalCoastSolution(
-            mu, width, False,
+            mu,
+            width,
+            False,
             f"|dv/dx| / e < delta_min from x = {where:.0f} m: the ice there is not plastic, "
-            "no steady state (it creeps onshore)", ode, params)
+            "no steady state (it creeps onshore)",
+            ode,
+            params,
+        )
     return sol
 
 
-def quadratic_air_stress_components(speed: float, zeta: float, rho_a: float, C_da: float,
-                                    alpha_deg: float) -> tuple[float, float]:
+def quadratic_air_stress_components(
+    speed: float, zeta: float, rho_a: float, C_da: float, alpha_deg: float
+) -> tuple[float, float]:
     """``rho_a C_da |U_a| R(alpha) U_a`` for a wind of the given speed (m s^-1) blowing towards
     zeta (radians), N m^-2."""
     a = zeta + math.radians(alpha_deg)

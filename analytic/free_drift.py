@@ -19,16 +19,18 @@ from scenes import PhysicalParams, Wind, wind_drag
 from scenes.drift import free_drift_velocity as _solve
 
 
-def free_drift_velocity(physics: PhysicalParams, wind: Wind, *,
-                        concentration: float = 1.0) -> tuple[float, float]:
+def free_drift_velocity(
+    physics: PhysicalParams, wind: Wind, *, concentration: float = 1.0
+) -> tuple[float, float]:
     """Steady free-drift velocity (u, v), m s^-1, of a pack of the given concentration: the 2 x 2
     balance above, solved once for every method by :func:`scenes.drift.free_drift_velocity`
     (mass per unit area ``rho concentration h_ice``)."""
     return _solve(physics, wind, mass_per_area=physics.rho * concentration * physics.h_ice)
 
 
-def momentum_residual(physics: PhysicalParams, wind: Wind, u: float, v: float,
-                      concentration: float = 1.0) -> tuple[float, float]:
+def momentum_residual(
+    physics: PhysicalParams, wind: Wind, u: float, v: float, concentration: float = 1.0
+) -> tuple[float, float]:
     """Right-hand sides of Eqs. 4-5 without stress, N m^-2 (zero in free drift)."""
     rho_h = physics.rho * concentration * physics.h_ice
     cb, sb = math.cos(physics.beta), math.sin(physics.beta)

@@ -50,8 +50,9 @@ def _rotate(x: float, y: float, angle_deg: float) -> tuple[float, float]:
     return c * x - s * y, s * x + c * y
 
 
-def quadratic_air_stress(*, U_a: float, V_a: float, rho_a: float, C_da: float, alpha_deg: float,
-                         A: float = 1.0) -> tuple[float, float]:
+def quadratic_air_stress(
+    *, U_a: float, V_a: float, rho_a: float, C_da: float, alpha_deg: float, A: float = 1.0
+) -> tuple[float, float]:
     """Air stress ``A rho_a C_da |U_a| R(alpha) U_a``, N m^-2.
 
     Parameters
@@ -74,8 +75,17 @@ def quadratic_air_stress(*, U_a: float, V_a: float, rho_a: float, C_da: float, a
     return k * tx, k * ty
 
 
-def quadratic_water_stress(u: float, v: float, *, U_w: float = 0.0, V_w: float = 0.0, rho_w: float,
-                           C_dw: float, beta_deg: float, A: float = 1.0) -> tuple[float, float]:
+def quadratic_water_stress(
+    u: float,
+    v: float,
+    *,
+    U_w: float = 0.0,
+    V_w: float = 0.0,
+    rho_w: float,
+    C_dw: float,
+    beta_deg: float,
+    A: float = 1.0,
+) -> tuple[float, float]:
     """Water stress ``A rho_w C_dw |U_w - u| R(beta) (U_w - u)`` on ice moving at (u, v), N m^-2.
 
     Parameters
@@ -99,18 +109,32 @@ def quadratic_water_stress(u: float, v: float, *, U_w: float = 0.0, V_w: float =
     return k * tx, k * ty
 
 
-def quadratic_momentum_residual(u: float, v: float, *, U_a: float, V_a: float, m: float, f: float,
-                                rho_a: float, C_da: float, rho_w: float, C_dw: float,
-                                alpha_deg: float, beta_deg: float, U_w: float = 0.0, V_w: float = 0.0,
-                                A: float = 1.0, geostrophic_tilt: bool = False) -> tuple[float, float]:
+def quadratic_momentum_residual(
+    u: float,
+    v: float,
+    *,
+    U_a: float,
+    V_a: float,
+    m: float,
+    f: float,
+    rho_a: float,
+    C_da: float,
+    rho_w: float,
+    C_dw: float,
+    alpha_deg: float,
+    beta_deg: float,
+    U_w: float = 0.0,
+    V_w: float = 0.0,
+    A: float = 1.0,
+    geostrophic_tilt: bool = False,
+) -> tuple[float, float]:
     """Steady free-drift momentum balance ``tau_a + tau_w - m f k x u`` at (u, v), N m^-2.
 
     ``m`` is the ice mass per unit area ``rho_i h``, kg m^-2; ``f`` the Coriolis parameter, s^-1.
     Zero at the free-drift velocity.
     """
     ax, ay = quadratic_air_stress(U_a=U_a, V_a=V_a, rho_a=rho_a, C_da=C_da, alpha_deg=alpha_deg, A=A)
-    wx, wy = quadratic_water_stress(u, v, U_w=U_w, V_w=V_w, rho_w=rho_w, C_dw=C_dw,
-                                    beta_deg=beta_deg, A=A)
+    wx, wy = quadratic_water_stress(u, v, U_w=U_w, V_w=V_w, rho_w=rho_w, C_dw=C_dw, beta_deg=beta_deg, A=A)
     rx = ax + wx + m * f * v
     ry = ay + wy - m * f * u
     if geostrophic_tilt:
@@ -119,10 +143,23 @@ def quadratic_momentum_residual(u: float, v: float, *, U_a: float, V_a: float, m
     return rx, ry
 
 
-def quadratic_free_drift_velocity(*, U_a: float, V_a: float, m: float, f: float, rho_a: float,
-                                  C_da: float, rho_w: float, C_dw: float, alpha_deg: float,
-                                  beta_deg: float, U_w: float = 0.0, V_w: float = 0.0, A: float = 1.0,
-                                  geostrophic_tilt: bool = False) -> tuple[float, float]:
+def quadratic_free_drift_velocity(
+    *,
+    U_a: float,
+    V_a: float,
+    m: float,
+    f: float,
+    rho_a: float,
+    C_da: float,
+    rho_w: float,
+    C_dw: float,
+    alpha_deg: float,
+    beta_deg: float,
+    U_w: float = 0.0,
+    V_w: float = 0.0,
+    A: float = 1.0,
+    geostrophic_tilt: bool = False,
+) -> tuple[float, float]:
     """Steady free-drift ice velocity (u, v) under quadratic drag and Coriolis, m s^-1.
 
     Solves the magnitude equation of the module docstring for ``s = |U_w - u|`` (the positive
@@ -134,8 +171,9 @@ def quadratic_free_drift_velocity(*, U_a: float, V_a: float, m: float, f: float,
     if not c > 0:
         raise ValueError(f"A rho_w C_dw must be positive for quadratic drag, got {c!r}")
     if math.sin(math.radians(beta_deg)) ** 2 >= 8.0 / 9.0:
-        raise ValueError(f"beta_deg = {beta_deg!r}: the magnitude equation has a unique root only "
-                         "for |beta| < 70.5 deg")
+        raise ValueError(
+            f"beta_deg = {beta_deg!r}: the magnitude equation has a unique root only for |beta| < 70.5 deg"
+        )
     ax, ay = quadratic_air_stress(U_a=U_a, V_a=V_a, rho_a=rho_a, C_da=C_da, alpha_deg=alpha_deg, A=A)
     g = complex(ax, ay)
     if not geostrophic_tilt:
@@ -146,8 +184,9 @@ def quadratic_free_drift_velocity(*, U_a: float, V_a: float, m: float, f: float,
     mf = m * f
     b = math.radians(beta_deg)
     if beta_deg == 0.0:
-        s = math.sqrt((-(mf ** 2) + math.sqrt(mf ** 4 + 4.0 * c * c * G2)) / (2.0 * c * c))
+        s = math.sqrt((-(mf**2) + math.sqrt(mf**4 + 4.0 * c * c * G2)) / (2.0 * c * c))
     else:
+
         def quartic(s: float) -> float:
             return s * s * ((c * s * math.cos(b)) ** 2 + (c * s * math.sin(b) + mf) ** 2) - G2
 

@@ -42,8 +42,15 @@ def cfl_step(*, C: float, h: float, c: float, s: float = 0.0) -> float:
     return C * h / (c + s)
 
 
-def viscous_step(eta: float, rho: float, dx: float, C_w: float = 0.0, beta: float = 0.0,
-                 h_ice: float = 1.0, cos_lambda_dx: float = -1.0) -> float:
+def viscous_step(
+    eta: float,
+    rho: float,
+    dx: float,
+    C_w: float = 0.0,
+    beta: float = 0.0,
+    h_ice: float = 1.0,
+    cos_lambda_dx: float = -1.0,
+) -> float:
     """Forward-Euler stability limit of Eq. 32 for a constant viscosity, Eq. 33, s.
 
     ``cos_lambda_dx = -1`` is the least stable wave; with ``C_w = 0`` and that wave this is

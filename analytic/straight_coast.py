@@ -68,20 +68,28 @@ def _frame(wind: Wind, coast_normal_deg: float) -> float:
     return wind.zeta - math.radians(coast_normal_deg)
 
 
-def along_coast_speed(physics: PhysicalParams, wind: Wind, concentration: float = 1.0,
-                      coast_normal_deg: float = 0.0) -> float:
+def along_coast_speed(
+    physics: PhysicalParams, wind: Wind, concentration: float = 1.0, coast_normal_deg: float = 0.0
+) -> float:
     """Along-coast speed of Eq. 41, m s^-1."""
     rho = physics.rho * concentration
     zeta = _frame(wind, coast_normal_deg)
     a, b, s = physics.alpha, physics.beta, physics.sin_phi
-    num = physics.C_a * wind.speed * ((math.cos(zeta) * math.sin(a) + math.sin(zeta) * math.cos(a))
-                                      + (math.sin(zeta) * math.sin(a) - math.cos(zeta) * math.cos(a)) * s)
+    num = (
+        physics.C_a
+        * wind.speed
+        * (
+            (math.cos(zeta) * math.sin(a) + math.sin(zeta) * math.cos(a))
+            + (math.sin(zeta) * math.sin(a) - math.cos(zeta) * math.cos(a)) * s
+        )
+    )
     den = rho * physics.h_ice * physics.f * s + physics.C_w * (math.sin(b) * s + math.cos(b))
     return num / den
 
 
-def pressure_gradient(physics: PhysicalParams, wind: Wind, v: float, concentration: float = 1.0,
-                      coast_normal_deg: float = 0.0) -> float:
+def pressure_gradient(
+    physics: PhysicalParams, wind: Wind, v: float, concentration: float = 1.0, coast_normal_deg: float = 0.0
+) -> float:
     """Integrand of Eq. 39 (from Eq. 37), dP/dx in Pa m^-1, for along-coast speed v."""
     rho = physics.rho * concentration
     zeta = _frame(wind, coast_normal_deg)
@@ -90,24 +98,37 @@ def pressure_gradient(physics: PhysicalParams, wind: Wind, v: float, concentrati
     return onshore / physics.h_ice + (rho * physics.f + physics.C_w * math.sin(b) / physics.h_ice) * v
 
 
-def solve(physics: PhysicalParams, wind: Wind, width: float, concentration: float = 1.0,
-          coast_normal_deg: float = 0.0) -> StraightCoastSolution:
+def solve(
+    physics: PhysicalParams,
+    wind: Wind,
+    width: float,
+    concentration: float = 1.0,
+    coast_normal_deg: float = 0.0,
+) -> StraightCoastSolution:
     """Eq. 41 and Eq. 39 together for an ice strip of the given width (m)."""
     v = along_coast_speed(physics, wind, concentration, coast_normal_deg)
     dpdx = pressure_gradient(physics, wind, v, concentration, coast_normal_deg)
-    return StraightCoastSolution(v=v, dpdx=dpdx, width=width, p_wall=dpdx * width,
-                                 applicable=bool(dpdx > 0 and v > 0))
+    return StraightCoastSolution(
+        v=v, dpdx=dpdx, width=width, p_wall=dpdx * width, applicable=bool(dpdx > 0 and v > 0)
+    )
 
 
-def residuals(physics: PhysicalParams, wind: Wind, v: float, dpdx: float,
-              concentration: float = 1.0) -> tuple[float, float]:
+def residuals(
+    physics: PhysicalParams, wind: Wind, v: float, dpdx: float, concentration: float = 1.0
+) -> tuple[float, float]:
     """Left-hand sides of Eq. 37 and Eq. 40 (with sgn(dv/dx) = -1), N m^-2 (zero when solved)."""
     rho = physics.rho * concentration
     a, b, s, h = physics.alpha, physics.beta, physics.sin_phi, physics.h_ice
     z = wind.zeta
     cav = physics.C_a * wind.speed
-    eq37 = cav * (math.cos(z) * math.cos(a) - math.sin(z) * math.sin(a)) \
-        + (rho * h * physics.f + physics.C_w * math.sin(b)) * v - h * dpdx
-    eq40 = cav * (math.cos(z) * math.sin(a) + math.sin(z) * math.cos(a)) \
-        - physics.C_w * math.cos(b) * v + h * s * dpdx * (-1.0)
+    eq37 = (
+        cav * (math.cos(z) * math.cos(a) - math.sin(z) * math.sin(a))
+        + (rho * h * physics.f + physics.C_w * math.sin(b)) * v
+        - h * dpdx
+    )
+    eq40 = (
+        cav * (math.cos(z) * math.sin(a) + math.sin(z) * math.cos(a))
+        - physics.C_w * math.cos(b) * v
+        + h * s * dpdx * (-1.0)
+    )
     return eq37, eq40

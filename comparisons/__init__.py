@@ -7,5 +7,4 @@ the ``broken-ice`` command.
 
 from .formats import open_run
 
-
 __all__ = ["open_run"]

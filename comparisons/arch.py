@@ -49,13 +49,18 @@ class Verdict:
         return {("arch_" + k if not k.startswith("t_") else k): v for k, v in asdict(self).items()}
 
 
-def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION, window: float = DAY) -> Verdict:
+def detect(
+    t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION, window: float = DAY
+) -> Verdict:
     """The verdict of a mass-flux series (kg s^-1) over the outputs ``t`` (s); see the module."""
     t = np.asarray(t, dtype=float)
     f = np.abs(np.asarray(mass_flux, dtype=float))
     if len(t) < 2 or t[-1] - t[0] < window - 1e-6:
-        return Verdict("undecided", f"the series spans {(t[-1] - t[0]) / DAY if len(t) else 0:.3g} days: "
-                                    "less than the first day that sets the peak")
+        return Verdict(
+            "undecided",
+            f"the series spans {(t[-1] - t[0]) / DAY if len(t) else 0:.3g} days: "
+            "less than the first day that sets the peak",
+        )
     first = t <= t[0] + window + 1e-6
     peak = float(np.nanmax(f[first]))
     if not peak > 0:
@@ -71,21 +76,36 @@ def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION
         while j + 1 < len(t) and below[j + 1]:
             j += 1
         if t[j] - t[i] >= window - 1e-6:
-            after = np.nonzero(~below[j + 1:])[0]
+            after = np.nonzero(~below[j + 1 :])[0]
             t_break = float(t[j + 1 + after[0]]) if after.size else None
-            why = (f"|F| < {fraction:.0%} of the first-day peak from {t[i] / DAY:.3g} d for "
-                   f"{(t[j] - t[i]) / DAY:.3g} d" + (f"; broke at {t_break / DAY:.3g} d" if t_break else "; held to the end"))
+            why = (
+                f"|F| < {fraction:.0%} of the first-day peak from {t[i] / DAY:.3g} d for "
+                f"{(t[j] - t[i]) / DAY:.3g} d"
+                + (f"; broke at {t_break / DAY:.3g} d" if t_break else "; held to the end")
+            )
             return Verdict("arch", why, peak, thr, float(t[i]), t_break)
         i = j + 1
     if below[-1]:
         start = t[np.nonzero(~below)[0][-1] + 1]
-        return Verdict("undecided", f"|F| < {fraction:.0%} of the first-day peak for the last "
-                                    f"{(t[-1] - start) / 3600:.3g} h, less than the whole day an arch needs: "
-                                    "the series ends too soon to tell", peak, thr)
+        return Verdict(
+            "undecided",
+            f"|F| < {fraction:.0%} of the first-day peak for the last "
+            f"{(t[-1] - start) / 3600:.3g} h, less than the whole day an arch needs: "
+            "the series ends too soon to tell",
+            peak,
+            thr,
+        )
     if t[-1] - t[0] < 2 * window - 1e-6:
-        return Verdict("undecided", f"no whole day below {fraction:.0%} of the peak, but the series spans only "
-                                    f"{(t[-1] - t[0]) / DAY:.3g} days (two are needed to tell flow)", peak, thr)
-    return Verdict("flow", f"|F| never stayed below {fraction:.0%} of the first-day peak for a whole day", peak, thr)
+        return Verdict(
+            "undecided",
+            f"no whole day below {fraction:.0%} of the peak, but the series spans only "
+            f"{(t[-1] - t[0]) / DAY:.3g} days (two are needed to tell flow)",
+            peak,
+            thr,
+        )
+    return Verdict(
+        "flow", f"|F| never stayed below {fraction:.0%} of the first-day peak for a whole day", peak, thr
+    )
 
 
 def position(result, gate, k: int = -1, flow_sign: float = 1.0) -> dict:
@@ -98,7 +118,7 @@ def position(result, gate, k: int = -1, flow_sign: float = 1.0) -> dict:
     x, y = result.fields["x"][k], result.fields["y"][k]
     speed = np.hypot(result.fields["u"][k], result.fields["v"][k])
     ice = np.isfinite(x) & np.isfinite(speed)
-    if is_grid(result):   # grid cells: those inside its 1/2 edge (comparisons.edges)
+    if is_grid(result):  # grid cells: those inside its 1/2 edge (comparisons.edges)
         ice &= result.fields["rho"][k] >= 0.5 * result.params["rho_0"]
     a, b = np.asarray(gate.a, dtype=float), np.asarray(gate.b, dtype=float)
     tx, ty = (b - a) / gate.length
@@ -113,12 +133,16 @@ def position(result, gate, k: int = -1, flow_sign: float = 1.0) -> dict:
     fronts, wet = [], 0
     for s in range(len(edges) - 1):
         if not np.any(inside & (strips == s)):
-            continue   # land or open water across this strip
+            continue  # land or open water across this strip
         wet += 1
         sel = rest & (strips == s)
         if np.any(sel):
             fronts.append(-float(np.max(downstream[sel])))
     if not fronts:
         return {"distance_m": None, "distance_min_m": None, "distance_max_m": None, "strips_at_rest": 0.0}
-    return {"distance_m": float(np.mean(fronts)), "distance_min_m": float(np.min(fronts)),
-            "distance_max_m": float(np.max(fronts)), "strips_at_rest": len(fronts) / wet}
+    return {
+        "distance_m": float(np.mean(fronts)),
+        "distance_min_m": float(np.min(fronts)),
+        "distance_max_m": float(np.max(fronts)),
+        "strips_at_rest": len(fronts) / wet,
+    }

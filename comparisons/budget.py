@@ -61,8 +61,15 @@ def estimate(scene: scenes.Scene, method: str, numerics: dict | None = None) -> 
     n_out = len(scene.time.output_times())
     recorded = est.get("recorded", est["count"])
     outputs = recorded * n_out * est.get("fields", OUTPUT_FIELDS) * OUTPUT_BYTES_PER_VALUE
-    return Demand(who=method, count=int(est["count"]), what=est["what"], bytes=float(est["bytes"]) + outputs,
-                  steps=est.get("steps"), seconds=est.get("seconds"), lengths=dict(est.get("lengths", {})))
+    return Demand(
+        who=method,
+        count=int(est["count"]),
+        what=est["what"],
+        bytes=float(est["bytes"]) + outputs,
+        steps=est.get("steps"),
+        seconds=est.get("seconds"),
+        lengths=dict(est.get("lengths", {})),
+    )
 
 
 def check(scene: scenes.Scene, method: str, numerics: dict | None = None) -> Demand:
@@ -75,9 +82,11 @@ def check(scene: scenes.Scene, method: str, numerics: dict | None = None) -> Dem
 def load(name_or_path, overrides, method: str, numerics: dict | None = None) -> scenes.Scene:
     """``scenes.load`` with every method section's keys checked (:func:`comparisons.sections.check`)
     and :func:`check` run on the validated scene, both before its lattice is built."""
+
     def precheck(scene):
         sections.check(scene, method)
         check(scene, method, numerics)
+
     return scenes.load(name_or_path, overrides, precheck=precheck)
 
 

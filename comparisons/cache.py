@@ -50,7 +50,7 @@ import scenes
 
 try:
     import fcntl
-except ImportError:    # not POSIX: entries are still written atomically, but not locked
+except ImportError:  # not POSIX: entries are still written atomically, but not locked
     fcntl = None
 
 from . import metrics, output, runner
@@ -88,8 +88,12 @@ def key(scene: scenes.Scene, method: str, numerics: dict | None = None) -> str:
     numerics = scene.numerics(method) if numerics is None else dict(numerics)
     for k in IGNORED_NUMERICS:
         numerics.pop(k, None)
-    doc = {"scene": json.loads(scene.for_method(method).physical_key()), "method": method, "numerics": numerics,
-           "code": run_code_version(method)}
+    doc = {
+        "scene": json.loads(scene.for_method(method).physical_key()),
+        "method": method,
+        "numerics": numerics,
+        "code": run_code_version(method),
+    }
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=repr).encode()).hexdigest()
 
 
@@ -112,9 +116,17 @@ def entry_dir(cache_dir: Path, scene: scenes.Scene, method: str, overrides=(), n
     return Path(cache_dir) / method / scene.name / f"{label(overrides)}-{key(scene, method, numerics)[:12]}"
 
 
-def get_run(scene: scenes.Scene, method: str, *, overrides=(), numerics: dict | None = None,
-            cache_dir: Path | None = None, force: bool = False, progress=None,
-            checkpoint_every_s: float = 300.0) -> CachedRun:
+def get_run(
+    scene: scenes.Scene,
+    method: str,
+    *,
+    overrides=(),
+    numerics: dict | None = None,
+    cache_dir: Path | None = None,
+    force: bool = False,
+    progress=None,
+    checkpoint_every_s: float = 300.0,
+) -> CachedRun:
     """The run of ``scene`` with ``method``: read from the cache, or computed and stored.
 
     ``progress`` (optional) is called as the run advances (:class:`comparisons.progress.Progress`);
@@ -136,8 +148,15 @@ def get_run(scene: scenes.Scene, method: str, *, overrides=(), numerics: dict | 
         _remove_debris(path)
         partial = path.parent / f".{path.name}.partial"
         _note(progress, compile_note(method, scene.numerics(method) if numerics is None else numerics))
-        result = runner.execute(scene, method, numerics, progress=progress, checkpoint_dir=partial,
-                                checkpoint_every_s=checkpoint_every_s, resume=not force)
+        result = runner.execute(
+            scene,
+            method,
+            numerics,
+            progress=progress,
+            checkpoint_dir=partial,
+            checkpoint_every_s=checkpoint_every_s,
+            resume=not force,
+        )
         summary = metrics.summarize(result)
         output.write_run(result, summary, path, run_code_version(method))
         if partial.exists():
@@ -190,8 +209,11 @@ def _note(progress, text: str | None) -> None:
 
 
 def _corrupt(path: Path, err: Exception) -> CacheError:
-    return CacheError(str(path), "cache entry", f"is corrupt or incomplete ({type(err).__name__}: {err}); "
-                      "re-run with --force to recompute it")
+    return CacheError(
+        str(path),
+        "cache entry",
+        f"is corrupt or incomplete ({type(err).__name__}: {err}); re-run with --force to recompute it",
+    )
 
 
 def read_summary(path: Path) -> dict:
@@ -224,13 +246,24 @@ def load_run(path: Path) -> tuple[runner.RunResult, dict]:
     try:
         scene = scenes.Scene.from_dict(params["scene"], source=str(path / "params.json"))
     except (scenes.SceneError, KeyError) as err:
-        raise CacheError(str(path), "cache entry", f"holds an unreadable scene ({err}); re-run with --force") from None
+        raise CacheError(
+            str(path), "cache entry", f"holds an unreadable scene ({err}); re-run with --force"
+        ) from None
     t = arrays.pop("t")
     area = arrays.pop("area")
-    result = runner.RunResult(scene=scene, method=method, params=params.get("numerics", {}), t=t,
-                              fields=arrays, area=area, status=info["status"], reason=info["reason"],
-                              steps=int(info["steps"]), wall_time_s=float(info["wall_time_s"]),
-                              diagnostics=info.get("diagnostics", {}))
+    result = runner.RunResult(
+        scene=scene,
+        method=method,
+        params=params.get("numerics", {}),
+        t=t,
+        fields=arrays,
+        area=area,
+        status=info["status"],
+        reason=info["reason"],
+        steps=int(info["steps"]),
+        wall_time_s=float(info["wall_time_s"]),
+        diagnostics=info.get("diagnostics", {}),
+    )
     if params.get("summary_code_version") != summary_code_version():
         summary = refresh_summary(path, result, params)
     return result, summary
@@ -254,7 +287,7 @@ def refresh_summary(path: Path, result: runner.RunResult, params: dict) -> dict:
             if name in written:
                 (tmp / name).replace(path / name)
             elif (path / name).exists():
-                (path / name).unlink()      # a table the current code no longer writes for this run
+                (path / name).unlink()  # a table the current code no longer writes for this run
         params = {**params, "summary_code_version": summary_code_version()}
         output.dump_json(tmp / "params.json", params)
         (tmp / "params.json").replace(path / "params.json")

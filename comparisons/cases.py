@@ -17,12 +17,22 @@ STRAIT = "strait"
 # the spacing and floe size for one day.
 QUICK = {
     STRAIGHT: {"time.t_end": 14400.0},
-    CORNER: {"ice.spacing": 14200.0, "coast.corner_radius": 14200.0, "ice.floe_diameter": "[8000.0, 20000.0]",
-             "time.t_end": 86400.0, "time.output_interval": 10800.0},
+    CORNER: {
+        "ice.spacing": 14200.0,
+        "coast.corner_radius": 14200.0,
+        "ice.floe_diameter": "[8000.0, 20000.0]",
+        "time.t_end": 86400.0,
+        "time.output_interval": 10800.0,
+    },
     # the strait at twice the spacing and floe size (its coasts' corner radius stays 5 km) for one
     # day: too short to tell an arch, a smoke test of the figure
-    STRAIT: {"ice.spacing": 10000.0, "ice.floe_diameter": "[5600.0, 14000.0]", "time.t_end": 86400.0,
-             "time.output_interval": 10800.0, "grid.dx": 10000.0},
+    STRAIT: {
+        "ice.spacing": 10000.0,
+        "ice.floe_diameter": "[5600.0, 14000.0]",
+        "time.t_end": 86400.0,
+        "time.output_interval": 10800.0,
+        "grid.dx": 10000.0,
+    },
 }
 
 

@@ -41,8 +41,15 @@ class Outline:
     max_y: float
 
 
-def smoothed_grids(x: np.ndarray, y: np.ndarray, weights: list[np.ndarray], h: float,
-                   period_y: float | None = None, y0: float = 0.0, bounds=None):
+def smoothed_grids(
+    x: np.ndarray,
+    y: np.ndarray,
+    weights: list[np.ndarray],
+    h: float,
+    period_y: float | None = None,
+    y0: float = 0.0,
+    bounds=None,
+):
     """Kernel sums ``sum_j w_j W(x - r_j, h)`` of several weight arrays on one grid.
 
     Returns ``(gx, gy, [grid, ...])``, each grid of shape (ny, nx). ``bounds`` (x0, x1, y0, y1)
@@ -91,8 +98,15 @@ def smoothed_grids(x: np.ndarray, y: np.ndarray, weights: list[np.ndarray], h: f
     return gx, gy, grids
 
 
-def coverage_grid(x: np.ndarray, y: np.ndarray, area: np.ndarray, h: float, period_y: float | None = None,
-                  y0: float = 0.0, bounds=None):
+def coverage_grid(
+    x: np.ndarray,
+    y: np.ndarray,
+    area: np.ndarray,
+    h: float,
+    period_y: float | None = None,
+    y0: float = 0.0,
+    bounds=None,
+):
     """The coverage field on a regular grid: returns (gx, gy, c) with c of shape (ny, nx)."""
     gx, gy, (cov,) = smoothed_grids(x, y, [area], h, period_y, y0, bounds)
     return gx, gy, cov
@@ -110,8 +124,9 @@ def coarse_fields(result, k: int, names=("u", "v", "p"), bounds=None):
     area = result.area[ok]
     present = [n for n in names if n in result.fields]
     weights = [area] + [area * result.fields[n][k][ok] for n in present]
-    gx, gy, grids = smoothed_grids(x[ok], y[ok], weights, scene.ice.spacing, scene.domain.periodic_y,
-                                   scene.domain.y0, bounds)
+    gx, gy, grids = smoothed_grids(
+        x[ok], y[ok], weights, scene.ice.spacing, scene.domain.periodic_y, scene.domain.y0, bounds
+    )
     cov = grids[0]
     with np.errstate(invalid="ignore", divide="ignore"):
         out = {n: np.where(cov >= 0.5, g / cov, np.nan) for n, g in zip(present, grids[1:])}
@@ -138,8 +153,9 @@ def field(result, k: int = -1):
     scene = result.scene
     x, y = result.fields["x"][k], result.fields["y"][k]
     ok = np.isfinite(x) & np.isfinite(y)
-    return coverage_grid(x[ok], y[ok], result.area[ok], scene.ice.spacing, scene.domain.periodic_y,
-                         scene.domain.y0)
+    return coverage_grid(
+        x[ok], y[ok], result.area[ok], scene.ice.spacing, scene.domain.periodic_y, scene.domain.y0
+    )
 
 
 def contour_points(gx, gy, c, level: float) -> list[np.ndarray]:
@@ -161,7 +177,9 @@ def _resample(lines: list[np.ndarray], step: float) -> np.ndarray:
     return np.vstack(out) if out else np.zeros((0, 2))
 
 
-def edge_width(result, k: int = -1, lo: float = 0.1, hi: float = 0.9, coast_clearance: float | None = None) -> float:
+def edge_width(
+    result, k: int = -1, lo: float = 0.1, hi: float = 0.9, coast_clearance: float | None = None
+) -> float:
     """Mean distance between the ``lo`` and ``hi`` contours of the edge field, m (NaN if either is
     missing): the symmetric mean over both lines, resampled every Delta/8, of each point's
     distance to the other line. Points closer to the coast than ``coast_clearance`` (default 2
@@ -195,8 +213,14 @@ def outline(result, k: int = -1) -> Outline:
         mins, maxs = allpts.min(axis=0), allpts.max(axis=0)
     else:
         mins = maxs = np.array([np.nan, np.nan])
-    return Outline(rings=rings, area=float(inside.sum() * cell_area), min_x=float(mins[0]),
-                   max_x=float(maxs[0]), min_y=float(mins[1]), max_y=float(maxs[1]))
+    return Outline(
+        rings=rings,
+        area=float(inside.sum() * cell_area),
+        min_x=float(mins[0]),
+        max_x=float(maxs[0]),
+        min_y=float(mins[1]),
+        max_y=float(maxs[1]),
+    )
 
 
 def all_outlines(result) -> list[Outline]:

@@ -78,8 +78,11 @@ def fingerprint(result: runner.RunResult) -> str:
         h.update(name.encode())
         h.update(values.tobytes())
     h.update(np.ascontiguousarray(result.area, dtype=np.float64).tobytes())
-    info = {"status": result.status, "steps": result.steps,
-            "diagnostics": _physics_diagnostics(result.diagnostics)}
+    info = {
+        "status": result.status,
+        "steps": result.steps,
+        "diagnostics": _physics_diagnostics(result.diagnostics),
+    }
     h.update(json.dumps(info, sort_keys=True, default=str).encode())
     return h.hexdigest()[:16]
 
@@ -98,7 +101,9 @@ def table(names: list[str] | None = None, log=print) -> dict[str, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m comparisons.fingerprint", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m comparisons.fingerprint", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--json", help="write the table to this file")
     parser.add_argument("--compare", help="a table written before: list the cases whose bits changed")
     parser.add_argument("--only", action="append", help="one case (repeatable), e.g. corner_coast/grid")

@@ -73,10 +73,13 @@ def require(formats) -> None:
             try:
                 __import__(module)
             except ImportError:
-                raise scenes.SceneError("--format", f, f"needs the optional extra [io] ({module} is missing): {EXTRA}") from None
+                raise scenes.SceneError(
+                    "--format", f, f"needs the optional extra [io] ({module} is missing): {EXTRA}"
+                ) from None
 
 
 # -- the dataset -------------------------------------------------------------------------------
+
 
 def dataset(t, fields: dict, area, params: dict):
     """The run as an ``xarray.Dataset`` (see the module docstring).
@@ -92,22 +95,38 @@ def dataset(t, fields: dict, area, params: dict):
     params : dict
         The ``params.json`` document (scene, method, numerics, code version).
     """
-    import xarray as xr   # the optional extra [io]: only when writing or reading netCDF
+    import xarray as xr  # the optional extra [io]: only when writing or reading netCDF
+
     n = int(np.asarray(area).shape[0])
     data = {}
     for name, values in fields.items():
         data[name] = (("time", "particle"), np.asarray(values, dtype=float), _attrs(name))
     data["area"] = (("particle",), np.asarray(area, dtype=float), _attrs("area"))
-    coords = {"time": ("time", np.asarray(t, dtype=float),
-                       {"units": "s", "long_name": "simulated time since the start of the run",
-                        "standard_name": "time", "axis": "T"}),
-              "particle": ("particle", np.arange(n),
-                           {"units": "1", "long_name": "particle (SPH) or floe index, in the order of the initial field"})}
+    coords = {
+        "time": (
+            "time",
+            np.asarray(t, dtype=float),
+            {
+                "units": "s",
+                "long_name": "simulated time since the start of the run",
+                "standard_name": "time",
+                "axis": "T",
+            },
+        ),
+        "particle": (
+            "particle",
+            np.arange(n),
+            {"units": "1", "long_name": "particle (SPH) or floe index, in the order of the initial field"},
+        ),
+    }
     method = params.get("method", "")
-    attrs = {"Conventions": "CF-1.10",
-             "title": f"broken-ice run of {params.get('scene', {}).get('scene', {}).get('name', '')} by {method}",
-             "source": f"broken-ice {params.get('code_version', '')}", "method": method,
-             "parameters_json": json.dumps(params, sort_keys=True, default=str)}
+    attrs = {
+        "Conventions": "CF-1.10",
+        "title": f"broken-ice run of {params.get('scene', {}).get('scene', {}).get('name', '')} by {method}",
+        "source": f"broken-ice {params.get('code_version', '')}",
+        "method": method,
+        "parameters_json": json.dumps(params, sort_keys=True, default=str),
+    }
     attrs.update(flat_parameters(params))
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
@@ -142,8 +161,11 @@ def _attr_value(value):
         return int(value)
     if isinstance(value, (int, float, str)) and not (isinstance(value, float) and not math.isfinite(value)):
         return value
-    if isinstance(value, (list, tuple)) and value and all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                          for v in value):
+    if (
+        isinstance(value, (list, tuple))
+        and value
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    ):
         return np.asarray(value, dtype=float)
     return json.dumps(value, default=str)
 
@@ -153,13 +175,13 @@ def write_netcdf(path: Path, result, params: dict) -> None:
     ds.to_netcdf(path, engine="netcdf4", format="NETCDF4")
 
 
-def open_run(path) -> "xarray.Dataset":  # noqa: F821
+def open_run(path) -> xarray.Dataset:  # noqa: F821
     """A run folder (``broken-ice run --out DIR`` or a cache entry) as an ``xarray.Dataset``:
     ``snapshots.nc`` when the folder holds it, else ``snapshots.npz`` and ``params.json``,
     arranged the same way (see :func:`dataset`)."""
     path = Path(path)
     try:
-        import xarray as xr   # the optional extra [io] (see dataset)
+        import xarray as xr  # the optional extra [io] (see dataset)
     except ImportError:
         raise scenes.SceneError("open_run", str(path), f"needs the optional extra [io]: {EXTRA}") from None
     if (path / "snapshots.nc").exists():
@@ -176,9 +198,11 @@ def open_run(path) -> "xarray.Dataset":  # noqa: F821
 
 # -- VTK for ParaView ----------------------------------------------------------------------------
 
+
 def write_vtk(out_dir: Path, result) -> None:
     """``snapshots.pvd`` and ``vtk/*.vtu`` (see the module docstring)."""
-    import meshio   # the optional extra [io]: only when writing VTK
+    import meshio  # the optional extra [io]: only when writing VTK
+
     out_dir = Path(out_dir)
     vtk = out_dir / "vtk"
     vtk.mkdir(parents=True, exist_ok=True)
@@ -194,8 +218,13 @@ def write_vtk(out_dir: Path, result) -> None:
     for k, t in enumerate(result.t):
         points = np.column_stack([f["x"][k], f["y"][k], np.zeros(n)])
         u, v = f["u"][k], f["v"][k]
-        data = {"radius": radius[k], "speed": np.hypot(u, v), "pressure": pressure[k],
-                "density": density[k], "velocity": np.column_stack([u, v, np.zeros(n)])}
+        data = {
+            "radius": radius[k],
+            "speed": np.hypot(u, v),
+            "pressure": pressure[k],
+            "density": density[k],
+            "velocity": np.column_stack([u, v, np.zeros(n)]),
+        }
         name = f"snapshots_{k:0{width}d}.vtu"
         meshio.write(vtk / name, meshio.Mesh(points, cells, point_data=data), file_format="vtu", binary=True)
         entries.append((float(t), 0, f"vtk/{name}"))
@@ -205,10 +234,15 @@ def write_vtk(out_dir: Path, result) -> None:
         seg = np.column_stack([np.arange(len(line) - 1), np.arange(1, len(line))]).astype(np.int64)
         meshio.write(vtk / "coast.vtu", meshio.Mesh(pts, [("line", seg)]), file_format="vtu", binary=True)
         entries += [(float(t), 1, "vtk/coast.vtu") for t in result.t]
-    lines = ['<?xml version="1.0"?>',
-             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
-    lines += [f"    <DataSet timestep={quoteattr(repr(t))} group=\"\" part=\"{part}\" file={quoteattr(name)}/>"
-              for t, part, name in sorted(entries, key=lambda e: (e[0], e[1]))]
+    lines = [
+        '<?xml version="1.0"?>',
+        '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+        "  <Collection>",
+    ]
+    lines += [
+        f'    <DataSet timestep={quoteattr(repr(t))} group="" part="{part}" file={quoteattr(name)}/>'
+        for t, part, name in sorted(entries, key=lambda e: (e[0], e[1]))
+    ]
     lines += ["  </Collection>", "</VTKFile>", ""]
     (out_dir / "snapshots.pvd").write_text("\n".join(lines))
 
@@ -217,5 +251,7 @@ def read_pvd(path: Path) -> list[tuple[float, int, Path]]:
     """The (time, part, file) entries of a ``.pvd`` collection, files resolved beside it."""
     path = Path(path)
     root = ET.parse(path).getroot()
-    return [(float(d.get("timestep")), int(d.get("part", 0)), path.parent / d.get("file"))
-            for d in root.iter("DataSet")]
+    return [
+        (float(d.get("timestep")), int(d.get("part", 0)), path.parent / d.get("file"))
+        for d in root.iter("DataSet")
+    ]

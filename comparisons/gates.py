@@ -68,8 +68,9 @@ def _particle_flux(result, gate) -> np.ndarray:
     for k in range(len(result.t)):
         x, y = result.fields["x"][k], result.fields["y"][k]
         ok = np.isfinite(x) & np.isfinite(y)
-        w = probe_mod.gaussian_weights(x[None, ok], y[None, ok], area[None, ok], pts[:, 0:1], pts[:, 1:2],
-                                       h, scene.domain.periodic_y)
+        w = probe_mod.gaussian_weights(
+            x[None, ok], y[None, ok], area[None, ok], pts[:, 0:1], pts[:, 1:2], h, scene.domain.periodic_y
+        )
         vn = result.fields["u"][k][ok] * nx + result.fields["v"][k][ok] * ny
         # coverage * Shepard mean of (m/A) v.n at every point = sum_j w_j (m_j / A_j) vn_j
         out[k] = float(np.sum(w @ (m[ok] / area[ok] * vn))) * dl
@@ -105,7 +106,11 @@ def series(result) -> dict[str, dict[str, np.ndarray]]:
     out = {}
     for gate in scene.gates:
         fm = flux(result, gate) if len(t) else np.zeros(0)
-        out[gate.name] = {"t": t, "mass_flux": fm, "area_flux": fm / (scene.physics.rho * scene.physics.h_ice)}
+        out[gate.name] = {
+            "t": t,
+            "mass_flux": fm,
+            "area_flux": fm / (scene.physics.rho * scene.physics.h_ice),
+        }
     return out
 
 

@@ -16,7 +16,7 @@ from . import metrics
 from .cases import CORNER, case
 
 FOUR_DAYS = 4 * 86400.0
-TOLERANCE = 0.15   # the accuracy asked of the jammed state: within 15 % of the reference
+TOLERANCE = 0.15  # the accuracy asked of the jammed state: within 15 % of the reference
 #: per eta_max: the explicit fixed steps (s, below Eq. 34: 3.65 s at 1e10 and 0.365 s at 1e11 for
 #: the corner's Delta = 7.1 km and rho_0 = 723 kg m^-3), the explicit Courant numbers, the
 #: implicit Courant numbers
@@ -103,8 +103,17 @@ def reference(runs, quick, eta) -> dict:
     box = [_state(s)[1] for s in seq]
     pl, pu, pr = converged(probe)
     bl, bu, br = converged(box)
-    return {"ok": ok, "probe": pl, "probe_unc": pu, "probe_ratio": pr, "box": bl, "box_unc": bu, "box_ratio": br,
-            "probe_seq": probe, "box_seq": box}
+    return {
+        "ok": ok,
+        "probe": pl,
+        "probe_unc": pu,
+        "probe_ratio": pr,
+        "box": bl,
+        "box_unc": bu,
+        "box_ratio": br,
+        "probe_seq": probe,
+        "box_seq": box,
+    }
 
 
 def missing_reference(runs, quick, eta) -> list[float]:
@@ -150,11 +159,18 @@ def speedups(runs, quick) -> dict:
         if missing_reference(runs, quick, eta):
             continue
         ref = reference(runs, quick, eta)
-        exp = [explicit_dt_case(quick, eta, dt) for dt in p["dt"]] + [explicit_C_case(quick, eta, C) for C in p["C"]]
+        exp = [explicit_dt_case(quick, eta, dt) for dt in p["dt"]] + [
+            explicit_C_case(quick, eta, C) for C in p["C"]
+        ]
         imp = [implicit_case(quick, eta, C) for C in p["implicit"]]
         exp, imp = [c for c in exp if c in runs], [c for c in imp if c in runs]
         ce, we = cheapest_within(runs, exp, ref)
         ci, wi = cheapest_within(runs, imp, ref)
-        out[eta] = {"explicit": ce, "explicit_wall_s": we, "implicit": ci, "implicit_wall_s": wi,
-                    "speedup": we / wi if ce is not None and ci is not None else None}
+        out[eta] = {
+            "explicit": ce,
+            "explicit_wall_s": we,
+            "implicit": ci,
+            "implicit_wall_s": wi,
+            "speedup": we / wi if ce is not None and ci is not None else None,
+        }
     return out

@@ -88,7 +88,7 @@ def coast_gaps(result) -> np.ndarray:
     g = result.scene.coast.geometry
     x, y = result.fields["x"], result.fields["y"]
     gaps = g.signed_distance(x.ravel(), y.ravel()).reshape(x.shape)
-    if is_grid(result):   # grid cells: only those holding ice
+    if is_grid(result):  # grid cells: only those holding ice
         gaps = np.where(result.fields["rho"] > 0, gaps, np.nan)
     return gaps
 
@@ -106,19 +106,23 @@ def energy(result) -> dict:
     scene = result.scene
     floes = "r" in result.fields
     mass = probe_mod.particle_masses(result)
-    if is_grid(result):   # grid cells: each holds its own amount of ice
+    if is_grid(result):  # grid cells: each holds its own amount of ice
         mass = result.fields["mass"]
     ke = 0.5 * np.sum(mass * (result.fields["u"] ** 2 + result.fields["v"] ** 2), axis=1)
-    u_fd, v_fd = analytic.free_drift_velocity(scene.physics, scene.wind,
-                                           concentration=1.0 if floes else scene.ice.concentration)
+    u_fd, v_fd = analytic.free_drift_velocity(
+        scene.physics, scene.wind, concentration=1.0 if floes else scene.ice.concentration
+    )
     ke_fd = 0.5 * (mass[0].sum() if mass.ndim == 2 else mass.sum()) * (u_fd * u_fd + v_fd * v_fd)
     finite = ke[np.isfinite(ke)]
-    return {"ke_max_J": float(finite.max()) if finite.size else None,
-            "ke_final_J": float(ke[-1]) if np.isfinite(ke[-1]) else None,
-            "ke_max_over_free_drift": float(finite.max() / ke_fd) if finite.size and ke_fd > 0 else None}
+    return {
+        "ke_max_J": float(finite.max()) if finite.size else None,
+        "ke_final_J": float(ke[-1]) if np.isfinite(ke[-1]) else None,
+        "ke_max_over_free_drift": float(finite.max() / ke_fd) if finite.size and ke_fd > 0 else None,
+    }
 
 
 # -- straight coast --------------------------------------------------------------------
+
 
 def straight_coast_frame(result, k: int = -1):
     """Distance from the current free edge, x-column index and mask of interior particles.
@@ -149,7 +153,7 @@ def _grid_edge(result, x: np.ndarray, k: int) -> float:
     cell centres), m in the frame of ``straight_coast_frame``."""
     conc = result.fields["rho"][k] / result.params["rho_0"]
     dx = result.params["lattice"]["dx"]
-    key = np.rint(x / dx * 2).astype(np.int64)   # cell centres across the coast
+    key = np.rint(x / dx * 2).astype(np.int64)  # cell centres across the coast
     cols = np.unique(key)
     xs = np.array([x[key == c].mean() for c in cols])
     cs = np.array([conc[key == c].mean() for c in cols])
@@ -179,13 +183,21 @@ def straight_coast(result) -> dict:
     of an interior column's mean pressure from Eq. 39 at the column's mean x.
     """
     scene = result.scene
-    sol = analytic.solve(scene.physics, scene.wind, width=_initial_width(scene),
-                         concentration=scene.ice.concentration,
-                         coast_normal_deg=_coast_normal_deg(scene))
+    sol = analytic.solve(
+        scene.physics,
+        scene.wind,
+        width=_initial_width(scene),
+        concentration=scene.ice.concentration,
+        coast_normal_deg=_coast_normal_deg(scene),
+    )
     dist, column, interior, width_now = straight_coast_frame(result)
     v = along_speed(result)
-    out = {"v_analytic": sol.v, "p_wall_analytic": sol.p_wall, "p_slope_analytic": sol.dpdx,
-           "analytic_applicable": sol.applicable}
+    out = {
+        "v_analytic": sol.v,
+        "p_wall_analytic": sol.p_wall,
+        "p_slope_analytic": sol.dpdx,
+        "analytic_applicable": sol.applicable,
+    }
     if not np.any(interior):
         return out
     v_mean = float(np.mean(v[interior]))
@@ -193,16 +205,18 @@ def straight_coast(result) -> dict:
     late = np.nonzero(result.t >= 0.75 * result.t[-1])[0]
     v_late = [float(np.mean(along_speed(result, k)[straight_coast_frame(result, k)[2]])) for k in late]
     stds = [np.std(v[column == c]) for c in np.unique(column) if np.sum(column == c) > 1]
-    out.update({
-        "v_mean": v_mean,
-        "v_rel_error": abs(v_mean - sol.v) / abs(sol.v) if sol.v else None,
-        "v_dispersion": float(np.mean(stds)) / abs(sol.v) if stds and sol.v else None,
-        "v_mean_late": float(np.mean(v_late)),
-        "v_rel_error_late": abs(float(np.mean(v_late)) - sol.v) / abs(sol.v) if sol.v else None,
-        "v_late_std": float(np.std(v_late)),
-        "u_mean": float(np.mean(_cross_speed(result)[interior])),
-        "width_m": float(width_now),
-    })
+    out.update(
+        {
+            "v_mean": v_mean,
+            "v_rel_error": abs(v_mean - sol.v) / abs(sol.v) if sol.v else None,
+            "v_dispersion": float(np.mean(stds)) / abs(sol.v) if stds and sol.v else None,
+            "v_mean_late": float(np.mean(v_late)),
+            "v_rel_error_late": abs(float(np.mean(v_late)) - sol.v) / abs(sol.v) if sol.v else None,
+            "v_late_std": float(np.std(v_late)),
+            "u_mean": float(np.mean(_cross_speed(result)[interior])),
+            "width_m": float(width_now),
+        }
+    )
     if "p" in result.fields:
         p = result.fields["p"][-1]
         slope, intercept = np.polyfit(dist[interior], p[interior], 1)
@@ -212,13 +226,15 @@ def straight_coast(result) -> dict:
             expect = sol.dpdx * dist[sel].mean()
             if expect > 0:
                 col_err.append(abs(p[sel].mean() - expect) / expect)
-        out.update({
-            "p_slope": float(slope),
-            "p_slope_rel_error": abs(slope - sol.dpdx) / abs(sol.dpdx) if sol.dpdx else None,
-            "p_wall": float(intercept + slope * width_now),
-            "p_rel_error": float(max(col_err)) if col_err else None,
-            "p_odd_even": odd_even_amplitude(p, column, interior),
-        })
+        out.update(
+            {
+                "p_slope": float(slope),
+                "p_slope_rel_error": abs(slope - sol.dpdx) / abs(sol.dpdx) if sol.dpdx else None,
+                "p_wall": float(intercept + slope * width_now),
+                "p_rel_error": float(max(col_err)) if col_err else None,
+                "p_odd_even": odd_even_amplitude(p, column, interior),
+            }
+        )
     if "rho" in result.fields and "rho_max" in result.params:
         out.setdefault("rho_max_ratio", float(np.nanmax(result.fields["rho"])) / result.params["rho_max"])
     return out
@@ -263,10 +279,11 @@ def _coast_normal_deg(scene: scenes.Scene) -> float:
 
 # -- free drift and collisions -----------------------------------------------------------
 
+
 def free_drift(result) -> dict:
     scene = result.scene
     u_fd, v_fd = analytic.free_drift_velocity(scene.physics, scene.wind)
-    if is_grid(result):   # grid cells: the mass-weighted mean over the ice
+    if is_grid(result):  # grid cells: the mass-weighted mean over the ice
         w = ice_weights(result, -1)
         u = float(np.dot(w, result.fields["u"][-1]) / w.sum())
         v = float(np.dot(w, result.fields["v"][-1]) / w.sum())
@@ -274,8 +291,13 @@ def free_drift(result) -> dict:
         u = float(np.mean(result.fields["u"][-1]))
         v = float(np.mean(result.fields["v"][-1]))
     speed = math.hypot(u_fd, v_fd)
-    return {"u_mean": u, "v_mean": v, "free_drift_u": u_fd, "free_drift_v": v_fd,
-            "drift_rel_error": math.hypot(u - u_fd, v - v_fd) / speed if speed else None}
+    return {
+        "u_mean": u,
+        "v_mean": v,
+        "free_drift_u": u_fd,
+        "free_drift_v": v_fd,
+        "drift_rel_error": math.hypot(u - u_fd, v - v_fd) / speed if speed else None,
+    }
 
 
 def restitution(result) -> dict:
@@ -291,11 +313,15 @@ def restitution(result) -> dict:
     n /= np.linalg.norm(n)
     before = (u[0, 1] - u[0, 0]) * n[0] + (v[0, 1] - v[0, 0]) * n[1]
     after = (u[-1, 1] - u[-1, 0]) * n[0] + (v[-1, 1] - v[-1, 0]) * n[1]
-    return {"restitution": float(-after / before) if before else None,
-            "approach_speed": float(-before), "separation_speed": float(after)}
+    return {
+        "restitution": float(-after / before) if before else None,
+        "approach_speed": float(-before),
+        "separation_speed": float(after),
+    }
 
 
 # -- corner coast ------------------------------------------------------------------------
+
 
 def corner_coast(result, last_s: float = 86400.0) -> dict:
     """Ice-edge metrics at the last output and corner statistics over the last day."""
@@ -329,7 +355,7 @@ def corner_stats(result, last_s: float = 86400.0) -> list[dict]:
     out = []
     for vx, vy in corner_vertices(scene):
         near = np.hypot(x - vx, y - vy) < 2 * delta
-        if is_grid(result):   # grid cells: only those holding ice
+        if is_grid(result):  # grid cells: only those holding ice
             near &= result.fields["rho"][sel_t] > 0
         item = {"vertex_m": [vx, vy], "n_samples": int(near.sum())}
         if near.any():
@@ -342,9 +368,9 @@ def corner_stats(result, last_s: float = 86400.0) -> list[dict]:
     return out
 
 
-STEADY_WINDOW = 0.25        # the last quarter of the run
-STEADY_TOLERANCE = 0.02     # of the mean ice speed over the window
-STEADY_SPEED_FLOOR = 0.01   # m/s: below this mean speed the tolerance is 2e-4 m/s
+STEADY_WINDOW = 0.25  # the last quarter of the run
+STEADY_TOLERANCE = 0.02  # of the mean ice speed over the window
+STEADY_SPEED_FLOOR = 0.01  # m/s: below this mean speed the tolerance is 2e-4 m/s
 STEADY_MIN_OUTPUTS = 3
 
 
@@ -381,8 +407,10 @@ def steadiness(result) -> dict:
     start = (1.0 - STEADY_WINDOW) * t[-1]
     window = np.nonzero(t >= start - 1e-9 * max(t[-1], 1.0))[0]
     if len(window) < STEADY_MIN_OUTPUTS:
-        return undecided(f"{len(window)} output(s) in the last quarter of the run (t >= {start:g} s), "
-                         f"{STEADY_MIN_OUTPUTS} needed: time.t_end of at least 8 time.output_interval")
+        return undecided(
+            f"{len(window)} output(s) in the last quarter of the run (t >= {start:g} s), "
+            f"{STEADY_MIN_OUTPUTS} needed: time.t_end of at least 8 time.output_interval"
+        )
     mean = np.array([mean_velocity(result, k) for k in window])
     speeds = []
     for k in window:
@@ -395,8 +423,12 @@ def steadiness(result) -> dict:
         return undecided("the velocities of the last quarter of the run are not finite")
     drift = float(np.max(np.abs(mean - mean.mean(axis=0))))
     speed = float(np.mean(speeds))
-    return {"steady": bool(drift <= STEADY_TOLERANCE * max(speed, STEADY_SPEED_FLOOR)),
-            "steady_drift_m_s": drift, "steady_speed_m_s": speed, "steady_reason": None}
+    return {
+        "steady": bool(drift <= STEADY_TOLERANCE * max(speed, STEADY_SPEED_FLOOR)),
+        "steady_drift_m_s": drift,
+        "steady_speed_m_s": speed,
+        "steady_reason": None,
+    }
 
 
 def ice_weights(result, k: int = -1) -> np.ndarray:
@@ -428,8 +460,12 @@ def box_means(result, box, k: int = -1) -> dict:
         return {"n": 0}
     u, v = result.fields["u"][k], result.fields["v"][k]
     total = w.sum()
-    return {"n": n, "u_mean": float(np.dot(w, u) / total), "v_mean": float(np.dot(w, v) / total),
-            "speed_mean": float(np.dot(w, np.hypot(u, v)) / total)}
+    return {
+        "n": n,
+        "u_mean": float(np.dot(w, u) / total),
+        "v_mean": float(np.dot(w, v) / total),
+        "speed_mean": float(np.dot(w, np.hypot(u, v)) / total),
+    }
 
 
 def box_summary(result, k: int = -1) -> dict:
@@ -447,9 +483,13 @@ def jammed_state(summary: dict, box: str = "jammed") -> dict:
     days = next(iter(probes.values()), {}).get("v_day_means") or [] if probes else []
     b = (summary.get("boxes") or {}).get(box) or {}
     last = days[-1] if days else None
-    return {"probe_v_last_day": nan if last is None else float(last),
-            "box_speed": float(b["speed_mean"]) if b.get("speed_mean") is not None else nan,
-            "moving_fraction": float(summary["moving_fraction"]) if summary.get("moving_fraction") is not None else nan}
+    return {
+        "probe_v_last_day": nan if last is None else float(last),
+        "box_speed": float(b["speed_mean"]) if b.get("speed_mean") is not None else nan,
+        "moving_fraction": float(summary["moving_fraction"])
+        if summary.get("moving_fraction") is not None
+        else nan,
+    }
 
 
 def day_means(t: np.ndarray, values: np.ndarray) -> list[float | None]:
@@ -474,9 +514,13 @@ def probe_summary(result, last_s: float = 86400.0) -> dict:
         out[name] = {
             "u_mean_last_day": float(np.mean(u[covered])) if covered.any() else None,
             "v_mean_last_day": float(np.mean(v[covered])) if covered.any() else None,
-            "p_mean_last_day": float(np.nanmean(p[covered])) if covered.any() and np.isfinite(p[covered]).any() else None,
+            "p_mean_last_day": float(np.nanmean(p[covered]))
+            if covered.any() and np.isfinite(p[covered]).any()
+            else None,
             "covered_fraction": float(np.mean(np.isfinite(data["u"]))),
-            "peak_speed": float(np.nanmax(np.hypot(data["u"], data["v"]))) if np.isfinite(data["u"]).any() else None,
+            "peak_speed": float(np.nanmax(np.hypot(data["u"], data["v"])))
+            if np.isfinite(data["u"]).any()
+            else None,
             # Day d is the mean over the outputs from d to d + 1 days (both ends included).
             "u_day_means": day_means(data["t"], data["u"]),
             "v_day_means": day_means(data["t"], data["v"]),

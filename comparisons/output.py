@@ -50,8 +50,11 @@ def check_out_dir(path: Path) -> None:
     if path.exists() and not path.is_dir():
         raise scenes.SceneError("--out", str(path), "exists and is not a folder")
     if path.is_dir() and any(path.iterdir()) and not any((path / m).exists() for m in RUN_MARKERS):
-        raise scenes.SceneError("--out", str(path), "is a folder that holds other files; "
-                                "give a new folder or an earlier run's folder")
+        raise scenes.SceneError(
+            "--out",
+            str(path),
+            "is a folder that holds other files; give a new folder or an earlier run's folder",
+        )
 
 
 #: The files of a run folder derived from its outputs (:func:`write_derived`).
@@ -59,10 +62,14 @@ DERIVED = ("summary.json", "probes.csv", "gates.csv", "edges.csv")
 
 
 def params_document(result, code_version: str) -> dict:
-    return {"scene": result.scene.to_dict(methods=(result.method,)),
-            "scene_source": result.scene.source, "method": result.method,
-            "numerics": result.params, "code_version": code_version,
-            "summary_code_version": summary_code_version()}
+    return {
+        "scene": result.scene.to_dict(methods=(result.method,)),
+        "scene_source": result.scene.source,
+        "method": result.method,
+        "numerics": result.params,
+        "code_version": code_version,
+        "summary_code_version": summary_code_version(),
+    }
 
 
 def write_derived(result, summary: dict, folder: Path) -> list[Path]:
@@ -96,9 +103,17 @@ def write_run(result, summary: dict, out_dir: Path, code_version: str, formats=(
     try:
         params = params_document(result, code_version)
         dump_json(tmp / "params.json", params)
-        dump_json(tmp / "run.json", {"status": result.status, "reason": result.reason,
-                                     "steps": result.steps, "wall_time_s": result.wall_time_s,
-                                     "t_end_s": result.t_end_s, "diagnostics": result.diagnostics})
+        dump_json(
+            tmp / "run.json",
+            {
+                "status": result.status,
+                "reason": result.reason,
+                "steps": result.steps,
+                "wall_time_s": result.wall_time_s,
+                "t_end_s": result.t_end_s,
+                "diagnostics": result.diagnostics,
+            },
+        )
         if "npz" in formats:
             arrays = {"t": np.asarray(result.t, dtype=float)}
             arrays.update({k: np.asarray(v, dtype=float) for k, v in result.fields.items()})
@@ -143,8 +158,10 @@ def write_probes_csv(path: Path, series: dict) -> None:
         w.writerow(["t", "probe", "u", "v", "p", "coverage"])
         for name, data in series.items():
             for i in range(len(data["t"])):
-                w.writerow([repr(float(data["t"][i])), name] +
-                           [repr(float(data[k][i])) for k in ("u", "v", "p", "coverage")])
+                w.writerow(
+                    [repr(float(data["t"][i])), name]
+                    + [repr(float(data[k][i])) for k in ("u", "v", "p", "coverage")]
+                )
 
 
 def write_gates_csv(path: Path, series: dict) -> None:
@@ -154,8 +171,14 @@ def write_gates_csv(path: Path, series: dict) -> None:
         w.writerow(["t_s", "gate", "area_flux_m2_s", "mass_flux_kg_s"])
         for name, data in series.items():
             for i in range(len(data["t"])):
-                w.writerow([repr(float(data["t"][i])), name, repr(float(data["area_flux"][i])),
-                            repr(float(data["mass_flux"][i]))])
+                w.writerow(
+                    [
+                        repr(float(data["t"][i])),
+                        name,
+                        repr(float(data["area_flux"][i])),
+                        repr(float(data["mass_flux"][i])),
+                    ]
+                )
 
 
 def write_edges_csv(path: Path, result) -> None:

@@ -30,12 +30,23 @@ def particle_masses(result) -> np.ndarray:
     the achieved packing for floes, so that ``c A = pi r^2``); used by ``metrics.energy`` and ``gates``."""
     scene = result.scene
     floes = "r" in result.fields
-    c = float(result.diagnostics.get("concentration", scene.ice.concentration)) if floes else scene.ice.concentration
+    c = (
+        float(result.diagnostics.get("concentration", scene.ice.concentration))
+        if floes
+        else scene.ice.concentration
+    )
     return scene.physics.rho * c * scene.physics.h_ice * np.asarray(result.area, dtype=float)
 
 
-def gaussian_weights(x: np.ndarray, y: np.ndarray, area: np.ndarray, qx: float, qy: float,
-                     h: float, period_y: float | None = None) -> np.ndarray:
+def gaussian_weights(
+    x: np.ndarray,
+    y: np.ndarray,
+    area: np.ndarray,
+    qx: float,
+    qy: float,
+    h: float,
+    period_y: float | None = None,
+) -> np.ndarray:
     dx = x - qx
     dy = y - qy
     if period_y:
@@ -48,10 +59,17 @@ def gaussian_weights(x: np.ndarray, y: np.ndarray, area: np.ndarray, qx: float, 
 def bilinear_weights(result, qx: float, qy: float):
     """Indices (into the cells of a grid run) and bilinear weights of the sea cells around (qx, qy)."""
     lat = result.params["lattice"]
-    dx, nx, ny = lat["dx"], lat["nx"], lat["ny"]
+    dx, ny = lat["dx"], lat["ny"]
     x, y = result.fields["x"][0], result.fields["y"][0]
-    index = {(int(i), int(j)): n for n, (i, j) in enumerate(zip(np.rint((x - lat["x0"]) / dx - 0.5).astype(int),
-                                                               np.rint((y - lat["y0"]) / dx - 0.5).astype(int)))}
+    index = {
+        (int(i), int(j)): n
+        for n, (i, j) in enumerate(
+            zip(
+                np.rint((x - lat["x0"]) / dx - 0.5).astype(int),
+                np.rint((y - lat["y0"]) / dx - 0.5).astype(int),
+            )
+        )
+    }
     fx = (qx - lat["x0"]) / dx - 0.5
     fy = (qy - lat["y0"]) / dx - 0.5
     if lat.get("periodic"):
@@ -95,8 +113,15 @@ def series(result) -> dict[str, dict[str, np.ndarray]]:
     for probe in scene.probes:
         cols = {k: np.full(len(result.t), np.nan) for k in ("u", "v", "p", "coverage")}
         for k in range(len(result.t)):
-            w = gaussian_weights(result.fields["x"][k], result.fields["y"][k], result.area,
-                                 probe.x, probe.y, h, scene.domain.periodic_y)
+            w = gaussian_weights(
+                result.fields["x"][k],
+                result.fields["y"][k],
+                result.area,
+                probe.x,
+                probe.y,
+                h,
+                scene.domain.periodic_y,
+            )
             total = w.sum()
             cols["coverage"][k] = total
             if total < 0.5:

@@ -53,8 +53,16 @@ class Progress:
         In line mode, a line at least every this many seconds of wall time as well as every 10 %.
     """
 
-    def __init__(self, label: str, enabled: bool = True, stream=None, *, lines: bool | None = None,
-                 delay_s: float = 0.0, every_s: float = math.inf):
+    def __init__(
+        self,
+        label: str,
+        enabled: bool = True,
+        stream=None,
+        *,
+        lines: bool | None = None,
+        delay_s: float = 0.0,
+        every_s: float = math.inf,
+    ):
         self.label = label
         self.stream = stream or sys.stderr
         self.enabled = enabled
@@ -83,7 +91,7 @@ class Progress:
         frac = min(1.0, t / t_end) if t_end > 0 else 1.0
         pct = int(100 * frac)
         wall = now - self.start
-        if wall < self.delay_s and not self.drawn:   # a short run stays quiet, its end too
+        if wall < self.delay_s and not self.drawn:  # a short run stays quiet, its end too
             return
         if self.redraw:
             if now - self.last < 0.2 and frac < 1:
@@ -91,8 +99,11 @@ class Progress:
         elif pct < self.last_pct + 10 and now - self.last < self.every_s and frac < 1:
             return
         self.last, self.last_pct = now, pct
-        self.stream.write(("\r" if self.redraw else "") + self.line(now, t, t_end, steps, pct)
-                          + ("" if self.redraw else "\n"))
+        self.stream.write(
+            ("\r" if self.redraw else "")
+            + self.line(now, t, t_end, steps, pct)
+            + ("" if self.redraw else "\n")
+        )
         self.stream.flush()
         self.drawn = True
 
@@ -101,14 +112,16 @@ class Progress:
         w0, t0, s0 = self.first
         span = now - w0
         rate = (steps - s0) / span if span > 0 else math.nan
-        sim_rate = (t - t0) / span if span > 0 else math.nan   # simulated s per wall s
+        sim_rate = (t - t0) / span if span > 0 else math.nan  # simulated s per wall s
         left = (t_end - t) / sim_rate if sim_rate > 0 else math.nan
         bar = "#" * (pct // 5) + "." * (20 - pct // 5)
         unit, scale = ("days", 86400.0) if t_end >= 3 * 86400 else ("h", 3600.0)
         left_text = human_duration(left) if math.isfinite(left) else "?"
         rate_text = f"{rate:.3g}" if math.isfinite(rate) else "?"
-        return (f"{self.label} [{bar}] {pct:3d}%  t = {t / scale:.2f} / {t_end / scale:.2f} {unit}  "
-                f"{steps} steps  {rate_text} steps/s  wall {human_duration(now - self.start)}  left ~{left_text}")
+        return (
+            f"{self.label} [{bar}] {pct:3d}%  t = {t / scale:.2f} / {t_end / scale:.2f} {unit}  "
+            f"{steps} steps  {rate_text} steps/s  wall {human_duration(now - self.start)}  left ~{left_text}"
+        )
 
     def done(self) -> None:
         if self.enabled and self.redraw and self.drawn:
@@ -120,8 +133,11 @@ def compile_note(method: str, numerics: dict | None = None) -> str | None:
     """``"compiling kernels (first run of this method in this environment, about N s)"`` when
     ``method``'s numba cache is cold for a run with ``numerics`` (module docstring), else None."""
     numerics = numerics or {}
-    parts = [(module, s) for (m, k, v), (module, s) in COLD_PARTS.items()
-             if m == method and str(numerics.get(k)) == v]
+    parts = [
+        (module, s)
+        for (m, k, v), (module, s) in COLD_PARTS.items()
+        if m == method and str(numerics.get(k)) == v
+    ]
     if kernels_cold(method):
         seconds = COMPILE_S.get(method, 0.0) + sum(s for _, s in parts)
     else:
@@ -138,7 +154,7 @@ def kernels_cold(method: str, module: str | None = None) -> bool:
     # start for runs it refuses; the method's import below pays for it anyway.
     from numba.core.registry import CPUDispatcher
 
-    simulation_class(method)     # imports the method's modules (compiling nothing)
+    simulation_class(method)  # imports the method's modules (compiling nothing)
     prefix = module or package_of(method)
     found = False
     for name, mod in list(sys.modules.items()):
@@ -146,7 +162,7 @@ def kernels_cold(method: str, module: str | None = None) -> bool:
             continue
         for obj in list(vars(mod).values()):
             index = getattr(getattr(obj, "_cache", None), "_cache_file", None)
-            if not isinstance(obj, CPUDispatcher) or index is None:   # not cached on disk
+            if not isinstance(obj, CPUDispatcher) or index is None:  # not cached on disk
                 continue
             found = True
             try:

@@ -94,10 +94,17 @@ class _SignalGuard:
         return False
 
 
-def execute(scene: scenes.Scene, method: str, numerics: dict | None = None, *,
-            progress: Callable[[float, float, int], None] | None = None,
-            checkpoint_dir: Path | None = None, checkpoint_every_s: float = 300.0,
-            resume: bool = False, chunk_wall_s: float = 0.5) -> RunResult:
+def execute(
+    scene: scenes.Scene,
+    method: str,
+    numerics: dict | None = None,
+    *,
+    progress: Callable[[float, float, int], None] | None = None,
+    checkpoint_dir: Path | None = None,
+    checkpoint_every_s: float = 300.0,
+    resume: bool = False,
+    chunk_wall_s: float = 0.5,
+) -> RunResult:
     """Run ``scene`` through ``method`` to the scene's end time for that method
     (:meth:`scenes.Scene.for_method`).
 
@@ -123,7 +130,7 @@ def execute(scene: scenes.Scene, method: str, numerics: dict | None = None, *,
         Before anything is built, when the run's estimate exceeds the scene's ``[run]`` caps
         (:mod:`comparisons.budget`).
     """
-    scene = scene.for_method(method)   # the method's own end time, if the scene gives one
+    scene = scene.for_method(method)  # the method's own end time, if the scene gives one
     numerics = scene.numerics(method) if numerics is None else numerics
     budget.check(scene, method, numerics)
     s0 = time.perf_counter()
@@ -175,11 +182,19 @@ def execute(scene: scenes.Scene, method: str, numerics: dict | None = None, *,
         area = sim.fields()["area"]
     wall = wall_before + time.perf_counter() - t0
     stacked = {k: np.stack([r[k] for r in recorded]) for k in recorded[0]} if recorded else {}
-    return RunResult(scene=scene, method=method, params=dict(sim.params),
-                     t=np.asarray(times[: len(recorded)], dtype=float), fields=stacked,
-                     area=np.asarray(area, dtype=float), status=sim.status, reason=sim.reason,
-                     steps=int(sim.steps), wall_time_s=float(wall),
-                     diagnostics={**sim.diagnostics(), "setup_time_s": setup})
+    return RunResult(
+        scene=scene,
+        method=method,
+        params=dict(sim.params),
+        t=np.asarray(times[: len(recorded)], dtype=float),
+        fields=stacked,
+        area=np.asarray(area, dtype=float),
+        status=sim.status,
+        reason=sim.reason,
+        steps=int(sim.steps),
+        wall_time_s=float(wall),
+        diagnostics={**sim.diagnostics(), "setup_time_s": setup},
+    )
 
 
 # -- checkpoints ---------------------------------------------------------------------------
@@ -192,8 +207,11 @@ EXECUTION_ONLY = ("threads", "loop_threads")
 
 def _identity(scene: scenes.Scene, method: str, params: dict) -> str:
     numerics = {k: v for k, v in params.items() if k not in EXECUTION_ONLY}
-    return json.dumps({"scene": json.loads(scene.physical_key()), "method": method,
-                       "params": numerics}, sort_keys=True, default=str)
+    return json.dumps(
+        {"scene": json.loads(scene.physical_key()), "method": method, "params": numerics},
+        sort_keys=True,
+        default=str,
+    )
 
 
 def _write_checkpoint(path: Path, sim, identity: str, recorded: list, wall: float) -> None:
@@ -203,8 +221,13 @@ def _write_checkpoint(path: Path, sim, identity: str, recorded: list, wall: floa
     for i, rec in enumerate(recorded):
         for k, v in rec.items():
             arrays[f"out{i}__{k}"] = v
-    meta = {"version": CHECKPOINT_VERSION, "identity": identity, "n_outputs": len(recorded),
-            "wall_time_s": wall, "state_keys": sorted(sim.state())}
+    meta = {
+        "version": CHECKPOINT_VERSION,
+        "identity": identity,
+        "n_outputs": len(recorded),
+        "wall_time_s": wall,
+        "state_keys": sorted(sim.state()),
+    }
     arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as fh:
@@ -218,22 +241,30 @@ def _load_checkpoint(path: Path, sim, identity: str) -> tuple[list, float]:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(bytes(data["meta"]).decode())
             if meta.get("version") != CHECKPOINT_VERSION:
-                raise CheckpointError(str(path), meta.get("version"),
-                                      f"checkpoint format {meta.get('version')} is not {CHECKPOINT_VERSION}")
+                raise CheckpointError(
+                    str(path),
+                    meta.get("version"),
+                    f"checkpoint format {meta.get('version')} is not {CHECKPOINT_VERSION}",
+                )
             if meta["identity"] != identity:
-                raise CheckpointError(str(path), "checkpoint",
-                                      "was written by a run of another scene, method or numerics; "
-                                      "resume with the same --set options, or start afresh")
+                raise CheckpointError(
+                    str(path),
+                    "checkpoint",
+                    "was written by a run of another scene, method or numerics; "
+                    "resume with the same --set options, or start afresh",
+                )
             state = {k: data[f"state__{k}"] for k in meta["state_keys"]}
             recorded = []
             for i in range(meta["n_outputs"]):
                 prefix = f"out{i}__"
-                recorded.append({k[len(prefix):]: data[k] for k in data.files if k.startswith(prefix)})
+                recorded.append({k[len(prefix) :]: data[k] for k in data.files if k.startswith(prefix)})
             wall = float(meta["wall_time_s"])
     except CheckpointError:
         raise
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, json.JSONDecodeError, EOFError) as err:
-        raise CheckpointError(str(path), "checkpoint", f"is corrupt or unreadable ({type(err).__name__}: {err})") from None
+        raise CheckpointError(
+            str(path), "checkpoint", f"is corrupt or unreadable ({type(err).__name__}: {err})"
+        ) from None
     try:
         sim.restore(state)
     except (KeyError, ValueError) as err:

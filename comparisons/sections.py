@@ -43,8 +43,12 @@ def check(scene: scenes.Scene, method: str) -> None:
         except scenes.SceneError as err:
             if other == method:
                 raise
-            raise scenes.SceneError(err.field, err.value, err.allowed + f" (every method's section is "
-                                    f"checked, although this {method} run does not read [{other}])") from None
+            raise scenes.SceneError(
+                err.field,
+                err.value,
+                err.allowed + f" (every method's section is "
+                f"checked, although this {method} run does not read [{other}])",
+            ) from None
 
 
 def foreign(overrides: Iterable[str], method: str) -> list[str]:

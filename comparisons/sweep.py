@@ -58,7 +58,7 @@ CASE_PROGRESS_DELAY_S = 5.0
 CASE_PROGRESS_EVERY_S = 30.0
 #: How often a worker without a parent-death signal looks for its parent, s.
 PARENT_POLL_S = 0.5
-PR_SET_PDEATHSIG = 1   # linux/prctl.h
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 @dataclass(frozen=True)
@@ -101,8 +101,9 @@ class SweepError(scenes.SceneError):
         super().__init__("cases", labels, allowed)
 
 
-def _compute(case: Case, cache_dir: str, force: bool, threads: int,
-             progress: bool = False) -> tuple[Case, str, dict]:
+def _compute(
+    case: Case, cache_dir: str, force: bool, threads: int, progress: bool = False
+) -> tuple[Case, str, dict]:
     """Worker: one case through the cache. Returns the case, its folder and its summary.
 
     With ``progress``, a case running longer than a few seconds writes progress lines of its own
@@ -112,10 +113,22 @@ def _compute(case: Case, cache_dir: str, force: bool, threads: int,
     numerics = scene.numerics(case.method)
     if case.method in THREADED_METHODS and threads:
         numerics["threads"] = threads
-    bar = Progress(f"  {case.label}", enabled=progress, lines=True, delay_s=CASE_PROGRESS_DELAY_S,
-                   every_s=CASE_PROGRESS_EVERY_S)
-    run = cache.get_run(scene, case.method, overrides=case.overrides, numerics=numerics,
-                        cache_dir=Path(cache_dir), force=force, progress=bar)
+    bar = Progress(
+        f"  {case.label}",
+        enabled=progress,
+        lines=True,
+        delay_s=CASE_PROGRESS_DELAY_S,
+        every_s=CASE_PROGRESS_EVERY_S,
+    )
+    run = cache.get_run(
+        scene,
+        case.method,
+        overrides=case.overrides,
+        numerics=numerics,
+        cache_dir=Path(cache_dir),
+        force=force,
+        progress=bar,
+    )
     return case, str(run.path), run.summary
 
 
@@ -129,7 +142,7 @@ def validate(cases: Iterable[Case]) -> tuple[dict[Case, scenes.Demand], float]:
     demands = {}
     cap = float("inf")
     for case in cases:
-        scene = case.load_scene()   # refuses bad scenes and runs above the caps
+        scene = case.load_scene()  # refuses bad scenes and runs above the caps
         simulation_class(case.method)  # importable
         demands[case] = budget.estimate(scene, case.method)
         cap = min(cap, scene.run.memory_cap()[0])
@@ -146,14 +159,23 @@ def memory_jobs(demands: dict[Case, scenes.Demand], cap: float, jobs: int) -> in
     return k
 
 
-def run_cases(cases: Sequence[Case], *, jobs: int | None = None, cache_dir: Path | None = None,
-              force: bool = False, progress: bool = True, scheduler: str | None = None) -> dict[Case, tuple[Path, dict]]:
+def run_cases(
+    cases: Sequence[Case],
+    *,
+    jobs: int | None = None,
+    cache_dir: Path | None = None,
+    force: bool = False,
+    progress: bool = True,
+    scheduler: str | None = None,
+) -> dict[Case, tuple[Path, dict]]:
     """Run every case (cached ones are only read) and return ``{case: (folder, summary)}``."""
     cases = list(dict.fromkeys(cases))
     cache_dir = cache.default_dir() if cache_dir is None else Path(cache_dir)
     demands, cap = validate(cases)
     bar = _Bar(len(cases), enabled=progress)
-    out: dict[Case, tuple[Path, dict]] = {} if force else cached_cases(cases, cache_dir)  # read cheaply, in order
+    out: dict[Case, tuple[Path, dict]] = (
+        {} if force else cached_cases(cases, cache_dir)
+    )  # read cheaply, in order
     for case in out:
         bar.tick(case, out[case][1], cached=True)
     todo = [case for case in cases if case not in out]
@@ -173,13 +195,19 @@ def run_cases(cases: Sequence[Case], *, jobs: int | None = None, cache_dir: Path
             out[c] = (Path(path), summary)
             bar.tick(c, summary)
     elif todo:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"),
-                                 initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
-            futures = {pool.submit(_compute, case, str(cache_dir), force, threads, progress): case for case in todo}
+        with ProcessPoolExecutor(
+            max_workers=jobs,
+            mp_context=get_context("spawn"),
+            initializer=die_with_parent,
+            initargs=(os.getpid(),),
+        ) as pool:
+            futures = {
+                pool.submit(_compute, case, str(cache_dir), force, threads, progress): case for case in todo
+            }
             for fut in as_completed(futures):
                 try:
                     c, path, summary = fut.result()
-                except scenes.SceneError as err:   # the other cases run on
+                except scenes.SceneError as err:  # the other cases run on
                     refused.append((futures[fut], err))
                     continue
                 out[c] = (Path(path), summary)
@@ -188,9 +216,12 @@ def run_cases(cases: Sequence[Case], *, jobs: int | None = None, cache_dir: Path
     if refused:
         case, err = refused[0]
         others = "; ".join(f"{c.label}: {e}" for c, e in refused[1:])
-        raise SweepError([c.label for c, _ in refused], f"{len(refused)} of {len(cases)} cases refused while "
-                         f"running, the other {len(out)} computed and cached; {case.label}: {err}"
-                         + (f"; {others}" if others else "")) from err
+        raise SweepError(
+            [c.label for c, _ in refused],
+            f"{len(refused)} of {len(cases)} cases refused while "
+            f"running, the other {len(out)} computed and cached; {case.label}: {err}"
+            + (f"; {others}" if others else ""),
+        ) from err
     return {case: out[case] for case in cases}
 
 
@@ -206,7 +237,7 @@ def die_with_parent(parent: int, *, prctl: bool = True) -> str:
                 how = "pdeathsig"
         except (OSError, AttributeError):
             pass
-    if os.getppid() != parent:       # the parent died before the signal was asked for
+    if os.getppid() != parent:  # the parent died before the signal was asked for
         os._exit(1)
     if how == "watchdog":
         threading.Thread(target=_watch_parent, args=(parent,), name="parent-watchdog", daemon=True).start()
@@ -233,13 +264,18 @@ def cached_cases(cases: Sequence[Case], cache_dir: Path | None = None) -> dict[C
 
 def _run_dask(cases, address, cache_dir, force, bar):
     try:
-        from distributed import Client, as_completed as dask_completed   # optional extra [distributed]
+        from distributed import Client  # optional extra [distributed]
+        from distributed import as_completed as dask_completed
     except ImportError:
-        raise scenes.SceneError("--scheduler", address, "needs the optional extra: pip install 'broken-ice[distributed]'") from None
+        raise scenes.SceneError(
+            "--scheduler", address, "needs the optional extra: pip install 'broken-ice[distributed]'"
+        ) from None
     out = {}
     with Client(address) as client:
         threads = 1
-        futures = [client.submit(_compute, case, str(cache_dir), force, threads, pure=False) for case in cases]
+        futures = [
+            client.submit(_compute, case, str(cache_dir), force, threads, pure=False) for case in cases
+        ]
         for fut in dask_completed(futures):
             c, path, summary = fut.result()
             out[c] = (Path(path), summary)
@@ -300,11 +336,12 @@ class _Bar:
         left = wall / self.done * (self.total - self.done)
         status = "cached" if cached else f"{summary.get('status')} in {summary.get('wall_time_s') or 0:.1f} s"
         filled = int(20 * self.done / self.total)
-        line = (f"[{'#' * filled}{'.' * (20 - filled)}] {self.done}/{self.total}  {case.label}: {status}"
-                f"  (elapsed {wall:.0f} s, left ~{left:.0f} s)")
+        line = (
+            f"[{'#' * filled}{'.' * (20 - filled)}] {self.done}/{self.total}  {case.label}: {status}"
+            f"  (elapsed {wall:.0f} s, left ~{left:.0f} s)"
+        )
         sys.stderr.write(line + "\n")
         sys.stderr.flush()
 
     def close(self) -> None:
         pass
-

@@ -19,7 +19,7 @@ are versioned apart:
 from __future__ import annotations
 
 import hashlib
-from functools import lru_cache
+from functools import cache
 from importlib import metadata
 from pathlib import Path
 
@@ -51,14 +51,14 @@ def _scenes() -> list[Path]:
     return sorted((_ROOT / "scenes").rglob("*.py"))
 
 
-@lru_cache(maxsize=None)
+@cache
 def run_code_version(method: str) -> str:
     """The version of the code that decides what ``method`` computes."""
     files = _scenes() + sorted((_ROOT / package_of(method)).rglob("*.py"))
     return _hash(files + [_ROOT / "comparisons" / name for name in RUN_HARNESS])
 
 
-@lru_cache(maxsize=None)
+@cache
 def summary_code_version() -> str:
     """The version of the code that derives a run's summary and tables from its outputs."""
     files = _scenes() + [_ROOT / "comparisons" / name for name in SUMMARY_HARNESS]

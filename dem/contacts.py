@@ -60,6 +60,7 @@ MAX_FLOE_OVERLAP, MAX_COAST_OVERLAP, MAX_SPEED, MAX_CONTACTS = range(4)
 
 # -- contact laws --------------------------------------------------------------------------
 
+
 @njit(**JIT)
 def normal_force(a, a_max, K1, K2):
     """Latching-spring normal force (Walton & Braun 1986; Section 5, Fig. 3), N.
@@ -171,6 +172,7 @@ def _slip_finish(T, kt, ds, muN):
 
 # -- the per-pair arithmetic -----------------------------------------------------------------
 
+
 @njit(inline="always", **JIT)
 def pair_geometry(xi, yi, ri, xj, yj, rj, period):
     """Overlap ``a``, distance ``d`` and unit normal from disk i to disk j (m); minimum image
@@ -194,6 +196,7 @@ def pair_force(N, T, nx, ny):
 
 
 # -- the contact pass --------------------------------------------------------------------------
+
 
 @njit(**JIT)
 def _drop_unseen(partner, n_used, direction, hist, seen, maxima):
@@ -222,8 +225,9 @@ def _drop_unseen(partner, n_used, direction, hist, seen, maxima):
 
 
 @njit(**JIT)
-def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coast, nbr,
-                   law, forcing, period, maxima, h):
+def compute_forces(
+    kin, load, props, partner, n_used, direction, hist, seen, coast, nbr, law, forcing, period, maxima, h
+):
     """Contact and external forces at the current positions; advances contact histories.
 
     Parameters
@@ -287,14 +291,12 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
     for e in range(n_fe):
         i = nb_i[e]
         j = nb_j[e]
-        g_a[e], g_d[e], g_nx[e], g_ny[e] = pair_geometry(x[i], y[i], r[i], x[j], y[j], r[j],
-                                                          period)
+        g_a[e], g_d[e], g_nx[e], g_ny[e] = pair_geometry(x[i], y[i], r[i], x[j], y[j], r[j], period)
     for e in range(cb_k.shape[0]):
         i = cb_i[e]
         kc = cb_k[e]
         q = n_fe + e
-        g_a[q], g_d[q], g_nx[q], g_ny[q] = pair_geometry(x[i], y[i], r[i], cx[kc], cy[kc], cr[kc],
-                                                          period)
+        g_a[q], g_d[q], g_nx[q], g_ny[q] = pair_geometry(x[i], y[i], r[i], cx[kc], cy[kc], cr[kc], period)
 
     # 2. Contact laws. Each pair once, from its lower index i: its record lives in the slots
     # of i and n points from i to j. Floe i meets its listed floes, then its listed coast
@@ -370,7 +372,8 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
                 amax[i, s] = a
             N = normal_force(a, amax[i, s], law.K1, law.K2)
             Ts_arr[i, s], direction[i, s], base, muN = _slip_base(
-                T_arr[i, s], Ts_arr[i, s], direction[i, s], ds, N, Nold[i, s], mu)
+                T_arr[i, s], Ts_arr[i, s], direction[i, s], ds, N, Nold[i, s], mu
+            )
             Nold[i, s] = N
             seen[i, s] = True
             c_i[nc] = i
@@ -432,6 +435,7 @@ def compute_forces(kin, load, props, partner, n_used, direction, hist, seen, coa
 
     # External forces.
     for i in range(n):
-        fx[i], fy[i], tq[i] = add_external(u[i], v[i], w[i], r[i], m[i], area[i], forcing,
-                                           fx[i], fy[i], tq[i])
+        fx[i], fy[i], tq[i] = add_external(
+            u[i], v[i], w[i], r[i], m[i], area[i], forcing, fx[i], fy[i], tq[i]
+        )
     return code, bad_i, bad_j

@@ -45,14 +45,14 @@ from scenes.ice import points_in_polygon
 
 from .packing import confine, max_overlap, separate
 
-GROWTH_START = 0.5      # initial radius scale s
+GROWTH_START = 0.5  # initial radius scale s
 GROWTH_STAGES = 20
-ROUNDS_PER_STAGE = 40   # calls of SWEEPS_PER_ROUND sweeps at most per stage
+ROUNDS_PER_STAGE = 40  # calls of SWEEPS_PER_ROUND sweeps at most per stage
 SWEEPS_PER_ROUND = 10
 STAGE_TOLERANCE = 1e-2  # largest overlap over radius accepted before growing again
-OMEGA = 1.8             # over-relaxation of the pair push
+OMEGA = 1.8  # over-relaxation of the pair push
 FINAL_ROUNDS = 400
-FINAL_MARGIN = 1e-6     # final gap between neighbours, relative to their contact distance
+FINAL_MARGIN = 1e-6  # final gap between neighbours, relative to their contact distance
 
 
 @dataclass(frozen=True)
@@ -145,22 +145,26 @@ def generate(scene: Scene, max_fill: float, field: str = "dem.max_fill") -> Floe
         u = np.array([f.u for f in ice.floes], dtype=float)
         v = np.array([f.v for f in ice.floes], dtype=float)
         area = ice.area()
-        return FloeField(x, y, r, u, v, float(np.sum(np.pi * r * r) / area), ice.concentration,
-                         area, len(x))
+        return FloeField(x, y, r, u, v, float(np.sum(np.pi * r * r) / area), ice.concentration, area, len(x))
 
     d_min, d_max = ice.floe_diameter
     area = ice.area()
     target = min(ice.concentration, max_fill)
     n = floe_count(target, area, d_min, d_max)
     if n < 1:
-        raise SceneError("ice.region", ice.to_dict()["region"],
-                         f"holds no floe of diameter {d_min:g}-{d_max:g} m at concentration {target:g}")
+        raise SceneError(
+            "ice.region",
+            ice.to_dict()["region"],
+            f"holds no floe of diameter {d_min:g}-{d_max:g} m at concentration {target:g}",
+        )
     period = scene.domain.periodic_y or 0.0
     y0 = scene.domain.y0
     if period and d_max >= period / 2:
-        raise SceneError("domain.periodic_y", period,
-                         f"must exceed twice the largest floe diameter ({2 * d_max:g} m) "
-                         "for the minimum image")
+        raise SceneError(
+            "domain.periodic_y",
+            period,
+            f"must exceed twice the largest floe diameter ({2 * d_max:g} m) for the minimum image",
+        )
     poly = region_polygon(scene)
     open_edge = _open_edges(poly, period, y0)
     geometry = scene.coast.geometry if scene.coast is not None else None
@@ -170,16 +174,20 @@ def generate(scene: Scene, max_fill: float, field: str = "dem.max_fill") -> Floe
     failure = ""
     tries = sorted({max(1, n - math.ceil(k * n / 40)) for k in range(10)}, reverse=True)
     for n_try in tries:
-        placed, failure = _pack(np.random.default_rng(ice.seed), n_try, d_min, d_max, poly,
-                                open_edge, period, y0, geometry)
+        placed, failure = _pack(
+            np.random.default_rng(ice.seed), n_try, d_min, d_max, poly, open_edge, period, y0, geometry
+        )
         if placed is not None:
             x, y, r = placed
             u = np.full(n_try, float(ice.velocity[0]))
             v = np.full(n_try, float(ice.velocity[1]))
             return FloeField(x, y, r, u, v, float(np.sum(np.pi * r * r) / area), target, area, n)
-    raise SceneError(field, max_fill,
-                     f"could not place {n} floes (nor down to {n_try}) at concentration {target:g} "
-                     f"without overlap ({failure}); lower it or ice.concentration")
+    raise SceneError(
+        field,
+        max_fill,
+        f"could not place {n} floes (nor down to {n_try}) at concentration {target:g} "
+        f"without overlap ({failure}); lower it or ice.concentration",
+    )
 
 
 def _pack(rng, n, d_min, d_max, poly, open_edge, period, y0, geometry):
@@ -204,21 +212,26 @@ def _pack(rng, n, d_min, d_max, poly, open_edge, period, y0, geometry):
     gap = (geometry.signed_distance(x, y) - r * (1 - 1e-6)).min() if geometry is not None else 0.0
     outside = confine(x.copy(), y.copy(), r * (1 - 1e-6), px, py, open_edge, period, y0, 0.0)
     if count or gap < 0 or outside:
-        return None, (f"{count} pairs overlap, by up to {worst:.2g} of a radius; {outside} outside "
-                      f"the region; coast intrusion {max(0.0, -gap):.3g} m")
+        return None, (
+            f"{count} pairs overlap, by up to {worst:.2g} of a radius; {outside} outside "
+            f"the region; coast intrusion {max(0.0, -gap):.3g} m"
+        )
     return (x, y, r), ""
 
 
 def _coast_primitives(geometry: CoastGeometry | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if geometry is None:
         return np.zeros((0, 6)), np.zeros((0, 6)), np.zeros((0, 4))
-    return (np.ascontiguousarray(geometry.segments, dtype=float),
-            np.ascontiguousarray(geometry.arcs, dtype=float),
-            np.ascontiguousarray(geometry.vertices, dtype=float))
+    return (
+        np.ascontiguousarray(geometry.segments, dtype=float),
+        np.ascontiguousarray(geometry.arcs, dtype=float),
+        np.ascontiguousarray(geometry.vertices, dtype=float),
+    )
 
 
-def _random_points(rng: np.random.Generator, n: int, poly: np.ndarray,
-                   geometry: CoastGeometry | None) -> tuple[np.ndarray, np.ndarray]:
+def _random_points(
+    rng: np.random.Generator, n: int, poly: np.ndarray, geometry: CoastGeometry | None
+) -> tuple[np.ndarray, np.ndarray]:
     """n points uniform in the polygon and on the water side of the coast."""
     lo, hi = poly.min(axis=0), poly.max(axis=0)
     out = np.empty((0, 2))
@@ -233,6 +246,7 @@ def _random_points(rng: np.random.Generator, n: int, poly: np.ndarray,
 
 
 # -- the coast ------------------------------------------------------------------------------
+
 
 def _dedupe(points: np.ndarray, tol: float) -> np.ndarray:
     keep = np.ones(len(points), dtype=bool)
@@ -256,8 +270,9 @@ def _water_normals(points: np.ndarray, land: str, closed: bool = False) -> np.nd
     return side * np.column_stack([-t[:, 1], t[:, 0]])
 
 
-def periodic_coast_piece(geometry: CoastGeometry, land: str, y0: float, period: float,
-                         spacing: float) -> tuple[np.ndarray, np.ndarray]:
+def periodic_coast_piece(
+    geometry: CoastGeometry, land: str, y0: float, period: float, spacing: float
+) -> tuple[np.ndarray, np.ndarray]:
     """One period of the coast, equally spaced in arc length so it wraps seamlessly.
 
     Returns
@@ -279,9 +294,12 @@ def periodic_coast_piece(geometry: CoastGeometry, land: str, y0: float, period: 
         dy = fine[:, 1] - level
         idx = np.flatnonzero((dy[:-1] <= 0) != (dy[1:] <= 0))
         if len(idx) != 1:
-            raise SceneError("coast.points", [list(map(float, p)) for p in geometry.segments[:, :2]],
-                             f"a periodic scene needs a coast crossing y = {level:g} m exactly once "
-                             f"(it crosses {len(idx)} times)")
+            raise SceneError(
+                "coast.points",
+                [list(map(float, p)) for p in geometry.segments[:, :2]],
+                f"a periodic scene needs a coast crossing y = {level:g} m exactly once "
+                f"(it crosses {len(idx)} times)",
+            )
         k = idx[0]
         w = (level - fine[k, 1]) / (fine[k + 1, 1] - fine[k, 1])
         crossings.append(s[k] + w * (s[k + 1] - s[k]))
@@ -296,8 +314,9 @@ def periodic_coast_piece(geometry: CoastGeometry, land: str, y0: float, period: 
     return np.column_stack([px, py]), np.column_stack([nx / nn, ny / nn])
 
 
-def coast_particles(scene: Scene, diameter: float,
-                    spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def coast_particles(
+    scene: Scene, diameter: float, spacing: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Fixed particles along the coast (Fig. 10b): centres (x, y) and radii, m.
 
     The centres sit ``diameter / 2`` on the land side of points ``spacing`` apart along the
@@ -338,8 +357,13 @@ def coast_polyline(scene: Scene, max_arc_angle: float, copies: int = 1) -> list[
     if period:
         g = scene.coast.geometry
         # Sampled finely enough for any corner, then straight runs are merged.
-        piece, _ = periodic_coast_piece(g, scene.coast.land, scene.domain.y0, period,
-                                        spacing=min(period / 64, scene.ice.floe_diameter[0] / 4))
+        piece, _ = periodic_coast_piece(
+            g,
+            scene.coast.land,
+            scene.domain.y0,
+            period,
+            spacing=min(period / 64, scene.ice.floe_diameter[0] / 4),
+        )
         half = copies // 2 + 1
         reps = [piece + np.array([0.0, k * period]) for k in range(-half, half + 1)]
         end = piece[:1] + np.array([0.0, (half + 1) * period])
@@ -353,7 +377,7 @@ def _polyline(g: CoastGeometry, max_arc_angle: float) -> np.ndarray:
     ns = len(g.segments)
     arc_at = {(k % ns if g.closed else k): j for j, (k, _) in enumerate(g.arc_order)}
     pts = []
-    for i, (x0, y0, x1, y1, _, _) in enumerate(g.segments):
+    for i, (x0, y0, _, _, _, _) in enumerate(g.segments):
         pts.append([x0, y0])
         j = arc_at.get((i + 1) % ns if g.closed else i + 1)
         if j is None:

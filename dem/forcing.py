@@ -41,8 +41,17 @@ def scene_forcing(scene: Scene) -> Forcing:
     """The forcing of a scene: its wind stress, drag and Coriolis, each used only when nonzero."""
     ph = scene.physics
     tau_ax, tau_ay = wind_drag(ph, scene.wind)
-    return Forcing(tau_ax, tau_ay, ph.C_w, math.cos(ph.beta), math.sin(ph.beta), ph.f,
-                   bool(tau_ax != 0.0 or tau_ay != 0.0), bool(ph.C_w > 0.0), bool(ph.f != 0.0))
+    return Forcing(
+        tau_ax,
+        tau_ay,
+        ph.C_w,
+        math.cos(ph.beta),
+        math.sin(ph.beta),
+        ph.f,
+        bool(tau_ax != 0.0 or tau_ay != 0.0),
+        bool(ph.C_w > 0.0),
+        bool(ph.f != 0.0),
+    )
 
 
 @njit(**JIT)
@@ -106,5 +115,4 @@ def external_forces(u, v, w, r, m, area, forcing, fx, fy, tq):
     The rigid-body baseline applies these through pymunk; same terms as the DEM.
     """
     for i in range(u.shape[0]):
-        fx[i], fy[i], tq[i] = add_external(u[i], v[i], w[i], r[i], m[i], area[i], forcing,
-                                           0.0, 0.0, 0.0)
+        fx[i], fy[i], tq[i] = add_external(u[i], v[i], w[i], r[i], m[i], area[i], forcing, 0.0, 0.0, 0.0)

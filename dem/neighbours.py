@@ -56,8 +56,7 @@ def within_reach(xi, yi, ri, xj, yj, rj, skin, period):
 @njit(inline="always", **JIT)
 def home_cell(xi, yi, x_lo, y_lo, cell, cell_y, nx, ny):
     """Cell ``(gx, gy)`` of a point of :func:`cell_list`'s grid (points outside go to the edge)."""
-    return (min(nx - 1, max(0, int((xi - x_lo) / cell))),
-            min(ny - 1, max(0, int((yi - y_lo) / cell_y))))
+    return (min(nx - 1, max(0, int((xi - x_lo) / cell))), min(ny - 1, max(0, int((yi - y_lo) / cell_y))))
 
 
 @njit(**JIT)
@@ -223,7 +222,8 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
     cx, cy, cr = coast
     c_xlo, c_ylo, c_cell, c_celly, c_nx, c_ny, c_start, c_items = cgrid
     x_lo, y_lo, cell, cell_y, nx, ny, start, items = cell_list(
-        x, y, (2.0 * r.max() + skin) * (1.0 + 1e-12), period, y0, 4 * n + 64)
+        x, y, (2.0 * r.max() + skin) * (1.0 + 1e-12), period, y0, 4 * n + 64
+    )
     nb_start = np.zeros(n + 1, np.int64)
     cb_start = np.zeros(n + 1, np.int64)
     nb_i = nb_j = cb_i = cb_k = np.empty(0, np.int64)
@@ -274,10 +274,28 @@ def neighbour_lists(x, y, r, coast, cgrid, period, y0, skin):
                 _sort_row(nb_j, nb_start[i], fn)
                 _sort_row(cb_k, cb_start[i], fc)
     size = nb_start[n] + cb_start[n]
-    index = (nb_start, nb_i, nb_j, cb_start, cb_i, cb_k, np.empty(size, np.int64),
-             np.empty(size, np.int64), np.empty(size, np.int64), np.empty(size, np.int64))
-    work = (np.empty(size), np.empty(size), np.empty(size), np.empty(size), np.empty(size),
-            np.empty(size), np.empty(size), np.empty(size))
+    index = (
+        nb_start,
+        nb_i,
+        nb_j,
+        cb_start,
+        cb_i,
+        cb_k,
+        np.empty(size, np.int64),
+        np.empty(size, np.int64),
+        np.empty(size, np.int64),
+        np.empty(size, np.int64),
+    )
+    work = (
+        np.empty(size),
+        np.empty(size),
+        np.empty(size),
+        np.empty(size),
+        np.empty(size),
+        np.empty(size),
+        np.empty(size),
+        np.empty(size),
+    )
     return index, work
 
 

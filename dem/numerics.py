@@ -59,11 +59,33 @@ from scenes.errors import check_keys, integer, number
 
 from .floes import floe_count
 
-DEM_KEYS = ("K1", "e", "mu", "KT0_over_K1", "gamma_t", "dt", "dt_fraction", "max_fill",
-            "coast_particle_diameter", "coast_particle_spacing", "max_speed", "max_contacts",
-            "threads")
-PYMUNK_KEYS = ("dt", "iterations", "collision_slop", "slop_fraction", "e", "mu", "max_fill",
-               "max_speed", "periodic_copies", "arc_segment_deg")
+DEM_KEYS = (
+    "K1",
+    "e",
+    "mu",
+    "KT0_over_K1",
+    "gamma_t",
+    "dt",
+    "dt_fraction",
+    "max_fill",
+    "coast_particle_diameter",
+    "coast_particle_spacing",
+    "max_speed",
+    "max_contacts",
+    "threads",
+)
+PYMUNK_KEYS = (
+    "dt",
+    "iterations",
+    "collision_slop",
+    "slop_fraction",
+    "e",
+    "mu",
+    "max_fill",
+    "max_speed",
+    "periodic_copies",
+    "arc_segment_deg",
+)
 
 # -- measured per-item figures of the estimates (docs/dem.md, "Cost estimates") -----------------
 
@@ -150,7 +172,7 @@ class DEMNumerics:
     threads: int
 
     @classmethod
-    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> "DEMNumerics":
+    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> DEMNumerics:
         """Validate ``table`` (default: the scene's ``[dem]`` section); a bad value raises
         SceneError naming ``dem.<key>``, the value and the allowed range."""
         table = _section(scene, table, "dem", DEM_KEYS)
@@ -160,21 +182,42 @@ class DEMNumerics:
         kt_ratio = number(table.get("KT0_over_K1", 1.0 / 3.0), "dem.KT0_over_K1", lo=0, hi=10)
         gamma_t = number(table.get("gamma_t", 1.0 / 3.0), "dem.gamma_t", lo=0, hi=10)
         mode, dt_fixed = _step(table.get("dt", "auto"), "dem.dt")
-        dt_fraction = number(table.get("dt_fraction", 0.02), "dem.dt_fraction", lo=0, lo_open=True,
-                             hi=0.1)
+        dt_fraction = number(table.get("dt_fraction", 0.02), "dem.dt_fraction", lo=0, lo_open=True, hi=0.1)
         max_fill = number(table.get("max_fill", 0.8), "dem.max_fill", lo=0, lo_open=True, hi=0.85)
-        d_min = min(scene.ice.floe_diameter[0],
-                    min((f.diameter for f in scene.ice.floes), default=math.inf))
-        d_c = number(table.get("coast_particle_diameter", 0.5 * d_min),
-                     "dem.coast_particle_diameter", lo=0, lo_open=True, hi=1e6, unit="m")
-        s_c = number(table.get("coast_particle_spacing", 0.25 * d_c), "dem.coast_particle_spacing",
-                     lo=0, lo_open=True, hi=d_c, unit="m")
+        d_min = min(scene.ice.floe_diameter[0], min((f.diameter for f in scene.ice.floes), default=math.inf))
+        d_c = number(
+            table.get("coast_particle_diameter", 0.5 * d_min),
+            "dem.coast_particle_diameter",
+            lo=0,
+            lo_open=True,
+            hi=1e6,
+            unit="m",
+        )
+        s_c = number(
+            table.get("coast_particle_spacing", 0.25 * d_c),
+            "dem.coast_particle_spacing",
+            lo=0,
+            lo_open=True,
+            hi=d_c,
+            unit="m",
+        )
         return cls(
-            K1=K1, K2=K1 / e**2, e=e, mu=mu, KT0_over_K1=kt_ratio, KT0=kt_ratio * K1, gamma_t=gamma_t,
-            dt_mode=mode, dt_fixed=dt_fixed, dt_fraction=dt_fraction, max_fill=max_fill,
-            coast_particle_diameter=d_c, coast_particle_spacing=s_c,
-            max_speed=number(table.get("max_speed", 5.0), "dem.max_speed", lo=0, lo_open=True,
-                             hi=1e4, unit="m s^-1"),
+            K1=K1,
+            K2=K1 / e**2,
+            e=e,
+            mu=mu,
+            KT0_over_K1=kt_ratio,
+            KT0=kt_ratio * K1,
+            gamma_t=gamma_t,
+            dt_mode=mode,
+            dt_fixed=dt_fixed,
+            dt_fraction=dt_fraction,
+            max_fill=max_fill,
+            coast_particle_diameter=d_c,
+            coast_particle_spacing=s_c,
+            max_speed=number(
+                table.get("max_speed", 5.0), "dem.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"
+            ),
             max_contacts=integer(table.get("max_contacts", 32), "dem.max_contacts", lo=4, hi=256),
             threads=integer(table.get("threads", 0), "dem.threads", lo=0, hi=1024),
         )
@@ -223,7 +266,7 @@ class PymunkNumerics:
     arc_segment_deg: float
 
     @classmethod
-    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> "PymunkNumerics":
+    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> PymunkNumerics:
         """Validate ``table`` (default: the scene's ``[pymunk]`` section); a bad value raises
         SceneError naming ``pymunk.<key>``, the value and the allowed range."""
         table = _section(scene, table, "pymunk", PYMUNK_KEYS)
@@ -236,22 +279,25 @@ class PymunkNumerics:
             slop_mode, slop_m = "fixed", number(slop, "pymunk.collision_slop", lo=0, hi=1e5, unit="m")
         copies = integer(table.get("periodic_copies", 5), "pymunk.periodic_copies", lo=3, hi=21)
         if copies % 2 == 0:
-            raise SceneError("pymunk.periodic_copies", copies,
-                             "must be odd (3, 5, 7, ...) so a middle copy exists")
+            raise SceneError(
+                "pymunk.periodic_copies", copies, "must be odd (3, 5, 7, ...) so a middle copy exists"
+            )
         return cls(
             dt=number(table.get("dt", 10.0), "pymunk.dt", lo=0, lo_open=True, hi=1e5, unit="s"),
             iterations=integer(table.get("iterations", 20), "pymunk.iterations", lo=1, hi=1000),
-            collision_slop_mode=slop_mode, collision_slop=slop_m,
-            slop_fraction=number(table.get("slop_fraction", 0.01), "pymunk.slop_fraction", lo=0,
-                                 hi=1.0),
+            collision_slop_mode=slop_mode,
+            collision_slop=slop_m,
+            slop_fraction=number(table.get("slop_fraction", 0.01), "pymunk.slop_fraction", lo=0, hi=1.0),
             e=number(table.get("e", 0.7), "pymunk.e", lo=0, hi=1.0),
             mu=number(table.get("mu", 0.3), "pymunk.mu", lo=0, lo_open=True, hi=10),
             max_fill=number(table.get("max_fill", 0.8), "pymunk.max_fill", lo=0, lo_open=True, hi=0.85),
-            max_speed=number(table.get("max_speed", 5.0), "pymunk.max_speed", lo=0, lo_open=True,
-                             hi=1e4, unit="m s^-1"),
+            max_speed=number(
+                table.get("max_speed", 5.0), "pymunk.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"
+            ),
             periodic_copies=copies,
-            arc_segment_deg=number(table.get("arc_segment_deg", 5.0), "pymunk.arc_segment_deg",
-                                   lo=0, lo_open=True, hi=45),
+            arc_segment_deg=number(
+                table.get("arc_segment_deg", 5.0), "pymunk.arc_segment_deg", lo=0, lo_open=True, hi=45
+            ),
         )
 
     def slop_for(self, r_min: float) -> float:
@@ -266,6 +312,7 @@ class PymunkNumerics:
 
 
 # -- cost estimates ------------------------------------------------------------------------------
+
 
 def _floes(scene: Scene, max_fill: float) -> tuple[int, dict]:
     """The floe count the packing will be asked for, and the lengths that set it."""
@@ -313,9 +360,14 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
         dt = num.dt_fixed
     steps = math.ceil(scene.time.t_end / dt)
     packing = 0.0 if scene.ice.floes else n * DEM_PACKING_SECONDS_PER_FLOE
-    return {"count": n, "what": "floes", "bytes": n * DEM_BYTES_PER_FLOE + coast_bytes,
-            "steps": float(steps), "seconds": steps * n * DEM_SECONDS_PER_FLOE_STEP + packing,
-            "lengths": lengths}
+    return {
+        "count": n,
+        "what": "floes",
+        "bytes": n * DEM_BYTES_PER_FLOE + coast_bytes,
+        "steps": float(steps),
+        "seconds": steps * n * DEM_SECONDS_PER_FLOE_STEP + packing,
+        "lengths": lengths,
+    }
 
 
 def pymunk_estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
@@ -334,6 +386,12 @@ def pymunk_estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
     bodies = n * copies
     steps = math.ceil(scene.time.t_end / num.dt)
     packing = 0.0 if scene.ice.floes else n * DEM_PACKING_SECONDS_PER_FLOE
-    return {"count": bodies, "what": "bodies", "bytes": bodies * PYMUNK_BYTES_PER_BODY,
-            "steps": float(steps), "seconds": steps * bodies * PYMUNK_SECONDS_PER_BODY_STEP + packing,
-            "lengths": lengths, "recorded": n}
+    return {
+        "count": bodies,
+        "what": "bodies",
+        "bytes": bodies * PYMUNK_BYTES_PER_BODY,
+        "steps": float(steps),
+        "seconds": steps * bodies * PYMUNK_SECONDS_PER_BODY_STEP + packing,
+        "lengths": lengths,
+        "recorded": n,
+    }

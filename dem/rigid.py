@@ -153,13 +153,22 @@ class PymunkSimulation(FloeRun):
         self._stepped = False
         self._read()
         self.params = num.to_dict()
-        self.params.update({
-            "dt_s": self.dt, "collision_slop_m": self.slop, "n_floes": n,
-            "n_bodies": nb, "copies": copies, "concentration": self.concentration,
-            "target_concentration": field.target_concentration,
-            "n_coast_segments": int(len(self.coast_segments)), "seed": scene.ice.seed,
-            "mu_coast": self.mu_coast, "shape_elasticity": e_shape, "shape_friction": mu_shape,
-        })
+        self.params.update(
+            {
+                "dt_s": self.dt,
+                "collision_slop_m": self.slop,
+                "n_floes": n,
+                "n_bodies": nb,
+                "copies": copies,
+                "concentration": self.concentration,
+                "target_concentration": field.target_concentration,
+                "n_coast_segments": int(len(self.coast_segments)),
+                "seed": scene.ice.seed,
+                "mu_coast": self.mu_coast,
+                "shape_elasticity": e_shape,
+                "shape_friction": mu_shape,
+            }
+        )
 
     # -- the interface ---------------------------------------------------------------------
     @property
@@ -203,15 +212,31 @@ class PymunkSimulation(FloeRun):
         x, y, u, v, w = (a[self.middle].copy() for a in self._now)
         if self.period:
             y = self.y0 + np.mod(y - self.y0, self.period)
-        return {"x": x, "y": y, "u": u, "v": v, "r": self.field.r.copy(), "omega": w,
-                "p": self._pressure(), "area": self.area_rep.copy()}
+        return {
+            "x": x,
+            "y": y,
+            "u": u,
+            "v": v,
+            "r": self.field.r.copy(),
+            "omega": w,
+            "p": self._pressure(),
+            "area": self.area_rep.copy(),
+        }
 
     def state(self) -> dict:
         """Positions, angles, velocities and spins of every body, time, steps, maxima, status
         and the floe pressures of the last step (pymunk's contact impulses are not included)."""
         x, y, u, v, w = (a.copy() for a in self._now)
-        return {"x": x, "y": y, "u": u, "v": v, "omega": w, "angle": self._angle.copy(),
-                "p": self._pressure(), **self._clock_state()}
+        return {
+            "x": x,
+            "y": y,
+            "u": u,
+            "v": v,
+            "omega": w,
+            "angle": self._angle.copy(),
+            "p": self._pressure(),
+            **self._clock_state(),
+        }
 
     def restore(self, state: dict) -> None:
         """Put every body where the state says. Contacts restart cold (not bit-identical)."""
@@ -251,9 +276,13 @@ class PymunkSimulation(FloeRun):
             "max_overlap_ratio": float(max(mx[MAX_FLOE_OVERLAP], mx[MAX_COAST_OVERLAP])),
             "max_floe_overlap_ratio": float(mx[MAX_FLOE_OVERLAP]),
             "max_coast_overlap_ratio": float(mx[MAX_COAST_OVERLAP]),
-            "n_floes": self.n, "n_bodies": len(self.bodies), "dt_s": self.dt,
-            "concentration": self.concentration, "collision_slop_m": self.slop,
-            "max_speed_seen": float(mx[MAX_SPEED]), "n_contacts": int(mx[MAX_CONTACTS]),
+            "n_floes": self.n,
+            "n_bodies": len(self.bodies),
+            "dt_s": self.dt,
+            "concentration": self.concentration,
+            "collision_slop_m": self.slop,
+            "max_speed_seen": float(mx[MAX_SPEED]),
+            "n_contacts": int(mx[MAX_CONTACTS]),
         }
 
     # -- helpers -----------------------------------------------------------------------------
@@ -307,8 +336,10 @@ class PymunkSimulation(FloeRun):
             return self._unstable(f"body {crossed} (floe {crossed % self.n}) crossed the coast")
         if speed.max() > self.num.max_speed:
             i = int(np.argmax(speed))
-            return self._unstable(f"body {i} (floe {i % self.n}) moves at {speed[i]:.3g} m/s, faster "
-                              f"than pymunk.max_speed = {self.num.max_speed:g} m/s")
+            return self._unstable(
+                f"body {i} (floe {i % self.n}) moves at {speed[i]:.3g} m/s, faster "
+                f"than pymunk.max_speed = {self.num.max_speed:g} m/s"
+            )
         return True
 
     def _pressure(self) -> np.ndarray:

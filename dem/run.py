@@ -31,8 +31,14 @@ class FloeRun:
 
     def _clock_state(self) -> dict:
         """The clock's part of :meth:`state`."""
-        return {"maxima": self.maxima.copy(), "t": np.float64(self.t), "steps": np.int64(self.steps),
-                "dt": np.float64(self.dt), "status": np.str_(self.status), "reason": np.str_(self.reason)}
+        return {
+            "maxima": self.maxima.copy(),
+            "t": np.float64(self.t),
+            "steps": np.int64(self.steps),
+            "dt": np.float64(self.dt),
+            "status": np.str_(self.status),
+            "reason": np.str_(self.reason),
+        }
 
     def _check_dt(self, state: dict) -> None:
         """Refuse (ValueError) a state of a run with another step."""

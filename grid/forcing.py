@@ -36,9 +36,13 @@ from .jit import inline
 def coefficients(physics: PhysicalParams, wind: Wind) -> dict:
     """Wind stress (N m^-2) and the drag and Coriolis constants the kernels use."""
     tx, ty = wind_drag(physics, wind)
-    return {"tau_ax": tx, "tau_ay": ty, "f": physics.f, "cw_cos": physics.C_w * math.cos(physics.beta),
-            "cw_sin": physics.C_w * math.sin(physics.beta)}
-
+    return {
+        "tau_ax": tx,
+        "tau_ay": ty,
+        "f": physics.f,
+        "cw_cos": physics.C_w * math.cos(physics.beta),
+        "cw_sin": physics.C_w * math.sin(physics.beta),
+    }
 
 
 @inline

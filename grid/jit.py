@@ -34,8 +34,13 @@ def refresh_stale_caches(package: str) -> None:
     digest = hashlib.sha256()
     for f in sorted(root.glob("*.py")):
         digest.update(f.name.encode() + f.read_bytes())
-    found = [v for name, m in list(sys.modules.items()) if name == package or name.startswith(package + ".")
-             for v in vars(m).values() if isinstance(v, CPUDispatcher) and hasattr(v._cache, "cache_path")]
+    found = [
+        v
+        for name, m in list(sys.modules.items())
+        if name == package or name.startswith(package + ".")
+        for v in vars(m).values()
+        if isinstance(v, CPUDispatcher) and hasattr(v._cache, "cache_path")
+    ]
     if not found:
         return
     stamp = Path(found[0]._cache.cache_path) / f"{package}.sources.sha256"

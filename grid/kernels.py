@@ -24,20 +24,20 @@ class Params(NamedTuple):
     """Everything the kernels need, SI units (see ``grid.numerics``)."""
 
     dx: float
-    h: float               # ice thickness, m
+    h: float  # ice thickness, m
     rho_0: float
     rho_max: float
     gamma: float
     sin_phi: float
     eta_max: float
     f: float
-    tau_ax: float          # N m^-2
+    tau_ax: float  # N m^-2
     tau_ay: float
-    cw_cos: float          # C_w cos b, kg m^-2 s^-1
+    cw_cos: float  # C_w cos b, kg m^-2 s^-1
     cw_sin: float
-    mu: float              # coast friction
-    coulomb: bool          # coast law: Coulomb (True) or no-slip
-    scheme: int            # advection.UPWIND, MC, SUPERBEE
+    mu: float  # coast friction
+    coulomb: bool  # coast law: Coulomb (True) or no-slip
+    scheme: int  # advection.UPWIND, MC, SUPERBEE
     periodic: bool
     nx: int
     ny: int
@@ -66,6 +66,7 @@ def _cell_rho(rho, sea, i, j, prm):
 
 
 # -- bookkeeping -------------------------------------------------------------------------------
+
 
 @kernel
 def number_unknowns(rho, uwater, vwater, prm, uid, vid):
@@ -115,6 +116,7 @@ def gather(u, v, uid, vid, x):
 
 # -- continuity -------------------------------------------------------------------------------
 
+
 @kernel
 def face_densities(rho, sea, u, v, dt, prm, ru, rv):
     """rho at every face for the flux of velocities (u, v) over dt (``grid.advection``)."""
@@ -123,27 +125,39 @@ def face_densities(rho, sea, u, v, dt, prm, ru, rv):
         for i in range(prm.nx + 1):
             w = u[i, j]
             if w >= 0.0:
-                uu, up, dn = _cell_rho(rho, sea, i - 2, j, prm), _cell_rho(rho, sea, i - 1, j, prm), \
-                    _cell_rho(rho, sea, i, j, prm)
+                uu, up, dn = (
+                    _cell_rho(rho, sea, i - 2, j, prm),
+                    _cell_rho(rho, sea, i - 1, j, prm),
+                    _cell_rho(rho, sea, i, j, prm),
+                )
             else:
-                uu, up, dn = _cell_rho(rho, sea, i + 1, j, prm), _cell_rho(rho, sea, i, j, prm), \
-                    _cell_rho(rho, sea, i - 1, j, prm)
+                uu, up, dn = (
+                    _cell_rho(rho, sea, i + 1, j, prm),
+                    _cell_rho(rho, sea, i, j, prm),
+                    _cell_rho(rho, sea, i - 1, j, prm),
+                )
             ru[i, j] = _face(uu, up, dn, abs(w) * c, prm.scheme)
     for j in range(rv.shape[1]):
         for i in range(prm.nx):
             w = v[i, j]
             if w >= 0.0:
-                uu, up, dn = _cell_rho(rho, sea, i, j - 2, prm), _cell_rho(rho, sea, i, j - 1, prm), \
-                    _cell_rho(rho, sea, i, j, prm)
+                uu, up, dn = (
+                    _cell_rho(rho, sea, i, j - 2, prm),
+                    _cell_rho(rho, sea, i, j - 1, prm),
+                    _cell_rho(rho, sea, i, j, prm),
+                )
             else:
-                uu, up, dn = _cell_rho(rho, sea, i, j + 1, prm), _cell_rho(rho, sea, i, j, prm), \
-                    _cell_rho(rho, sea, i, j - 1, prm)
+                uu, up, dn = (
+                    _cell_rho(rho, sea, i, j + 1, prm),
+                    _cell_rho(rho, sea, i, j, prm),
+                    _cell_rho(rho, sea, i, j - 1, prm),
+                )
             rv[i, j] = _face(uu, up, dn, abs(w) * c, prm.scheme)
 
 
 @inline
 def _face(uu, up, dn, courant, scheme):
-    if up < 0.0 or dn < 0.0:   # a wall: no flux, any value
+    if up < 0.0 or dn < 0.0:  # a wall: no flux, any value
         return 0.0
     if uu < 0.0:
         uu = up
@@ -180,6 +194,7 @@ def outflow_courant(u, v, sea, dt, prm):
 
 
 # -- checks and outputs ----------------------------------------------------------------------------
+
 
 @kernel
 def cell_velocities(u, v, rho, ru, rv, prm, uc, vc):

@@ -46,13 +46,13 @@ class Mesh:
     x0: float
     y0: float
     periodic: bool
-    sea: np.ndarray       # (nx, ny) int8: 1 sea, 0 land
-    uwater: np.ndarray    # (nx+1, ny) int8: 1 between two sea cells, 0 a wall
-    vwater: np.ndarray    # (nx, nyv) int8
-    ctype: np.ndarray     # (nx+1, nyc) int8: NONE, INTERIOR, WALL, TIP
-    cnx: np.ndarray       # (nx+1, nyc) int8: wall normal towards the land (WALL corners)
+    sea: np.ndarray  # (nx, ny) int8: 1 sea, 0 land
+    uwater: np.ndarray  # (nx+1, ny) int8: 1 between two sea cells, 0 a wall
+    vwater: np.ndarray  # (nx, nyv) int8
+    ctype: np.ndarray  # (nx+1, nyc) int8: NONE, INTERIOR, WALL, TIP
+    cnx: np.ndarray  # (nx+1, nyc) int8: wall normal towards the land (WALL corners)
     cny: np.ndarray
-    dist: np.ndarray      # (nx, ny) signed distance of the cell centre from the coast, m (inf: no coast)
+    dist: np.ndarray  # (nx, ny) signed distance of the cell centre from the coast, m (inf: no coast)
 
     @property
     def nyv(self) -> int:
@@ -66,13 +66,21 @@ class Mesh:
 
 def build(scene: Scene, num) -> Mesh:
     nx, ny, dx = num.nx, num.ny, num.dx
-    mesh = Mesh(nx=nx, ny=ny, dx=dx, x0=num.x0, y0=num.y0, periodic=num.periodic,
-                sea=np.zeros((nx, ny), np.int8), uwater=np.zeros((nx + 1, ny), np.int8),
-                vwater=np.zeros((nx, ny if num.periodic else ny + 1), np.int8),
-                ctype=np.zeros((nx + 1, ny if num.periodic else ny + 1), np.int8),
-                cnx=np.zeros((nx + 1, ny if num.periodic else ny + 1), np.int8),
-                cny=np.zeros((nx + 1, ny if num.periodic else ny + 1), np.int8),
-                dist=np.full((nx, ny), np.inf))
+    mesh = Mesh(
+        nx=nx,
+        ny=ny,
+        dx=dx,
+        x0=num.x0,
+        y0=num.y0,
+        periodic=num.periodic,
+        sea=np.zeros((nx, ny), np.int8),
+        uwater=np.zeros((nx + 1, ny), np.int8),
+        vwater=np.zeros((nx, ny if num.periodic else ny + 1), np.int8),
+        ctype=np.zeros((nx + 1, ny if num.periodic else ny + 1), np.int8),
+        cnx=np.zeros((nx + 1, ny if num.periodic else ny + 1), np.int8),
+        cny=np.zeros((nx + 1, ny if num.periodic else ny + 1), np.int8),
+        dist=np.full((nx, ny), np.inf),
+    )
     xc, yc = mesh.centres()
     if scene.coast is not None:
         mesh.dist = scene.coast.geometry.signed_distance(xc.ravel(), yc.ravel()).reshape(nx, ny)
@@ -89,7 +97,7 @@ def build(scene: Scene, num) -> Mesh:
 
 def _classify_corners(mesh: Mesh, sea: np.ndarray) -> None:
     nx, ny = mesh.nx, mesh.ny
-    pad = np.zeros((nx + 2, ny + 2), dtype=bool)   # cells outside the box are land
+    pad = np.zeros((nx + 2, ny + 2), dtype=bool)  # cells outside the box are land
     pad[1:-1, 1:-1] = sea
     if mesh.periodic:
         pad[1:-1, 0] = sea[:, -1]
@@ -97,15 +105,19 @@ def _classify_corners(mesh: Mesh, sea: np.ndarray) -> None:
     nyc = mesh.ctype.shape[1]
     i = np.arange(nx + 1)[:, None]
     j = np.arange(nyc)[None, :]
-    sw, se = pad[i, j], pad[i + 1, j]           # cells (i-1, j-1), (i, j-1)
-    nw, ne = pad[i, j + 1], pad[i + 1, j + 1]   # cells (i-1, j), (i, j)
+    sw, se = pad[i, j], pad[i + 1, j]  # cells (i-1, j-1), (i, j-1)
+    nw, ne = pad[i, j + 1], pad[i + 1, j + 1]  # cells (i-1, j), (i, j)
     count = sw.astype(int) + se + nw + ne
     mesh.ctype[:] = NONE
     mesh.ctype[count == 4] = INTERIOR
     mesh.ctype[count == 3] = TIP
     two = count == 2
-    for mask, nxv, nyv in ((sw & nw & ~se & ~ne, 1, 0), (se & ne & ~sw & ~nw, -1, 0),
-                           (sw & se & ~nw & ~ne, 0, 1), (nw & ne & ~sw & ~se, 0, -1)):
+    for mask, nxv, nyv in (
+        (sw & nw & ~se & ~ne, 1, 0),
+        (se & ne & ~sw & ~nw, -1, 0),
+        (sw & se & ~nw & ~ne, 0, 1),
+        (nw & ne & ~sw & ~se, 0, -1),
+    ):
         sel = two & mask
         mesh.ctype[sel] = WALL
         mesh.cnx[sel] = nxv
@@ -128,7 +140,9 @@ def initial_ice(scene: Scene, mesh: Mesh, rho_0: float) -> tuple[np.ndarray, np.
     if ice.floes:
         frac = np.zeros((nx, ny))
         for f in ice.floes:
-            got = _sampled_fraction(mesh, lambda px, py, f=f: (px - f.x) ** 2 + (py - f.y) ** 2 <= f.diameter ** 2 / 4)
+            got = _sampled_fraction(
+                mesh, lambda px, py, f=f: (px - f.x) ** 2 + (py - f.y) ** 2 <= f.diameter**2 / 4
+            )
             uc = np.where(got > 0, f.u, uc)
             vc = np.where(got > 0, f.v, vc)
             frac += got
@@ -143,7 +157,7 @@ def initial_ice(scene: Scene, mesh: Mesh, rho_0: float) -> tuple[np.ndarray, np.
         poly = np.asarray(ice.region)
         frac = _sampled_fraction(mesh, lambda px, py: points_in_polygon(np.column_stack([px, py]), poly))
         uc[:], vc[:] = ice.velocity
-    rho = rho_0 * frac          # rho_0 is already rho_ice * concentration (the pack density)
+    rho = rho_0 * frac  # rho_0 is already rho_ice * concentration (the pack density)
     dropped = float(rho[mesh.sea == 0].sum() * dx * dx)
     rho[mesh.sea == 0] = 0.0
     u = np.zeros((nx + 1, ny))
@@ -158,7 +172,9 @@ def initial_ice(scene: Scene, mesh: Mesh, rho_0: float) -> tuple[np.ndarray, np.
             v[:] = np.where(mv > 0, (below * below_v + m * vc) / np.where(mv > 0, mv, 1), 0.0)
         else:
             mv = m[:, :-1] + m[:, 1:]
-            v[:, 1:ny] = np.where(mv > 0, (m[:, :-1] * vc[:, :-1] + m[:, 1:] * vc[:, 1:]) / np.where(mv > 0, mv, 1), 0.0)
+            v[:, 1:ny] = np.where(
+                mv > 0, (m[:, :-1] * vc[:, :-1] + m[:, 1:] * vc[:, 1:]) / np.where(mv > 0, mv, 1), 0.0
+            )
     u *= mesh.uwater
     v *= mesh.vwater
     return rho, u, v, dropped
@@ -167,7 +183,7 @@ def initial_ice(scene: Scene, mesh: Mesh, rho_0: float) -> tuple[np.ndarray, np.
 def _sampled_fraction(mesh: Mesh, inside) -> np.ndarray:
     """Fraction of SUBSAMPLE^2 points of each cell where ``inside(px, py)`` holds."""
     s = (np.arange(SUBSAMPLE) + 0.5) / SUBSAMPLE
-    xc = mesh.x0 + mesh.dx * (np.arange(mesh.nx)[:, None] + s[None, :])   # (nx, S)
+    xc = mesh.x0 + mesh.dx * (np.arange(mesh.nx)[:, None] + s[None, :])  # (nx, S)
     yc = mesh.y0 + mesh.dx * (np.arange(mesh.ny)[:, None] + s[None, :])
     px = np.broadcast_to(xc[:, None, :, None], (mesh.nx, mesh.ny, SUBSAMPLE, SUBSAMPLE))
     py = np.broadcast_to(yc[None, :, None, :], (mesh.nx, mesh.ny, SUBSAMPLE, SUBSAMPLE))

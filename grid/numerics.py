@@ -57,8 +57,22 @@ import numpy as np
 from scenes import Scene, SceneError, free_drift_velocity
 from scenes.errors import check_keys, choice, integer, number
 
-KEYS = ("dx", "C", "dt_max", "eta_max", "gamma", "rho_max_over_rho0", "advection", "coast_bc", "tol",
-        "max_iter", "margin", "box", "max_speed", "threads")
+KEYS = (
+    "dx",
+    "C",
+    "dt_max",
+    "eta_max",
+    "gamma",
+    "rho_max_over_rho0",
+    "advection",
+    "coast_bc",
+    "tol",
+    "max_iter",
+    "margin",
+    "box",
+    "max_speed",
+    "threads",
+)
 ADVECTION = ("upwind", "mc", "superbee")
 COAST_BC = ("coulomb", "no_slip")
 MARGIN_FACTOR = 1.25
@@ -107,7 +121,7 @@ class GridNumerics:
     threads: int
 
     @classmethod
-    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> "GridNumerics":
+    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> GridNumerics:
         table = scene.numerics("grid") if table is None else dict(table)
         check_keys(table, set(KEYS), "grid")
         dx = number(table.get("dx", scene.ice.spacing), "grid.dx", lo=0, lo_open=True, hi=1e7, unit="m")
@@ -126,10 +140,13 @@ class GridNumerics:
         else:
             margin = number(margin, "grid.margin", lo=0, unit="m")
             if margin < need:
-                raise SceneError("grid.margin", margin,
-                                 f"must be at least the free-drift distance over time.t_end plus {MARGIN_CELLS} cells, "
-                                 f"{need:.6g} m ({speed:.4g} m/s for {scene.time.t_end:g} s, dx = {dx:g} m), "
-                                 "or ice could reach the box edge")
+                raise SceneError(
+                    "grid.margin",
+                    margin,
+                    f"must be at least the free-drift distance over time.t_end plus {MARGIN_CELLS} cells, "
+                    f"{need:.6g} m ({speed:.4g} m/s for {scene.time.t_end:g} s, dx = {dx:g} m), "
+                    "or ice could reach the box edge",
+                )
         periodic = scene.domain.periodic_y is not None
         # The lattice is anchored at the ice's lower-left corner (in y at domain.y0 when periodic).
         ax, ay = x0, (scene.domain.y0 if periodic else y0)
@@ -147,8 +164,11 @@ class GridNumerics:
             period = scene.domain.periodic_y
             ny = round(period / dx)
             if ny < 1 or abs(ny * dx - period) > 1e-9 * period:
-                raise SceneError("grid.dx", dx, f"must divide the period domain.periodic_y = {period:g} m "
-                                 "into a whole number of cells")
+                raise SceneError(
+                    "grid.dx",
+                    dx,
+                    f"must divide the period domain.periodic_y = {period:g} m into a whole number of cells",
+                )
             gy0 = ay
         else:
             j_lo = math.floor((by0 - ay) / dx + 1e-9)
@@ -156,26 +176,40 @@ class GridNumerics:
             ny = j_hi - j_lo
             gy0 = ay + j_lo * dx
         if nx * ny > 4_000_000:
-            raise SceneError("grid.dx", dx, f"gives {nx} x {ny} cells; more than 4e6 (use a larger grid.dx or a smaller box)")
+            raise SceneError(
+                "grid.dx",
+                dx,
+                f"gives {nx} x {ny} cells; more than 4e6 (use a larger grid.dx or a smaller box)",
+            )
         mu = scene.coast.mu if scene.coast is not None else 0.0
         return cls(
-            dx=dx, C=number(table.get("C", 0.5), "grid.C", lo=0, lo_open=True, hi=1.0),
+            dx=dx,
+            C=number(table.get("C", 0.5), "grid.C", lo=0, lo_open=True, hi=1.0),
             dt_max=number(table.get("dt_max", 3600.0), "grid.dt_max", lo=0, lo_open=True, hi=1e6, unit="s"),
-            eta_max=number(table.get("eta_max", 1e11), "grid.eta_max", lo=0, lo_open=True, hi=1e20,
-                           unit="kg m^-1 s^-1"),
+            eta_max=number(
+                table.get("eta_max", 1e11), "grid.eta_max", lo=0, lo_open=True, hi=1e20, unit="kg m^-1 s^-1"
+            ),
             gamma=number(table.get("gamma", 8.0e4), "grid.gamma", lo=0, lo_open=True, hi=1e12, unit="Pa"),
             rho_0=rho_0,
-            rho_max=number(table.get("rho_max_over_rho0", 1.1), "grid.rho_max_over_rho0", lo=1.0, lo_open=True,
-                           hi=10.0) * rho_0,
+            rho_max=number(
+                table.get("rho_max_over_rho0", 1.1), "grid.rho_max_over_rho0", lo=1.0, lo_open=True, hi=10.0
+            )
+            * rho_0,
             advection=choice(table.get("advection", "mc"), "grid.advection", ADVECTION),
             coast_bc=choice(table.get("coast_bc", "coulomb"), "grid.coast_bc", COAST_BC),
             mu=mu,
             tol=number(table.get("tol", 1e-5), "grid.tol", lo=0, lo_open=True, hi=1.0, unit="m s^-1"),
             max_iter=integer(table.get("max_iter", 60), "grid.max_iter", lo=1, hi=100_000),
-            margin=float(margin), x0=ax + i_lo * dx, y0=gy0, nx=nx, ny=ny, periodic=periodic,
+            margin=float(margin),
+            x0=ax + i_lo * dx,
+            y0=gy0,
+            nx=nx,
+            ny=ny,
+            periodic=periodic,
             free_drift_speed=speed,
-            max_speed=number(table.get("max_speed", 5.0), "grid.max_speed", lo=0, lo_open=True, hi=1e4,
-                             unit="m s^-1"),
+            max_speed=number(
+                table.get("max_speed", 5.0), "grid.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"
+            ),
             threads=integer(table.get("threads", 0), "grid.threads", lo=0, hi=1024),
         )
 
@@ -217,9 +251,15 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
             dt = min(num.dt_max, num.C * num.dx / num.free_drift_speed)
     ice_cells = max(1, math.ceil(scene.ice.area() / (dx * dx)))
     steps = math.ceil(scene.time.t_end / dt)
-    return {"count": cells, "what": "cells", "bytes": cells * BYTES_PER_CELL, "steps": float(steps),
-            "seconds": steps * min(ice_cells, cells) * SECONDS_PER_ICE_CELL_STEP, "lengths": {"grid.dx": dx},
-            "fields": FIELDS}
+    return {
+        "count": cells,
+        "what": "cells",
+        "bytes": cells * BYTES_PER_CELL,
+        "steps": float(steps),
+        "seconds": steps * min(ice_cells, cells) * SECONDS_PER_ICE_CELL_STEP,
+        "lengths": {"grid.dx": dx},
+        "fields": FIELDS,
+    }
 
 
 def _downwind_coasts(scene: Scene, box, drift) -> tuple[float, float, float, float]:
@@ -258,7 +298,7 @@ def _check_box(scene: Scene, box, need, reach: float, speed: float) -> None:
     bx0, bx1, by0, by1 = box
     nx0, nx1, ny0, ny1 = need
     if scene.domain.periodic_y is not None:
-        by0, by1, ny0, ny1 = ny0, ny1, ny0, ny1   # y is the period, not the box
+        by0, by1, ny0, ny1 = ny0, ny1, ny0, ny1  # y is the period, not the box
     step = max(scene.ice.spacing / 4, 1.0)
     strips = [(nx0, bx0, ny0, ny1), (bx1, nx1, ny0, ny1), (nx0, nx1, ny0, by0), (nx0, nx1, by1, ny1)]
     for xa, xb, ya, yb in strips:
@@ -270,8 +310,11 @@ def _check_box(scene: Scene, box, need, reach: float, speed: float) -> None:
             sea = scene.coast.geometry.signed_distance(gx.ravel(), gy.ravel()).reshape(gx.shape) > 0
         if sea.any():
             k = np.argmax(sea.ravel())
-            raise SceneError("grid.box", list(box),
-                             f"too small: sea at ({gx.ravel()[k]:.6g}, {gy.ravel()[k]:.6g}) m lies within the "
-                             f"free-drift distance {reach:.6g} m ({speed:.4g} m/s over time.t_end) of the ice "
-                             f"but outside the box; it must contain [{nx0:.6g}, {nx1:.6g}] x [{ny0:.6g}, {ny1:.6g}] m "
-                             "where that is sea")
+            raise SceneError(
+                "grid.box",
+                list(box),
+                f"too small: sea at ({gx.ravel()[k]:.6g}, {gy.ravel()[k]:.6g}) m lies within the "
+                f"free-drift distance {reach:.6g} m ({speed:.4g} m/s over time.t_end) of the ice "
+                f"but outside the box; it must contain [{nx0:.6g}, {nx1:.6g}] x [{ny0:.6g}, {ny1:.6g}] m "
+                "where that is sea",
+            )

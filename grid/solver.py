@@ -15,7 +15,8 @@ import numpy as np
 
 import scenes
 
-from . import forcing, implicit, kernels, mesh as mesh_mod, numerics
+from . import forcing, implicit, kernels, numerics
+from . import mesh as mesh_mod
 from .advection import SCHEMES
 from .kernels import CONC_MIN, Params
 from .numerics import GridNumerics
@@ -51,14 +52,29 @@ class Simulation:
         phys = scene.physics
         c = forcing.coefficients(phys, scene.wind)
         self.prm = Params(
-            dx=num.dx, h=phys.h_ice, rho_0=num.rho_0, rho_max=num.rho_max, gamma=num.gamma,
-            sin_phi=phys.sin_phi, eta_max=num.eta_max, f=c["f"], tau_ax=c["tau_ax"], tau_ay=c["tau_ay"],
-            cw_cos=c["cw_cos"], cw_sin=c["cw_sin"], mu=num.mu, coulomb=num.coast_bc == "coulomb",
-            scheme=SCHEMES[num.advection], periodic=num.periodic, nx=m.nx, ny=m.ny)
+            dx=num.dx,
+            h=phys.h_ice,
+            rho_0=num.rho_0,
+            rho_max=num.rho_max,
+            gamma=num.gamma,
+            sin_phi=phys.sin_phi,
+            eta_max=num.eta_max,
+            f=c["f"],
+            tau_ax=c["tau_ax"],
+            tau_ay=c["tau_ay"],
+            cw_cos=c["cw_cos"],
+            cw_sin=c["cw_sin"],
+            mu=num.mu,
+            coulomb=num.coast_bc == "coulomb",
+            scheme=SCHEMES[num.advection],
+            periodic=num.periodic,
+            nx=m.nx,
+            ny=m.ny,
+        )
         self.rho, self.u, self.v, self.dropped = mesh_mod.initial_ice(scene, m, num.rho_0)
         self.eta = np.zeros_like(self.rho)
-        self.st = np.array([0.0, 0.0, num.dt_max])      # t, last dt, the step controller's next step
-        self.ist = np.zeros(5, dtype=np.int64)          # see I_STEPS ...
+        self.st = np.array([0.0, 0.0, num.dt_max])  # t, last dt, the step controller's next step
+        self.ist = np.zeros(5, dtype=np.int64)  # see I_STEPS ...
         self.diag = np.array([float(self.rho.max()), 0.0, 0.0, 0.0, np.inf, 0.0, np.inf, 0.0])
         self.mass0 = float(self.rho.sum())
         self.status, self.reason = "ok", ""
@@ -73,11 +89,25 @@ class Simulation:
     def _resolved_params(self) -> dict:
         d = self.num.to_dict()
         m = self.mesh
-        d.update({"lattice": {"x0": m.x0, "y0": m.y0, "dx": m.dx, "nx": m.nx, "ny": m.ny, "periodic": m.periodic},
-                  "n_cells": self.n, "n_cells_box": m.nx * m.ny, "grid": "Arakawa C",
-                  "momentum_advection": False, "solver": "backward Euler; Picard (eta) + Newton (P) + Anderson(3); SuperLU; "
-                            "a step halved until its iteration converges",
-                  "mass_dropped_on_land_kg_per_m": self.dropped})
+        d.update(
+            {
+                "lattice": {
+                    "x0": m.x0,
+                    "y0": m.y0,
+                    "dx": m.dx,
+                    "nx": m.nx,
+                    "ny": m.ny,
+                    "periodic": m.periodic,
+                },
+                "n_cells": self.n,
+                "n_cells_box": m.nx * m.ny,
+                "grid": "Arakawa C",
+                "momentum_advection": False,
+                "solver": "backward Euler; Picard (eta) + Newton (P) + Anderson(3); SuperLU; "
+                "a step halved until its iteration converges",
+                "mass_dropped_on_land_kg_per_m": self.dropped,
+            }
+        )
         return d
 
     # -- the interface ----------------------------------------------------------------------
@@ -118,8 +148,19 @@ class Simulation:
         for attempt in range(MAX_HALVINGS + 1):
             landing = t + dt >= t_target - 1e-9 * dt
             dt_try = t_target - t if landing else dt
-            rep = implicit.solve_step(m, prm, self.work, self.rho, self.u, self.v, dt_try, num.tol, num.max_iter,
-                                      self._u_new, self._v_new)
+            rep = implicit.solve_step(
+                m,
+                prm,
+                self.work,
+                self.rho,
+                self.u,
+                self.v,
+                dt_try,
+                num.tol,
+                num.max_iter,
+                self._u_new,
+                self._v_new,
+            )
             why = self._rejected(rep, dt_try)
             if why is None:
                 break
@@ -167,15 +208,18 @@ class Simulation:
         if not rep.ok:
             return rep.reason
         if not rep.converged:
-            return (f"the implicit solve did not converge: largest velocity change {rep.last_change:.3g} m/s in "
-                    f"its last iteration, after {rep.iterations} (grid.tol = {num.tol:g} m/s, "
-                    f"grid.max_iter = {num.max_iter})")
+            return (
+                f"the implicit solve did not converge: largest velocity change {rep.last_change:.3g} m/s in "
+                f"its last iteration, after {rep.iterations} (grid.tol = {num.tol:g} m/s, "
+                f"grid.max_iter = {num.max_iter})"
+            )
         courant = kernels.outflow_courant(self._u_new, self._v_new, m.sea, dt, prm)
         if courant > 1.0:
             return f"the density would go negative (outflow Courant number {courant:.3g})"
         kernels.face_densities(self.rho, m.sea, self._u_new, self._v_new, dt, prm, self.work.ru, self.work.rv)
-        kernels.continuity(self.rho, m.sea, self.work.ru, self.work.rv, self._u_new, self._v_new, dt, prm,
-                           self._rho_new)
+        kernels.continuity(
+            self.rho, m.sea, self.work.ru, self.work.rv, self._u_new, self._v_new, dt, prm, self._rho_new
+        )
         if self._rho_new.min() < 0.0:
             return f"the density would go negative (outflow Courant number {courant:.3g})"
         return None
@@ -186,14 +230,21 @@ class Simulation:
         return float(self.mesh.dist[has].min()) if has.any() else math.inf
 
     def _check(self, dt: float, rho_hi: float, speed: float) -> None:
-        if not (np.all(np.isfinite(self.u)) and np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.rho))):
+        if not (
+            np.all(np.isfinite(self.u)) and np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.rho))
+        ):
             return self._fail(dt, "a non-finite velocity or density")
         if rho_hi >= self.num.rho_max:
             i, j = np.unravel_index(np.argmax(self.rho), self.rho.shape)
-            return self._fail(dt, f"the density reached rho_max (cell {i}, {j} at {self._where(i, j)}, "
-                                  f"rho = {rho_hi:.6g} >= {self.num.rho_max:.6g} kg m^-3)")
+            return self._fail(
+                dt,
+                f"the density reached rho_max (cell {i}, {j} at {self._where(i, j)}, "
+                f"rho = {rho_hi:.6g} >= {self.num.rho_max:.6g} kg m^-3)",
+            )
         if speed > self.num.max_speed:
-            return self._fail(dt, f"a speed above grid.max_speed ({speed:.4g} m/s > {self.num.max_speed:g} m/s)")
+            return self._fail(
+                dt, f"a speed above grid.max_speed ({speed:.4g} m/s > {self.num.max_speed:g} m/s)"
+            )
         if np.any(self.rho[self.mesh.sea == 0] != 0.0):
             return self._fail(dt, "ice on a land cell")
         k = EDGE_CELLS
@@ -208,8 +259,11 @@ class Simulation:
         edge = ring & (self.rho > EDGE_CONC * self.num.rho_0)
         if edge.any():
             i, j = np.argwhere(edge)[0]
-            return self._fail(dt, f"ice reached the edge of the domain box at {self._where(i, j)}; "
-                                  "enlarge grid.margin or grid.box")
+            return self._fail(
+                dt,
+                f"ice reached the edge of the domain box at {self._where(i, j)}; "
+                "enlarge grid.margin or grid.box",
+            )
 
     def _where(self, i, j) -> str:
         m = self.mesh
@@ -217,7 +271,9 @@ class Simulation:
 
     def _fail(self, dt: float, why: str) -> None:
         self.status = "unstable"
-        self.reason = (f"step {self.steps}, t = {self.t:.6g} s ({self.t / 3600:.3g} h), dt = {dt:.4g} s: " + why)
+        self.reason = (
+            f"step {self.steps}, t = {self.t:.6g} s ({self.t / 3600:.3g} h), dt = {dt:.4g} s: " + why
+        )
 
     def fields(self) -> dict:
         m = self.mesh
@@ -229,9 +285,17 @@ class Simulation:
         x, y = m.centres()
         sel = self._cells
         take = lambda a: np.ascontiguousarray(a.ravel()[sel])  # noqa: E731
-        return {"x": take(x), "y": take(y), "u": take(uc), "v": take(vc), "rho": take(self.rho), "p": take(p),
-                "eta": take(self.eta), "mass": take(self.rho) * self.scene.physics.h_ice * m.dx * m.dx,
-                "area": np.full(self.n, m.dx * m.dx)}
+        return {
+            "x": take(x),
+            "y": take(y),
+            "u": take(uc),
+            "v": take(vc),
+            "rho": take(self.rho),
+            "p": take(p),
+            "eta": take(self.eta),
+            "mass": take(self.rho) * self.scene.physics.h_ice * m.dx * m.dx,
+            "area": np.full(self.n, m.dx * m.dx),
+        }
 
     _STATE = ("rho", "u", "v", "eta", "st", "ist", "diag")
 
@@ -254,7 +318,9 @@ class Simulation:
             "rho_max_ratio": float(d[D_RHO] / self.num.rho_max),
             "rho_compression_max": float(d[D_RHO] / self.num.rho_0 - 1.0),
             "speed_max_seen": float(d[D_SPEED]),
-            "min_coast_gap_seen_m": float(d[D_GAP]) if self.scene.coast is not None and math.isfinite(d[D_GAP]) else None,
+            "min_coast_gap_seen_m": float(d[D_GAP])
+            if self.scene.coast is not None and math.isfinite(d[D_GAP])
+            else None,
             "dt_min_s": float(d[D_DT_MIN]) if math.isfinite(d[D_DT_MIN]) else None,
             "dt_max_s": float(d[D_DT_MAX]),
             # every step taken converged (the controller halves those that do not): the iterations
@@ -267,7 +333,7 @@ class Simulation:
             "halvings_unconverged": int(self.ist[I_UNCONVERGED]),
             "last_change_max_m_per_s": float(d[D_CHANGE]),
             "unknowns_max": int(d[D_UNKNOWNS]),
-            "mass_kg": mass * self.scene.physics.h_ice * self.mesh.dx ** 2,
+            "mass_kg": mass * self.scene.physics.h_ice * self.mesh.dx**2,
             "mass_rel_change": (mass - self.mass0) / self.mass0 if self.mass0 else 0.0,
             "threads": 1,
         }

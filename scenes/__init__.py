@@ -13,10 +13,43 @@ from .errors import SceneError
 from .ice import Floe, IceField
 from .limits import Demand, ResourceError, RunLimits
 from .params import PhysicalParams, Wind, wind_drag
-from .scene import (Box, Domain, Gate, Probe, Scene, TimeSpec, apply_overrides, available, load,
-                    parse_override, read_table)
+from .scene import (
+    Box,
+    Domain,
+    Gate,
+    Probe,
+    Scene,
+    TimeSpec,
+    apply_overrides,
+    available,
+    load,
+    parse_override,
+    read_table,
+)
 
-__all__ = ["Box", "Coast", "CoastGeometry", "CoastSet", "Demand", "Domain", "Floe", "Gate", "IceField",
-           "PhysicalParams", "Probe", "ResourceError", "RunLimits", "Scene", "SceneError", "TimeSpec", "Wind",
-           "apply_overrides", "available", "free_drift_velocity", "load",
-           "parse_override", "read_table", "wind_drag"]
+__all__ = [
+    "Box",
+    "Coast",
+    "CoastGeometry",
+    "CoastSet",
+    "Demand",
+    "Domain",
+    "Floe",
+    "Gate",
+    "IceField",
+    "PhysicalParams",
+    "Probe",
+    "ResourceError",
+    "RunLimits",
+    "Scene",
+    "SceneError",
+    "TimeSpec",
+    "Wind",
+    "apply_overrides",
+    "available",
+    "free_drift_velocity",
+    "load",
+    "parse_override",
+    "read_table",
+    "wind_drag",
+]

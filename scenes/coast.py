@@ -78,60 +78,81 @@ class Coast:
     corner_radius: float = 0.0
     mu: float = 0.3
     closed: bool = False
-    _geometry: "CoastGeometry" = field(default=None, init=False, repr=False, compare=False)
+    _geometry: CoastGeometry = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
-    def from_mapping(cls, table: Mapping, *, default_radius: float, default_mu: float,
-                     path: str = "coast") -> "Coast":
+    def from_mapping(
+        cls, table: Mapping, *, default_radius: float, default_mu: float, path: str = "coast"
+    ) -> Coast:
         check_keys(table, {"points", "land", "corners", "corner_radius", "mu", "closed"}, path)
         if "points" not in table:
             raise SceneError(f"{path}.points", None, "is required: a list of [x, y] vertices (m)")
         pts = table["points"]
         closed = table.get("closed", False)
         if not isinstance(closed, bool):
-            raise SceneError(f"{path}.closed", closed, "must be true (the last point joins the first) or false")
+            raise SceneError(
+                f"{path}.closed", closed, "must be true (the last point joins the first) or false"
+            )
         least = 3 if closed else 2
         if not isinstance(pts, list) or len(pts) < least:
-            raise SceneError(f"{path}.points", pts, f"must be a list of at least {least} [x, y] points (m)"
-                             + (" for a closed coast" if closed else ""))
+            raise SceneError(
+                f"{path}.points",
+                pts,
+                f"must be a list of at least {least} [x, y] points (m)"
+                + (" for a closed coast" if closed else ""),
+            )
         points = tuple(point(p, f"{path}.points[{i}]") for i, p in enumerate(pts))
         if closed and points[0] == points[-1]:
-            points = points[:-1]   # the closing point may be repeated
+            points = points[:-1]  # the closing point may be repeated
         land = table.get("land", "right")
         if closed and land in CLOSED_LAND:
             # Walking a counter-clockwise loop, its inside is on the left.
             ccw = _signed_area(points) > 0
             land = "left" if (land == "inside") == ccw else "right"
         elif land in CLOSED_LAND:
-            raise SceneError(f"{path}.land", land, "\"inside\" and \"outside\" need closed = true; an open coast "
-                             "has land on the \"right\" or \"left\", walking from its first point")
+            raise SceneError(
+                f"{path}.land",
+                land,
+                '"inside" and "outside" need closed = true; an open coast '
+                'has land on the "right" or "left", walking from its first point',
+            )
         coast = cls(
             points=points,
             closed=closed,
             land=choice(land, f"{path}.land", LAND_SIDES + (CLOSED_LAND if closed else ())),
             corners=choice(table.get("corners", "rounded"), f"{path}.corners", CORNERS),
-            corner_radius=number(table.get("corner_radius", default_radius), f"{path}.corner_radius",
-                                 lo=0, lo_open=True, unit="m"),
+            corner_radius=number(
+                table.get("corner_radius", default_radius),
+                f"{path}.corner_radius",
+                lo=0,
+                lo_open=True,
+                unit="m",
+            ),
             mu=number(table.get("mu", default_mu), f"{path}.mu", lo=0, hi=10),
         )
         object.__setattr__(coast, "_geometry", build_geometry(coast, path))
         return coast
 
     @property
-    def geometry(self) -> "CoastGeometry":
+    def geometry(self) -> CoastGeometry:
         if self._geometry is None:
             object.__setattr__(self, "_geometry", build_geometry(self, "coast"))
         return self._geometry
 
     def to_dict(self) -> dict:
-        out = {"points": [list(p) for p in self.points], "land": self.land,
-               "corners": self.corners, "corner_radius": self.corner_radius, "mu": self.mu}
+        out = {
+            "points": [list(p) for p in self.points],
+            "land": self.land,
+            "corners": self.corners,
+            "corner_radius": self.corner_radius,
+            "mu": self.mu,
+        }
         if self.closed:
             out["closed"] = True
         return out
 
     @property
-    def coasts(self) -> tuple["Coast", ...]:
+    def coasts(self) -> tuple[Coast, ...]:
         return (self,)
 
     def corner_points(self) -> list[tuple[float, float]]:
@@ -153,7 +174,8 @@ class CoastSet:
             segments=np.ascontiguousarray(np.vstack([g.segments for g in parts])),
             arcs=np.ascontiguousarray(np.vstack([g.arcs for g in parts])),
             vertices=np.ascontiguousarray(np.vstack([g.vertices for g in parts])),
-            pieces=tuple(parts))
+            pieces=tuple(parts),
+        )
 
     def to_dict(self) -> list[dict]:
         return [c.to_dict() for c in self.coasts]
@@ -178,13 +200,14 @@ class CoastGeometry:
     vertices: np.ndarray
     arc_order: tuple = ()  # (vertex index, turn angle) of each arc, in arc order
     closed: bool = False
-    pieces: tuple = ()     # a CoastSet's geometry: the geometries of its coasts
+    pieces: tuple = ()  # a CoastSet's geometry: the geometries of its coasts
 
     @cached_property
     def length(self) -> float:
         """Total length of the walls, m."""
-        seg = np.hypot(self.segments[:, 2] - self.segments[:, 0],
-                       self.segments[:, 3] - self.segments[:, 1]).sum()
+        seg = np.hypot(
+            self.segments[:, 2] - self.segments[:, 0], self.segments[:, 3] - self.segments[:, 1]
+        ).sum()
         return float(seg + (self.arcs[:, 2] * self.arcs[:, 4]).sum())
 
     def signed_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -242,8 +265,10 @@ class CoastGeometry:
         ``spacing`` apart; shape (M, 2), m. A closed coast goes once round from its first
         segment's start (not repeated at the end)."""
         if self.pieces:
-            raise ValueError("a geometry of several coasts has no single order: sample each coast "
-                             "(CoastSet.coasts) or use lines()")
+            raise ValueError(
+                "a geometry of several coasts has no single order: sample each coast "
+                "(CoastSet.coasts) or use lines()"
+            )
         ns = len(self.segments)
         arc_at = {k % ns if self.closed else k: j for j, (k, _) in enumerate(self.arc_order)}
         pieces = []
@@ -297,8 +322,11 @@ def build_geometry(coast: Coast, path: str = "coast") -> CoastGeometry:
     nseg = len(d)
     for i, L in enumerate(lengths):
         if L <= 0:
-            raise SceneError(f"{path}.points[{(i + 1) % len(pts)}]", [float(v) for v in ring[i + 1]],
-                             "repeats the previous point; consecutive points must differ")
+            raise SceneError(
+                f"{path}.points[{(i + 1) % len(pts)}]",
+                [float(v) for v in ring[i + 1]],
+                "repeats the previous point; consecutive points must differ",
+            )
     _check_simple(ring, path, coast.closed)
     dirs = d / lengths[:, None]
     # Water normal: left of the direction of travel when land is on the right.
@@ -311,13 +339,17 @@ def build_geometry(coast: Coast, path: str = "coast") -> CoastGeometry:
     R = coast.corner_radius
     corners = range(len(pts)) if coast.closed else range(1, len(pts) - 1)
     for k in corners:
-        a, b = (k - 1) % nseg, k          # the segments before and after vertex k
+        a, b = (k - 1) % nseg, k  # the segments before and after vertex k
         d1, d2 = dirs[a], dirs[b]
         turn = math.atan2(d1[0] * d2[1] - d1[1] * d2[0], float(d1 @ d2))  # > 0: left turn
         if abs(turn) < 1e-12:
             continue
         if abs(turn) > math.pi - 1e-6:
-            raise SceneError(f"{path}.points[{k}]", [float(v) for v in pts[k]], "turns back on itself (a 180 degree corner)")
+            raise SceneError(
+                f"{path}.points[{k}]",
+                [float(v) for v in pts[k]],
+                "turns back on itself (a 180 degree corner)",
+            )
         left1 = np.array(_left(*d1))
         # The circle of a rounded corner lies on the inner side of the turn; it is land
         # when land lies on that side.
@@ -326,10 +358,14 @@ def build_geometry(coast: Coast, path: str = "coast") -> CoastGeometry:
         if coast.corners == "rounded":
             tangent = R * math.tan(abs(turn) / 2)
             if tangent > 0.5 * lengths[a] + 1e-9 * lengths[a] or (
-                    tangent > 0.5 * lengths[b] + 1e-9 * lengths[b]):
-                raise SceneError(f"{path}.corner_radius", R,
-                                 f"too large for the corner at points[{k}]: the arc would need "
-                                 f"{tangent:g} m of each segment, more than half of it")
+                tangent > 0.5 * lengths[b] + 1e-9 * lengths[b]
+            ):
+                raise SceneError(
+                    f"{path}.corner_radius",
+                    R,
+                    f"too large for the corner at points[{k}]: the arc would need "
+                    f"{tangent:g} m of each segment, more than half of it",
+                )
             t1 = pts[k] - tangent * d1
             t2 = pts[k] + tangent * d2
             centre = t1 + (R if turn > 0 else -R) * left1
@@ -375,15 +411,20 @@ def _check_simple(pts: np.ndarray, path: str, closed: bool = False) -> None:
             if closed and i == 0 and j == n - 1:
                 continue
             if _segments_intersect(pts[i], pts[i + 1], pts[j], pts[j + 1]):
-                raise SceneError(f"{path}.points", [[float(a), float(b)] for a, b in pts],
-                                 f"the coast crosses itself: segment {i} (points[{i}]-points[{i + 1}]) "
-                                 f"meets segment {j} (points[{j}]-points[{j + 1}])")
+                raise SceneError(
+                    f"{path}.points",
+                    [[float(a), float(b)] for a, b in pts],
+                    f"the coast crosses itself: segment {i} (points[{i}]-points[{i + 1}]) "
+                    f"meets segment {j} (points[{j}]-points[{j + 1}])",
+                )
 
 
 def _segments_intersect(a, b, c, d) -> bool:
     def orient(p, q, r):
         v = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-        return 0 if abs(v) < 1e-12 * max(1.0, abs(q[0] - p[0]) + abs(q[1] - p[1])) ** 2 else (1 if v > 0 else -1)
+        return (
+            0 if abs(v) < 1e-12 * max(1.0, abs(q[0] - p[0]) + abs(q[1] - p[1])) ** 2 else (1 if v > 0 else -1)
+        )
 
     def on(p, q, r):
         return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
@@ -391,19 +432,28 @@ def _segments_intersect(a, b, c, d) -> bool:
     o1, o2, o3, o4 = orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b)
     if o1 != o2 and o3 != o4:
         return True
-    return ((o1 == 0 and on(a, b, c)) or (o2 == 0 and on(a, b, d))
-            or (o3 == 0 and on(c, d, a)) or (o4 == 0 and on(c, d, b)))
+    return (
+        (o1 == 0 and on(a, b, c))
+        or (o2 == 0 and on(a, b, d))
+        or (o3 == 0 and on(c, d, a))
+        or (o4 == 0 and on(c, d, b))
+    )
 
 
 def check_apart(coasts, path: str = "coasts") -> None:
     """Refuse coasts that touch or cross one another."""
-    rings = [np.vstack([np.asarray(c.points), np.asarray(c.points)[:1]]) if c.closed else np.asarray(c.points)
-             for c in coasts]
+    rings = [
+        np.vstack([np.asarray(c.points), np.asarray(c.points)[:1]]) if c.closed else np.asarray(c.points)
+        for c in coasts
+    ]
     for a in range(len(rings)):
         for b in range(a + 1, len(rings)):
             for i in range(len(rings[a]) - 1):
                 for j in range(len(rings[b]) - 1):
                     if _segments_intersect(rings[a][i], rings[a][i + 1], rings[b][j], rings[b][j + 1]):
-                        raise SceneError(f"{path}[{b}].points", [[float(v) for v in p] for p in rings[b]],
-                                         f"coast {b} meets coast {a} (its segment {j} crosses segment {i} of "
-                                         f"coast {a}); coasts must not touch or cross")
+                        raise SceneError(
+                            f"{path}[{b}].points",
+                            [[float(v) for v in p] for p in rings[b]],
+                            f"coast {b} meets coast {a} (its segment {j} crosses segment {i} of "
+                            f"coast {a}); coasts must not touch or cross",
+                        )

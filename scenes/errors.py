@@ -64,12 +64,21 @@ def check_keys(table: Mapping, allowed: Mapping | set | list, path: str) -> None
     for key in table:
         if key not in allowed:
             names = ", ".join(sorted(allowed)) or "(none)"
-            raise SceneError(f"{path}.{key}" if path else key, table[key],
-                             f"unknown key; allowed here: {names}")
+            raise SceneError(
+                f"{path}.{key}" if path else key, table[key], f"unknown key; allowed here: {names}"
+            )
 
 
-def number(value: Any, field: str, *, lo: float | None = None, hi: float | None = None,
-           lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
+def number(
+    value: Any,
+    field: str,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    unit: str = "",
+) -> float:
     """A finite real number in [lo, hi] (or open ends), returned as float.
 
     Booleans are refused: TOML ``true`` is not the number 1.

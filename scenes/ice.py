@@ -76,18 +76,18 @@ class IceField:
     KEYS = ("spacing", "concentration", "region", "velocity", "floe_diameter", "seed", "floes")
 
     @classmethod
-    def from_mapping(cls, table: Mapping, path: str = "ice") -> "IceField":
+    def from_mapping(cls, table: Mapping, path: str = "ice") -> IceField:
         check_keys(table, set(cls.KEYS), path)
         if "spacing" not in table:
             raise SceneError(f"{path}.spacing", None, "is required: the particle spacing Delta (m)")
         spacing = number(table["spacing"], f"{path}.spacing", lo=0, lo_open=True, unit="m")
-        conc = number(table.get("concentration", 1.0), f"{path}.concentration", lo=0, hi=1,
-                      lo_open=True)
+        conc = number(table.get("concentration", 1.0), f"{path}.concentration", lo=0, hi=1, lo_open=True)
         vel = point(table.get("velocity", [0.0, 0.0]), f"{path}.velocity")
         dmin, dmax = point(table.get("floe_diameter", [4000.0, 10000.0]), f"{path}.floe_diameter")
         if not 0 < dmin <= dmax:
-            raise SceneError(f"{path}.floe_diameter", [dmin, dmax],
-                             "must be [d_min, d_max] with 0 < d_min <= d_max (m)")
+            raise SceneError(
+                f"{path}.floe_diameter", [dmin, dmax], "must be [d_min, d_max] with 0 < d_min <= d_max (m)"
+            )
         seed = integer(table.get("seed", 1997), f"{path}.seed", lo=0, hi=2**32 - 1)
         floes = tuple(_floe(f, f"{path}.floes[{i}]") for i, f in enumerate(table.get("floes", [])))
         if "floes" in table and not isinstance(table["floes"], list):
@@ -99,8 +99,16 @@ class IceField:
             kind, region = _region(table["region"], f"{path}.region")
         elif not floes:
             raise SceneError(f"{path}.region", None, "is required unless explicit floes are given")
-        return cls(spacing=spacing, concentration=conc, region_kind=kind, region=region,
-                   velocity=vel, floe_diameter=(dmin, dmax), seed=seed, floes=floes)
+        return cls(
+            spacing=spacing,
+            concentration=conc,
+            region_kind=kind,
+            region=region,
+            velocity=vel,
+            floe_diameter=(dmin, dmax),
+            seed=seed,
+            floes=floes,
+        )
 
     def _lattice_shape(self) -> tuple[float, float, int, int]:
         """Lower-left corner (m) and site counts (nx, ny) of the lattice over the region's bounds."""
@@ -160,9 +168,13 @@ class IceField:
         return float(p[:, 0].min()), float(p[:, 0].max()), float(p[:, 1].min()), float(p[:, 1].max())
 
     def to_dict(self) -> dict:
-        out = {"spacing": self.spacing, "concentration": self.concentration,
-               "velocity": list(self.velocity), "floe_diameter": list(self.floe_diameter),
-               "seed": self.seed}
+        out = {
+            "spacing": self.spacing,
+            "concentration": self.concentration,
+            "velocity": list(self.velocity),
+            "floe_diameter": list(self.floe_diameter),
+            "seed": self.seed,
+        }
         if self.floes:
             out["floes"] = [dict(x=f.x, y=f.y, diameter=f.diameter, u=f.u, v=f.v) for f in self.floes]
         elif self.region_kind == "rectangle":
@@ -180,11 +192,13 @@ def _floe(table, path: str) -> Floe:
     for key in ("x", "y", "diameter"):
         if key not in table:
             raise SceneError(f"{path}.{key}", None, "is required")
-    return Floe(x=number(table["x"], f"{path}.x", unit="m"),
-                y=number(table["y"], f"{path}.y", unit="m"),
-                diameter=number(table["diameter"], f"{path}.diameter", lo=0, lo_open=True, unit="m"),
-                u=number(table.get("u", 0.0), f"{path}.u", lo=-100, hi=100, unit="m s^-1"),
-                v=number(table.get("v", 0.0), f"{path}.v", lo=-100, hi=100, unit="m s^-1"))
+    return Floe(
+        x=number(table["x"], f"{path}.x", unit="m"),
+        y=number(table["y"], f"{path}.y", unit="m"),
+        diameter=number(table["diameter"], f"{path}.diameter", lo=0, lo_open=True, unit="m"),
+        u=number(table.get("u", 0.0), f"{path}.u", lo=-100, hi=100, unit="m s^-1"),
+        v=number(table.get("v", 0.0), f"{path}.v", lo=-100, hi=100, unit="m s^-1"),
+    )
 
 
 def _region(table, path: str) -> tuple[str, tuple]:

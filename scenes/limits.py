@@ -56,13 +56,19 @@ class RunLimits:
     max_hours: float = DEFAULT_MAX_HOURS
 
     @classmethod
-    def from_mapping(cls, table: Mapping, path: str = "run") -> "RunLimits":
+    def from_mapping(cls, table: Mapping, path: str = "run") -> RunLimits:
         check_keys(table, set(KEYS), path)
         mem = table.get("max_memory_gb")
         if mem is not None:
             mem = number(mem, f"{path}.max_memory_gb", lo=0, lo_open=True, hi=1e9, unit="GB")
-        hours = number(table.get("max_hours", DEFAULT_MAX_HOURS), f"{path}.max_hours", lo=0,
-                       lo_open=True, hi=1e7, unit="h")
+        hours = number(
+            table.get("max_hours", DEFAULT_MAX_HOURS),
+            f"{path}.max_hours",
+            lo=0,
+            lo_open=True,
+            hi=1e7,
+            unit="h",
+        )
         return cls(max_memory_gb=mem, max_hours=hours)
 
     def memory_cap(self) -> tuple[float, str]:
@@ -175,8 +181,11 @@ def check(scene, demand: Demand) -> None:
         est.append(f"{human_duration(demand.seconds)} of wall time")
     has = []
     if over_memory:
-        has.append(f"this machine has {human_bytes(cap)} {how}" if how != "run.max_memory_gb"
-                   else f"the cap is run.max_memory_gb = {limits.max_memory_gb:g} GB")
+        has.append(
+            f"this machine has {human_bytes(cap)} {how}"
+            if how != "run.max_memory_gb"
+            else f"the cap is run.max_memory_gb = {limits.max_memory_gb:g} GB"
+        )
     if over_time:
         has.append(f"the cap on wall time is run.max_hours = {limits.max_hours:g} h")
     keys = []
@@ -184,17 +193,24 @@ def check(scene, demand: Demand) -> None:
         keys.append(f"run.max_memory_gb={_round_up(demand.bytes / 1e9)}")
     if over_time:
         keys.append(f"run.max_hours={_round_up(demand.seconds / 3600.0)}")
-    sizes = (f"{', '.join(est)}; {' and '.join(has)}. Refused before anything was built; if this is meant, "
-             f"raise the cap with --set {' --set '.join(keys)} (or a [run] section in the scene file)")
+    sizes = (
+        f"{', '.join(est)}; {' and '.join(has)}. Refused before anything was built; if this is meant, "
+        f"raise the cap with --set {' --set '.join(keys)} (or a [run] section in the scene file)"
+    )
     if small:
         # The likeliest fix first: the field and the length it probably meant; the sizes after.
         given = ", ".join(f"{k} = {_length(v)} m" for k, v in small.items())
-        text = (f"{given} would need {demand.count:.3g} {demand.what} for {demand.who}. "
-                f"{metres_hint(scene, demand.lengths)}. As given: {sizes}")
+        text = (
+            f"{given} would need {demand.count:.3g} {demand.what} for {demand.who}. "
+            f"{metres_hint(scene, demand.lengths)}. As given: {sizes}"
+        )
     else:
         lengths = ", ".join(f"{k} = {_length(v)} m" for k, v in demand.lengths.items())
-        text = (f"{demand.who} would need {demand.count:.3g} {demand.what}"
-                + (f" ({lengths})" if lengths else "") + f": {sizes}")
+        text = (
+            f"{demand.who} would need {demand.count:.3g} {demand.what}"
+            + (f" ({lengths})" if lengths else "")
+            + f": {sizes}"
+        )
     field_name = "run.max_memory_gb" if over_memory else "run.max_hours"
     value = float(f"{cap / 1e9:.3g}") if over_memory else limits.max_hours
     raise ResourceError(field_name, value, text)
@@ -229,8 +245,10 @@ def metres_hint(scene, lengths: Mapping[str, float]) -> str:
     usual = usual_length(scene)
     meant = " ".join(f"--set {k}={_length(v, 1000.0)}" for k, v in small.items())
     items = ", ".join(f"{_length(v)} m is {usual / _smallest(v):.0f} times smaller" for v in small.values())
-    return (f"Scene lengths are in metres: kilometres meant? then {meant} ({items} than this scene's usual "
-            f"{usual:g} m, a twentieth of its ice region's smaller side)")
+    return (
+        f"Scene lengths are in metres: kilometres meant? then {meant} ({items} than this scene's usual "
+        f"{usual:g} m, a twentieth of its ice region's smaller side)"
+    )
 
 
 def _smallest(v) -> float:

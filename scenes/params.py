@@ -85,7 +85,7 @@ class PhysicalParams:
         return math.radians(self.beta_deg)
 
     @classmethod
-    def from_mapping(cls, table: Mapping, path: str = "physics") -> "PhysicalParams":
+    def from_mapping(cls, table: Mapping, path: str = "physics") -> PhysicalParams:
         """Validate ``[physics]``; a key it does not give takes the paper's value (:meth:`defaulted`
         names them, and the scene announces them)."""
         check_keys(table, set(PHYSICS_LIMITS), path)
@@ -128,17 +128,22 @@ class Wind:
         return self.speed * math.sin(self.zeta)
 
     @classmethod
-    def from_mapping(cls, table: Mapping, path: str = "wind") -> "Wind":
+    def from_mapping(cls, table: Mapping, path: str = "wind") -> Wind:
         """Validate ``[wind]``: ``speed`` is required (0.0 for calm air) and, unless the air is
         calm, ``zeta_deg`` too; a scene never blows the paper's gale unasked."""
         check_keys(table, set(WIND_LIMITS), path)
         if "speed" not in table:
-            raise SceneError(f"{path}.speed", None, "is required: the wind speed |V_a| (m s^-1); "
-                             "0.0 for calm air")
+            raise SceneError(
+                f"{path}.speed", None, "is required: the wind speed |V_a| (m s^-1); 0.0 for calm air"
+            )
         calm = number(table["speed"], f"{path}.speed", **WIND_LIMITS["speed"]) == 0.0
         if "zeta_deg" not in table and not calm:
-            raise SceneError(f"{path}.zeta_deg", None, "is required with a wind: the direction it blows "
-                             "towards, degrees counter-clockwise from east (the paper's 45: north-east)")
+            raise SceneError(
+                f"{path}.zeta_deg",
+                None,
+                "is required with a wind: the direction it blows "
+                "towards, degrees counter-clockwise from east (the paper's 45: north-east)",
+            )
         return cls(**_numbers(table, path, WIND_LIMITS, defaults={"zeta_deg": 0.0}))
 
 
@@ -149,5 +154,4 @@ def wind_drag(physics: PhysicalParams, wind: Wind) -> tuple[float, float]:
     ice velocity (Eq. 2 assumes |v| << |V_a|).
     """
     ca, sa = math.cos(physics.alpha), math.sin(physics.alpha)
-    return (physics.C_a * (wind.U * ca - wind.V * sa),
-            physics.C_a * (wind.U * sa + wind.V * ca))
+    return (physics.C_a * (wind.U * ca - wind.V * sa), physics.C_a * (wind.U * sa + wind.V * ca))

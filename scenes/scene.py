@@ -47,12 +47,14 @@ from .errors import SceneError, check_keys, number, point, string
 from .ice import IceField
 from .limits import Demand, RunLimits
 from .limits import check as check_demand
+from .methods import METHOD_SECTIONS
 from .params import PHYSICS_LIMITS, PhysicalParams, Wind
 
-from .methods import METHOD_SECTIONS
 #: arrays of tables, not tables
 ARRAY_SECTIONS = ("probes", "boxes", "gates", "coasts")
-SECTIONS = ("scene", "physics", "wind", "domain", "coast", "ice", "time", "run") + ARRAY_SECTIONS + METHOD_SECTIONS
+SECTIONS = (
+    ("scene", "physics", "wind", "domain", "coast", "ice", "time", "run") + ARRAY_SECTIONS + METHOD_SECTIONS
+)
 #: Peak memory (B) and time (s) per lattice site of building and checking the lattice: measured
 #: with scenes.load of the straight coast at ice.spacing = 35 m (1.0e7 sites: 98 B, 0.75 us).
 LATTICE_BYTES_PER_SITE = 100.0
@@ -76,7 +78,7 @@ class Domain:
     y0: float = 0.0
 
     @classmethod
-    def from_mapping(cls, table: Mapping, path: str = "domain") -> "Domain":
+    def from_mapping(cls, table: Mapping, path: str = "domain") -> Domain:
         check_keys(table, {"periodic_y", "y0"}, path)
         period = table.get("periodic_y")
         if period is not None:
@@ -107,23 +109,35 @@ class TimeSpec:
     t_end_by_method: tuple[tuple[str, float], ...] = ()
 
     @classmethod
-    def from_mapping(cls, table: Mapping, path: str = "time") -> "TimeSpec":
+    def from_mapping(cls, table: Mapping, path: str = "time") -> TimeSpec:
         own = {f"t_end_{m}": m for m in METHOD_SECTIONS}
         check_keys(table, {"t_end", "output_interval", *own}, path)
         if "t_end" not in table:
             raise SceneError(f"{path}.t_end", None, "is required: the simulated time (s)")
         t_end = number(table["t_end"], f"{path}.t_end", lo=0, lo_open=True, hi=1e9, unit="s")
-        by_method = tuple((own[k], number(table[k], f"{path}.{k}", lo=0, lo_open=True, hi=1e9, unit="s"))
-                          for k in own if k in table)
-        interval = number(table.get("output_interval", t_end), f"{path}.output_interval",
-                          lo=0, lo_open=True, hi=t_end, unit="s")
+        by_method = tuple(
+            (own[k], number(table[k], f"{path}.{k}", lo=0, lo_open=True, hi=1e9, unit="s"))
+            for k in own
+            if k in table
+        )
+        interval = number(
+            table.get("output_interval", t_end),
+            f"{path}.output_interval",
+            lo=0,
+            lo_open=True,
+            hi=t_end,
+            unit="s",
+        )
         for t in (t_end, *(t for _, t in by_method)):
             if t / interval > 100_000:
-                raise SceneError(f"{path}.output_interval", interval,
-                                 f"gives more than 100000 outputs over t_end = {t:g} s; use a larger interval")
+                raise SceneError(
+                    f"{path}.output_interval",
+                    interval,
+                    f"gives more than 100000 outputs over t_end = {t:g} s; use a larger interval",
+                )
         return cls(t_end=t_end, output_interval=interval, t_end_by_method=by_method)
 
-    def for_method(self, method: str) -> "TimeSpec":
+    def for_method(self, method: str) -> TimeSpec:
         """The times of one method: its own end time if the scene gives one, else ``t_end``."""
         own = dict(self.t_end_by_method)
         return TimeSpec(t_end=own.get(method, self.t_end), output_interval=self.output_interval)
@@ -211,7 +225,7 @@ class Scene:
 
     # -- construction -------------------------------------------------------------------
     @classmethod
-    def from_dict(cls, data: Mapping, source: str = "", precheck=None) -> "Scene":
+    def from_dict(cls, data: Mapping, source: str = "", precheck=None) -> Scene:
         """Validate ``data`` (the scene's tables).
 
         ``precheck(scene)``, when given, is called with the validated scene before its lattice
@@ -226,7 +240,7 @@ class Scene:
             raise
 
     @classmethod
-    def _from_dict(cls, data: Mapping, source: str, precheck=None) -> "Scene":
+    def _from_dict(cls, data: Mapping, source: str, precheck=None) -> Scene:
         check_keys(data, set(SECTIONS), "")
         for key in SECTIONS:
             if key in data and key not in ARRAY_SECTIONS and not isinstance(data[key], Mapping):
@@ -238,9 +252,13 @@ class Scene:
         physics = PhysicalParams.from_mapping(data.get("physics", {}))
         notes = _physics_note(data.get("physics", None))
         if "wind" not in data:
-            raise SceneError("wind", None, "is required: the geostrophic wind, [wind] speed (m s^-1) and "
-                             "zeta_deg (deg counter-clockwise from east, where it blows to); for calm air "
-                             "give [wind] speed = 0.0")
+            raise SceneError(
+                "wind",
+                None,
+                "is required: the geostrophic wind, [wind] speed (m s^-1) and "
+                "zeta_deg (deg counter-clockwise from east, where it blows to); for calm air "
+                "give [wind] speed = 0.0",
+            )
         wind = Wind.from_mapping(data["wind"])
         domain = Domain.from_mapping(data.get("domain", {}))
         if "ice" not in data:
@@ -250,8 +268,7 @@ class Scene:
         if "coast" in data and "coasts" in data:
             raise SceneError("coasts", None, "give one [coast] table or an array of [[coasts]], not both")
         if "coast" in data:
-            coast = Coast.from_mapping(data["coast"], default_radius=ice.spacing,
-                                       default_mu=physics.sin_phi)
+            coast = Coast.from_mapping(data["coast"], default_radius=ice.spacing, default_mu=physics.sin_phi)
         elif "coasts" in data:
             coast = _coasts(data["coasts"], ice.spacing, physics.sin_phi)
             if domain.periodic_y is not None:
@@ -266,9 +283,23 @@ class Scene:
         gates = _gates(data.get("gates", []))
         sections = {m: copy.deepcopy(dict(data.get(m, {}))) for m in METHOD_SECTIONS}
         run = RunLimits.from_mapping(data.get("run", {}))
-        scene = cls(name=name, description=description, physics=physics, wind=wind,
-                    domain=domain, coast=coast, ice=ice, time=time, probes=probes,
-                    sections=sections, source=source, boxes=boxes, gates=gates, run=run, notes=notes)
+        scene = cls(
+            name=name,
+            description=description,
+            physics=physics,
+            wind=wind,
+            domain=domain,
+            coast=coast,
+            ice=ice,
+            time=time,
+            probes=probes,
+            sections=sections,
+            source=source,
+            boxes=boxes,
+            gates=gates,
+            run=run,
+            notes=notes,
+        )
         if precheck is not None:
             precheck(scene)
         scene._check_lattice_size()
@@ -278,41 +309,64 @@ class Scene:
     def _check_lattice_size(self) -> None:
         """Refuse a lattice that would exceed the ``[run]`` caps, before building it."""
         n = self.ice.site_count()
-        check_demand(self, Demand(who="the scene's lattice", count=n, what="lattice sites",
-                                  bytes=n * LATTICE_BYTES_PER_SITE, seconds=n * LATTICE_SECONDS_PER_SITE,
-                                  lengths={"ice.spacing": self.ice.spacing}))
+        check_demand(
+            self,
+            Demand(
+                who="the scene's lattice",
+                count=n,
+                what="lattice sites",
+                bytes=n * LATTICE_BYTES_PER_SITE,
+                seconds=n * LATTICE_SECONDS_PER_SITE,
+                lengths={"ice.spacing": self.ice.spacing},
+            ),
+        )
 
     def _check_ice_placement(self) -> None:
         sites = self.ice.lattice()
         if len(sites) == 0:
-            raise SceneError("ice.region", self.ice.to_dict().get("region"),
-                             f"holds no lattice site at spacing {self.ice.spacing:g} m")
+            raise SceneError(
+                "ice.region",
+                self.ice.to_dict().get("region"),
+                f"holds no lattice site at spacing {self.ice.spacing:g} m",
+            )
         if self.domain.periodic_y is not None:
             lo, hi = self.domain.y0, self.domain.y0 + self.domain.periodic_y
             y = sites[:, 1]
             if y.min() < lo or y.max() >= hi:
-                raise SceneError("domain.periodic_y", self.domain.periodic_y,
-                                 f"the ice must lie inside one period [{lo:g}, {hi:g}) m; "
-                                 f"its sites span y = {y.min():g}..{y.max():g} m")
+                raise SceneError(
+                    "domain.periodic_y",
+                    self.domain.periodic_y,
+                    f"the ice must lie inside one period [{lo:g}, {hi:g}) m; "
+                    f"its sites span y = {y.min():g}..{y.max():g} m",
+                )
         if self.ice.floes:
             f = self.ice.floes
             for i in range(len(f)):
                 for j in range(i + 1, len(f)):
                     gap = math.hypot(f[i].x - f[j].x, f[i].y - f[j].y) - (f[i].diameter + f[j].diameter) / 2
                     if gap < 0:
-                        raise SceneError(f"ice.floes[{j}]", {"x": f[j].x, "y": f[j].y},
-                                         f"overlaps ice.floes[{i}] by {-gap:g} m; floes must start apart")
+                        raise SceneError(
+                            f"ice.floes[{j}]",
+                            {"x": f[j].x, "y": f[j].y},
+                            f"overlaps ice.floes[{i}] by {-gap:g} m; floes must start apart",
+                        )
         if self.coast is not None:
             d = self.coast.geometry.signed_distance(sites[:, 0], sites[:, 1])
             if self.ice.floes and np.any(d < 0):
                 k = int(np.argmin(d))
-                raise SceneError(f"ice.floes[{k}]", [float(sites[k, 0]), float(sites[k, 1])],
-                                 f"ice starts inside the coast: this floe is {-d[k]:g} m on the land side")
+                raise SceneError(
+                    f"ice.floes[{k}]",
+                    [float(sites[k, 0]), float(sites[k, 1])],
+                    f"ice starts inside the coast: this floe is {-d[k]:g} m on the land side",
+                )
             # A lattice region is clipped to the water (``n_on_land``, said by ``broken-ice run``).
             if not self.ice.floes and len(self.particle_sites()) == 0:
-                raise SceneError("ice.region", self.ice.to_dict().get("region"),
-                                 f"lies on land: none of its {len(sites)} lattice sites is in the water "
-                                 f"at least Delta/2 = {self.ice.spacing / 2:g} m from the coast")
+                raise SceneError(
+                    "ice.region",
+                    self.ice.to_dict().get("region"),
+                    f"lies on land: none of its {len(sites)} lattice sites is in the water "
+                    f"at least Delta/2 = {self.ice.spacing / 2:g} m from the coast",
+                )
 
     # -- derived ------------------------------------------------------------------------
     @cached_property
@@ -356,7 +410,7 @@ class Scene:
         """Pack density rho * concentration, kg m^-3 (the initial SPH density rho_0)."""
         return self.physics.rho * self.ice.concentration
 
-    def for_method(self, method: str) -> "Scene":
+    def for_method(self, method: str) -> Scene:
         """The scene as ``method`` runs it: with the method's own end time (``time.t_end_<method>``)
         as ``time.t_end`` and no other method's. Runs, cache keys and outputs use this view, so a
         method's results never depend on another method's end time."""
@@ -406,12 +460,19 @@ def _physics_note(table) -> tuple[str, ...]:
     if not keys:
         return ()
     paper = PhysicalParams()
-    values = ", ".join(f"{k} = {getattr(paper, k):g}" + (f" {PHYSICS_LIMITS[k]['unit']}" if
-                                                        "unit" in PHYSICS_LIMITS[k] else "") for k in keys)
-    what = ("the scene has no [physics] section" if table is None
-            else "[physics] does not give " + ", ".join(keys))
-    return (f"warning: {what}: it runs with the paper's values (Gutfraind & Savage 1997, Section 2): "
-            f"{values}",)
+    values = ", ".join(
+        f"{k} = {getattr(paper, k):g}"
+        + (f" {PHYSICS_LIMITS[k]['unit']}" if "unit" in PHYSICS_LIMITS[k] else "")
+        for k in keys
+    )
+    what = (
+        "the scene has no [physics] section"
+        if table is None
+        else "[physics] does not give " + ", ".join(keys)
+    )
+    return (
+        f"warning: {what}: it runs with the paper's values (Gutfraind & Savage 1997, Section 2): {values}",
+    )
 
 
 def _named_tables(items, section: str, noun: str, shape: str, keys: set[str], build) -> tuple:
@@ -438,8 +499,9 @@ def _probe(item, path: str, name: str) -> Probe:
     for key in ("x", "y"):
         if key not in item:
             raise SceneError(f"{path}.{key}", None, "is required (m)")
-    return Probe(name=name, x=number(item["x"], f"{path}.x", unit="m"),
-                 y=number(item["y"], f"{path}.y", unit="m"))
+    return Probe(
+        name=name, x=number(item["x"], f"{path}.x", unit="m"), y=number(item["y"], f"{path}.y", unit="m")
+    )
 
 
 def _box(item, path: str, name: str) -> Box:
@@ -485,21 +547,29 @@ def _coasts(items, spacing: float, sin_phi: float) -> CoastSet:
     for i, item in enumerate(items):
         if not isinstance(item, Mapping):
             raise SceneError(f"coasts[{i}]", item, "must be a table like [coast]: points, land, closed, ...")
-        coasts.append(Coast.from_mapping(item, default_radius=spacing, default_mu=sin_phi, path=f"coasts[{i}]"))
+        coasts.append(
+            Coast.from_mapping(item, default_radius=spacing, default_mu=sin_phi, path=f"coasts[{i}]")
+        )
     for i, c in enumerate(coasts[1:], 1):
         if c.mu != coasts[0].mu:
-            raise SceneError(f"coasts[{i}].mu", c.mu, f"must equal coasts[0].mu = {coasts[0].mu:g}: "
-                             "the methods' walls have one friction coefficient")
+            raise SceneError(
+                f"coasts[{i}].mu",
+                c.mu,
+                f"must equal coasts[0].mu = {coasts[0].mu:g}: "
+                "the methods' walls have one friction coefficient",
+            )
     check_apart(coasts)
     return CoastSet(tuple(coasts))
 
 
 # -- files and overrides -----------------------------------------------------------------
 
+
 def available() -> list[str]:
     """Names of the scene files shipped with the package."""
-    return sorted(p.name[:-5] for p in resources.files("scenes").joinpath("data").iterdir()
-                  if p.name.endswith(".toml"))
+    return sorted(
+        p.name[:-5] for p in resources.files("scenes").joinpath("data").iterdir() if p.name.endswith(".toml")
+    )
 
 
 def read_table(name_or_path: str | Path) -> tuple[dict, str]:
@@ -516,8 +586,11 @@ def read_table(name_or_path: str | Path) -> tuple[dict, str]:
         except (OSError, UnicodeDecodeError) as err:
             raise SceneError("scene", str(text_path), f"cannot be read: {err}") from None
     else:
-        raise SceneError("scene", str(name_or_path),
-                         "is neither a shipped scene (" + ", ".join(available()) + ") nor a file")
+        raise SceneError(
+            "scene",
+            str(name_or_path),
+            "is neither a shipped scene (" + ", ".join(available()) + ") nor a file",
+        )
     try:
         return tomllib.loads(raw), label
     except tomllib.TOMLDecodeError as err:
@@ -546,7 +619,9 @@ def apply_overrides(data: dict, overrides: Mapping[str, Any] | Iterable[str] | N
     out = copy.deepcopy(data)
     if not overrides:
         return out
-    items = list(overrides.items() if isinstance(overrides, Mapping) else (parse_override(o) for o in overrides))
+    items = list(
+        overrides.items() if isinstance(overrides, Mapping) else (parse_override(o) for o in overrides)
+    )
     keys = {k for k, _ in items}
     if "time.t_end" in keys and isinstance(out.get("time"), dict):
         # An end time given for the run ends every method there (TimeSpec.t_end_by_method).
@@ -555,17 +630,26 @@ def apply_overrides(data: dict, overrides: Mapping[str, Any] | Iterable[str] | N
     for key, value in items:
         parts = key.split(".")
         if parts[0] not in SECTIONS:
-            raise SceneError(key, value, "unknown section; overridable sections: "
-                             + ", ".join(s for s in SECTIONS if s not in ARRAY_SECTIONS)
-                             + " and, by index, " + ", ".join(f"{s}.<i>.key" for s in ARRAY_SECTIONS))
+            raise SceneError(
+                key,
+                value,
+                "unknown section; overridable sections: "
+                + ", ".join(s for s in SECTIONS if s not in ARRAY_SECTIONS)
+                + " and, by index, "
+                + ", ".join(f"{s}.<i>.key" for s in ARRAY_SECTIONS),
+            )
         node, first = out, 0
         if parts[0] in ARRAY_SECTIONS:
             # An array of tables is overridden one table at a time, by its index: coasts.1.points=...
             tables = out.get(parts[0])
             n = len(tables) if isinstance(tables, list) else 0
             if len(parts) < 3 or not parts[1].isdigit() or int(parts[1]) >= n:
-                raise SceneError(key, value, f"{parts[0]} is an array of {n} tables [[{parts[0]}]]: override one "
-                                 f"key of one of them by its index, {parts[0]}.<i>.key with 0 <= i < {n}")
+                raise SceneError(
+                    key,
+                    value,
+                    f"{parts[0]} is an array of {n} tables [[{parts[0]}]]: override one "
+                    f"key of one of them by its index, {parts[0]}.<i>.key with 0 <= i < {n}",
+                )
             node, first = tables[int(parts[1])], 2
             if not isinstance(node, dict):
                 raise SceneError(".".join(parts[:2]), node, "is not a table, so it has no sub-keys")
@@ -580,8 +664,9 @@ def apply_overrides(data: dict, overrides: Mapping[str, Any] | Iterable[str] | N
     return out
 
 
-def load(name_or_path: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None,
-         precheck=None) -> Scene:
+def load(
+    name_or_path: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None, precheck=None
+) -> Scene:
     """Read, override and validate a scene.
 
     Parameters

@@ -55,11 +55,13 @@ parallel_strict = njit(parallel=True, cache=True, nogil=True)
 @intrinsic
 def prefer_512_bit_vectors(typingctx):
     """Let LLVM vectorise the calling function 512 bits wide (see the module docstring)."""
+
     def codegen(context, builder, signature, args):
         # llvmlite's FunctionAttributes accepts only the attributes it knows by name; string
         # attributes are written out as given.
         set.add(builder.function.attributes, '"prefer-vector-width"="512"')
         return context.get_dummy_value()
+
     return types.none(), codegen
 
 
@@ -86,8 +88,11 @@ def refresh_stale_caches(package: str) -> None:
     dispatchers = []
     for name, module in list(sys.modules.items()):
         if name == package or name.startswith(package + "."):
-            dispatchers += [v for v in vars(module).values()
-                            if isinstance(v, CPUDispatcher) and hasattr(v._cache, "cache_path")]
+            dispatchers += [
+                v
+                for v in vars(module).values()
+                if isinstance(v, CPUDispatcher) and hasattr(v._cache, "cache_path")
+            ]
     if not dispatchers:
         return
     stamp = Path(dispatchers[0]._cache.cache_path) / f"{package}.sources.sha256"

@@ -54,10 +54,29 @@ from . import eos
 #: far more than the step (docs/performance.md).
 PARALLEL_MIN_PARTICLES = 4096
 
-KEYS = ("C", "dt", "eta_max", "h_over_delta", "cutoff", "gamma", "rho_max_over_rho0",
-        "beta_bc_star", "beta_bc", "max_speed", "auto_tol", "auto_C_max", "auto_dt_min",
-        "threads", "wall_friction", "stress", "implicit_solver", "implicit_tol", "implicit_max_iter", "krylov_dim",
-        "krylov_rtol")
+KEYS = (
+    "C",
+    "dt",
+    "eta_max",
+    "h_over_delta",
+    "cutoff",
+    "gamma",
+    "rho_max_over_rho0",
+    "beta_bc_star",
+    "beta_bc",
+    "max_speed",
+    "auto_tol",
+    "auto_C_max",
+    "auto_dt_min",
+    "threads",
+    "wall_friction",
+    "stress",
+    "implicit_solver",
+    "implicit_tol",
+    "implicit_max_iter",
+    "krylov_dim",
+    "krylov_rtol",
+)
 
 
 @dataclass(frozen=True)
@@ -129,7 +148,7 @@ class SPHNumerics:
     krylov_rtol: float = 0.25
 
     @classmethod
-    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> "SPHNumerics":
+    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> SPHNumerics:
         table = scene.numerics("sph") if table is None else dict(table)
         check_keys(table, set(KEYS), "sph")
         delta = scene.ice.spacing
@@ -137,56 +156,90 @@ class SPHNumerics:
         dt = table.get("dt", "cfl")
         if isinstance(dt, str):
             if dt not in ("cfl", "auto"):
-                raise SceneError("sph.dt", dt, "must be \"cfl\" (Eq. 29 with sph.C), \"auto\", or a step in seconds > 0")
+                raise SceneError(
+                    "sph.dt", dt, 'must be "cfl" (Eq. 29 with sph.C), "auto", or a step in seconds > 0'
+                )
             mode, dt_fixed = dt, 0.0
         else:
             mode, dt_fixed = "fixed", number(dt, "sph.dt", lo=0, lo_open=True, hi=1e5, unit="s")
         stress = choice(table.get("stress", "explicit"), "sph.stress", ("explicit", "implicit"))
         if stress == "implicit" and mode == "auto":
-            raise SceneError("sph.dt", dt, "\"auto\" is for sph.stress = \"explicit\"; with the implicit "
-                             "stress give \"cfl\" (Eq. 29 with sph.C) or a step in seconds")
-        eta_max = number(table.get("eta_max", 1e11), "sph.eta_max", lo=0, lo_open=True, hi=1e20,
-                         unit="kg m^-1 s^-1")
+            raise SceneError(
+                "sph.dt",
+                dt,
+                '"auto" is for sph.stress = "explicit"; with the implicit '
+                'stress give "cfl" (Eq. 29 with sph.C) or a step in seconds',
+            )
+        eta_max = number(
+            table.get("eta_max", 1e11), "sph.eta_max", lo=0, lo_open=True, hi=1e20, unit="kg m^-1 s^-1"
+        )
         hod = number(table.get("h_over_delta", 1.0), "sph.h_over_delta", lo=0.5, hi=3.0)
         cutoff = number(table.get("cutoff", 3.0), "sph.cutoff", lo=1.5, hi=6.0)
         gamma = number(table.get("gamma", 8.0e4), "sph.gamma", lo=0, lo_open=True, hi=1e12, unit="Pa")
-        ratio = number(table.get("rho_max_over_rho0", 1.1), "sph.rho_max_over_rho0", lo=1.0,
-                       lo_open=True, hi=10.0)
+        ratio = number(
+            table.get("rho_max_over_rho0", 1.1), "sph.rho_max_over_rho0", lo=1.0, lo_open=True, hi=10.0
+        )
         rho_0 = scene.rho_pack
         scale = scene.physics.rho * delta**3 * scene.physics.f**2
         if "beta_bc" in table and "beta_bc_star" in table:
-            raise SceneError("sph.beta_bc", table["beta_bc"], "give sph.beta_bc (N/m) or sph.beta_bc_star, not both")
+            raise SceneError(
+                "sph.beta_bc", table["beta_bc"], "give sph.beta_bc (N/m) or sph.beta_bc_star, not both"
+            )
         if "beta_bc" in table:
             beta_bc = number(table["beta_bc"], "sph.beta_bc", lo=0, lo_open=True, unit="N m^-1")
             star = beta_bc / scale if scale > 0 else float("nan")
         else:
             star = number(table.get("beta_bc_star", 1.0), "sph.beta_bc_star", lo=0, lo_open=True, hi=1e8)
             if scale <= 0 and scene.coast is not None:
-                raise SceneError("sph.beta_bc", None, "must be given in N/m when f = 0 "
-                                 "(beta_bc_star is made dimensionless with rho Delta^3 f^2)")
+                raise SceneError(
+                    "sph.beta_bc",
+                    None,
+                    "must be given in N/m when f = 0 "
+                    "(beta_bc_star is made dimensionless with rho Delta^3 f^2)",
+                )
             beta_bc = star * scale
         return cls(
-            C=C, dt_mode=mode, dt_fixed=dt_fixed, eta_max=eta_max, h=hod * delta, delta=delta,
-            cutoff=cutoff, gamma=gamma, rho_0=rho_0, rho_max=ratio * rho_0,
-            beta_bc=beta_bc, beta_bc_star=star, mass=rho_0 * delta * delta,
-            max_speed=number(table.get("max_speed", 5.0), "sph.max_speed", lo=0, lo_open=True,
-                             hi=1e4, unit="m s^-1"),
-            auto_tol=number(table.get("auto_tol", 5e-4), "sph.auto_tol", lo=0, lo_open=True, hi=1.0,
-                            unit="m s^-1"),
+            C=C,
+            dt_mode=mode,
+            dt_fixed=dt_fixed,
+            eta_max=eta_max,
+            h=hod * delta,
+            delta=delta,
+            cutoff=cutoff,
+            gamma=gamma,
+            rho_0=rho_0,
+            rho_max=ratio * rho_0,
+            beta_bc=beta_bc,
+            beta_bc_star=star,
+            mass=rho_0 * delta * delta,
+            max_speed=number(
+                table.get("max_speed", 5.0), "sph.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"
+            ),
+            auto_tol=number(
+                table.get("auto_tol", 5e-4), "sph.auto_tol", lo=0, lo_open=True, hi=1.0, unit="m s^-1"
+            ),
             auto_C_max=number(table.get("auto_C_max", 0.3), "sph.auto_C_max", lo=0, lo_open=True, hi=10),
-            auto_dt_min=number(table.get("auto_dt_min", 1e-3), "sph.auto_dt_min", lo=0, lo_open=True,
-                               hi=1e4, unit="s"),
+            auto_dt_min=number(
+                table.get("auto_dt_min", 1e-3), "sph.auto_dt_min", lo=0, lo_open=True, hi=1e4, unit="s"
+            ),
             threads=integer(table.get("threads", 0), "sph.threads", lo=0, hi=1024),
-            wall_friction=choice(table.get("wall_friction", "capped"), "sph.wall_friction",
-                                 ("capped", "paper")),
+            wall_friction=choice(
+                table.get("wall_friction", "capped"), "sph.wall_friction", ("capped", "paper")
+            ),
             stress=stress,
-            implicit_solver=choice(table.get("implicit_solver", "newton"), "sph.implicit_solver", ("newton", "picard")),
-            implicit_tol=number(table.get("implicit_tol", 1e-6), "sph.implicit_tol", lo=0, lo_open=True, hi=1.0,
-                                unit="m s^-1"),
-            implicit_max_iter=integer(table.get("implicit_max_iter", 100), "sph.implicit_max_iter", lo=1, hi=100000),
+            implicit_solver=choice(
+                table.get("implicit_solver", "newton"), "sph.implicit_solver", ("newton", "picard")
+            ),
+            implicit_tol=number(
+                table.get("implicit_tol", 1e-6), "sph.implicit_tol", lo=0, lo_open=True, hi=1.0, unit="m s^-1"
+            ),
+            implicit_max_iter=integer(
+                table.get("implicit_max_iter", 100), "sph.implicit_max_iter", lo=1, hi=100000
+            ),
             krylov_dim=integer(table.get("krylov_dim", 30), "sph.krylov_dim", lo=1, hi=1000),
-            krylov_rtol=number(table.get("krylov_rtol", 0.25), "sph.krylov_rtol", lo=0, lo_open=True, hi=1.0,
-                               hi_open=True),
+            krylov_rtol=number(
+                table.get("krylov_rtol", 0.25), "sph.krylov_rtol", lo=0, lo_open=True, hi=1.0, hi_open=True
+            ),
         )
 
     def to_dict(self) -> dict:
@@ -227,9 +280,14 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
     if num.dt_mode == "fixed":
         dt = num.dt_fixed
     else:
-        dt = (num.C if num.dt_mode == "cfl" else num.auto_C_max) * num.h / c0   # Eq. 29 at rest
+        dt = (num.C if num.dt_mode == "cfl" else num.auto_C_max) * num.h / c0  # Eq. 29 at rest
     steps = math.ceil(scene.time.t_end / dt)
     rate = SPH_SECONDS_PER_PARTICLE_STEP[1 if n < PARALLEL_MIN_PARTICLES or num.threads == 1 else "all"]
-    return {"count": n, "what": "particles", "bytes": n * SPH_BYTES_PER_PARTICLE * reach,
-            "steps": float(steps), "seconds": steps * n * rate * reach,
-            "lengths": {"ice.spacing": ice.spacing}}
+    return {
+        "count": n,
+        "what": "particles",
+        "bytes": n * SPH_BYTES_PER_PARTICLE * reach,
+        "steps": float(steps),
+        "seconds": steps * n * rate * reach,
+        "lengths": {"ice.spacing": ice.spacing},
+    }

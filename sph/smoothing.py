@@ -37,15 +37,16 @@ def _economised_exp(degree: int = 12, terms: int = 40) -> tuple[float, ...]:
     exactly, truncated after T_degree, converted back and rounded once to double.
     """
     from fractions import Fraction
-    taylor = [Fraction((-1) ** k, 2**k * math.factorial(k)) for k in range(terms)]   # in t
+
+    taylor = [Fraction((-1) ** k, 2**k * math.factorial(k)) for k in range(terms)]  # in t
     cheb = [Fraction(0)] * terms
-    for k, a in enumerate(taylor):   # t^k = 2^(1-k) sum_i C(k, i) T_{k-2i}, the T_0 term halved
+    for k, a in enumerate(taylor):  # t^k = 2^(1-k) sum_i C(k, i) T_{k-2i}, the T_0 term halved
         for i in range(k // 2 + 1):
             w = Fraction(math.comb(k, i), 2 ** max(k - 1, 0)) if k else Fraction(1)
             if k and k == 2 * i:
                 w /= 2
             cheb[k - 2 * i] += a * w
-    T = [[Fraction(1)], [Fraction(0), Fraction(1)]]   # monomial coefficients of T_j
+    T = [[Fraction(1)], [Fraction(0), Fraction(1)]]  # monomial coefficients of T_j
     while len(T) <= degree:
         nxt = [Fraction(0)] + [2 * c for c in T[-1]]
         for i, c in enumerate(T[-2]):
@@ -55,7 +56,7 @@ def _economised_exp(degree: int = 12, terms: int = 40) -> tuple[float, ...]:
     for j in range(degree + 1):
         for i, c in enumerate(T[j]):
             mono[i] += cheb[j] * c
-    return tuple(float(c * 2**k) for k, c in enumerate(mono))   # back to z = t / 2
+    return tuple(float(c * 2**k) for k, c in enumerate(mono))  # back to z = t / 2
 
 
 _P = _economised_exp()
@@ -73,7 +74,7 @@ def exp_neg(q):
     a3 = _P[6] + z * _P[7]
     a4 = _P[8] + z * _P[9]
     a5 = _P[10] + z * _P[11]
-    hi = (a2 + z2 * a3) + z4 * (a4 + z2 * (a5 + z2 * _P[12]))   # the terms from z^4 on, / z^4
+    hi = (a2 + z2 * a3) + z4 * (a4 + z2 * (a5 + z2 * _P[12]))  # the terms from z^4 on, / z^4
     p = _P[0] + z * ((_P[1] + z * a1) + z * z2 * hi)
     p = p * p
     p = p * p
@@ -96,7 +97,7 @@ def kernel_and_gradient_factor(r2, inv_h2, cut2, w0):
 def W(r, h):
     """Eq. 14 with numpy (no cut-off), for tests and reference code."""
     r = np.asarray(r, dtype=float)
-    return np.exp(-(r / h) ** 2) / (np.pi * h * h)
+    return np.exp(-((r / h) ** 2)) / (np.pi * h * h)
 
 
 def grad_W(dx, dy, h):

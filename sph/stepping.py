@@ -26,7 +26,7 @@ CODE_CROSSED = 3
 CODE_SPEED = 4
 CODE_DT_MIN = 5
 CODE_GRID = 6
-CODE_SOLVE = 7   # the implicit solve did not converge (sph.implicit)
+CODE_SOLVE = 7  # the implicit solve did not converge (sph.implicit)
 
 DT_CFL, DT_FIXED, DT_AUTO = 0, 1, 2
 
@@ -34,47 +34,47 @@ DT_CFL, DT_FIXED, DT_AUTO = 0, 1, 2
 class Params(NamedTuple):
     """Everything the compiled loops need, SI units (see ``sph.numerics``)."""
 
-    inv_h2: float          # 1 / h^2, m^-2
-    cut2: float            # (cut-off / h)^2
-    w0: float              # 1 / (pi h^2), m^-2
-    h: float               # smoothing length, m
-    reach: float           # rc + skin, m: the search radius between sorts
-    skin: float            # m
-    mass: float            # rho_0 Delta^2, kg m^-1
-    gamma: float           # Pa
-    rho_0: float           # kg m^-3
-    rho_max: float         # kg m^-3
+    inv_h2: float  # 1 / h^2, m^-2
+    cut2: float  # (cut-off / h)^2
+    w0: float  # 1 / (pi h^2), m^-2
+    h: float  # smoothing length, m
+    reach: float  # rc + skin, m: the search radius between sorts
+    skin: float  # m
+    mass: float  # rho_0 Delta^2, kg m^-1
+    gamma: float  # Pa
+    rho_0: float  # kg m^-3
+    rho_max: float  # kg m^-3
     sin_phi: float
-    eta_max: float         # kg m^-1 s^-1
-    f: float               # s^-1
-    tau_ax_h: float        # tau_a,x / h_ice, Pa m^-1
+    eta_max: float  # kg m^-1 s^-1
+    f: float  # s^-1
+    tau_ax_h: float  # tau_a,x / h_ice, Pa m^-1
     tau_ay_h: float
-    cw_h: float            # C_w / h_ice, kg m^-3 s^-1
+    cw_h: float  # C_w / h_ice, kg m^-3 s^-1
     cos_b: float
     sin_b: float
-    half_delta: float      # m
-    beta_over_m: float     # beta_bc / (rho_0 h_ice Delta^2), s^-2
+    half_delta: float  # m
+    beta_over_m: float  # beta_bc / (rho_0 h_ice Delta^2), s^-2
     mu: float
     capped: bool
     dt_mode: int
     C: float
-    dt_fixed: float        # s
-    max_speed: float       # m s^-1
-    auto_tol: float        # m s^-1
+    dt_fixed: float  # s
+    max_speed: float  # m s^-1
+    auto_tol: float  # m s^-1
     C_max: float
-    dt_min: float          # s
-    dt_cap: float          # s, wall-spring and drag limits for "auto"
+    dt_min: float  # s
+    dt_cap: float  # s, wall-spring and drag limits for "auto"
     periodic: bool
-    y0: float              # m
-    period: float          # m
+    y0: float  # m
+    period: float  # m
     has_walls: bool
     has_coriolis: bool
     has_wind: bool
     has_drag: bool
-    implicit_tol: float    # m s^-1, sph.stress = "implicit" (sph.implicit)
+    implicit_tol: float  # m s^-1, sph.stress = "implicit" (sph.implicit)
     implicit_max_iter: int
     krylov_rtol: float
-    newton: bool           # Newton (True) or Picard (False) linearisations of the implicit step
+    newton: bool  # Newton (True) or Picard (False) linearisations of the implicit step
 
 
 # -- chunks ------------------------------------------------------------------------------------
@@ -112,6 +112,7 @@ def chunk_max(red, col):
 
 
 # -- step size -----------------------------------------------------------------------------------
+
 
 @inline
 def signal_speed(rho, u, v, prm):

@@ -77,14 +77,14 @@ def wall_acceleration(px, py, u, v, segs, arcs, half_delta, beta_over_m, mu, dt,
 @inline
 def _normal_and_friction(gap, nx, ny, u, v, half_delta, beta_over_m, mu, dt, capped):
     """Eq. 25 plus Eq. 26 for one contact, per unit real mass."""
-    an = beta_over_m * (half_delta - gap)                # |F_n| / m
+    an = beta_over_m * (half_delta - gap)  # |F_n| / m
     vn = u * nx + v * ny
     tx = u - vn * nx
     ty = v - vn * ny
     vt = math.sqrt(tx * tx + ty * ty)
     if vt == 0.0 or mu == 0.0:
         return an * nx, an * ny
-    at = mu * an                                           # mu |F_n| / m
+    at = mu * an  # mu |F_n| / m
     if capped and at * dt > vt:
         at = vt / dt
     return an * nx - at * tx / vt, an * ny - at * ty / vt
@@ -121,7 +121,9 @@ def _primitive(k, px, py, segs, arcs, half_delta):
 
 
 @inline
-def implicit_wall_terms(px, py, u, v, u_prev, v_prev, segs, arcs, half_delta, beta_over_m, mu, dt, v_floor, newton):
+def implicit_wall_terms(
+    px, py, u, v, u_prev, v_prev, segs, arcs, half_delta, beta_over_m, mu, dt, v_floor, newton
+):
     """Wall acceleration at the end of an implicit step as ``c + B w`` (see the module docstring).
 
     ``(u, v)`` is the lagged velocity w_k; a contact acts while ``Delta/2 - d - dt w_k.n > 0``.
@@ -152,7 +154,7 @@ def implicit_wall_terms(px, py, u, v, u_prev, v_prev, segs, arcs, half_delta, be
         if not hit:
             continue
         vn = u * nx + v * ny
-        an = beta_over_m * (half_delta - gap - dt * vn)     # |F_n| / m at the end of the step
+        an = beta_over_m * (half_delta - gap - dt * vn)  # |F_n| / m at the end of the step
         if an <= 0.0:
             continue
         # spring: beta/m (Delta/2 - d) n - dt beta/m (w.n) n
@@ -167,12 +169,12 @@ def implicit_wall_terms(px, py, u, v, u_prev, v_prev, segs, arcs, half_delta, be
             tx = u - vn * nx
             ty = v - vn * ny
             vt = math.sqrt(tx * tx + ty * ty)
-            kt = mu * an / max(vt, v_floor)   # F_t / m = -kt w_t
+            kt = mu * an / max(vt, v_floor)  # F_t / m = -kt w_t
             if newton:
-                pxx = 1.0 - nx * nx        # I - n n^T, the projection on the wall's tangent
+                pxx = 1.0 - nx * nx  # I - n n^T, the projection on the wall's tangent
                 pxy = -nx * ny
                 pyy = 1.0 - ny * ny
-                st_prev = -ny * u_prev + nx * v_prev      # tangential speeds along t = (-ny, nx)
+                st_prev = -ny * u_prev + nx * v_prev  # tangential speeds along t = (-ny, nx)
                 st = -ny * u + nx * v
                 if vt > v_floor and (abs(st_prev) <= v_floor or st * st_prev < 0.0):
                     # Predicted to stick: the model is the rest law -mu an / v_floor w_t, and the

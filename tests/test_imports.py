@@ -54,7 +54,7 @@ def _imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
         else:
             continue
         for t in targets:
-            while t and t not in modules:   # ``import a.b.c`` of a project module, or a foreign one
+            while t and t not in modules:  # ``import a.b.c`` of a project module, or a foreign one
                 t = t.rpartition(".")[0]
             if t and t != name:
                 out.add(t)
@@ -104,7 +104,7 @@ def _top(name: str) -> str:
 def test_the_graph_sees_every_package_and_the_arrows_it_must():
     graph = _graph()
     assert {_top(m) for m in graph} >= {"scenes", "comparisons", *METHOD_PACKAGES}
-    assert "comparisons.arch" in graph["comparisons.gates"]     # a module-level import
+    assert "comparisons.arch" in graph["comparisons.gates"]  # a module-level import
     assert "comparisons.methods" in graph["comparisons.runner"]
     assert "scenes.methods" in graph["scenes.scene"]
 
@@ -118,11 +118,22 @@ def test_the_cycle_finder_finds_a_cycle():
 
 
 def test_a_method_imports_only_scenes_of_the_project():
-    bad = [(m, t) for m, targets in _graph().items() if _top(m) in METHOD_PACKAGES
-           for t in targets if _top(t) != _top(m) and _top(t) != "scenes"]
+    bad = [
+        (m, t)
+        for m, targets in _graph().items()
+        if _top(m) in METHOD_PACKAGES
+        for t in targets
+        if _top(t) != _top(m) and _top(t) != "scenes"
+    ]
     assert bad == []
 
 
 def test_scenes_imports_nothing_of_the_project_above_it():
-    bad = [(m, t) for m, targets in _graph().items() if _top(m) == "scenes" for t in targets if _top(t) != "scenes"]
+    bad = [
+        (m, t)
+        for m, targets in _graph().items()
+        if _top(m) == "scenes"
+        for t in targets
+        if _top(t) != "scenes"
+    ]
     assert bad == []

@@ -21,9 +21,10 @@ def test_the_from_python_section_runs_in_ten_lines(tmp_path):
     code = _from_python_block()
     assert len([line for line in code.splitlines() if line.strip()]) <= 10
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
-                          timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     speed = float(proc.stdout.split()[0])
-    assert 0.05 < speed < 0.3   # along-coast m/s, the order of Eq. 41's 0.13
+    assert 0.05 < speed < 0.3  # along-coast m/s, the order of Eq. 41's 0.13
     assert (tmp_path / "straight_coast.png").stat().st_size > 10_000

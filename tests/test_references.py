@@ -22,7 +22,7 @@ def _tracked() -> list[Path]:
     try:
         out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
         names = out.splitlines()
-    except (OSError, subprocess.CalledProcessError):   # not a git checkout: every file
+    except (OSError, subprocess.CalledProcessError):  # not a git checkout: every file
         names = [str(p.relative_to(ROOT)) for p in ROOT.rglob("*") if p.is_file() and ".git" not in p.parts]
     return [ROOT / n for n in names if n.endswith(TEXT) or Path(n).name == "Makefile"]
 
@@ -60,7 +60,7 @@ def test_every_relative_markdown_link_resolves(doc):
     bad = []
     text = re.sub(r"```.*?```", "", doc.read_text(encoding="utf-8"), flags=re.DOTALL)
     for target in LINK.findall(text):
-        if re.match(r"^[a-z]+:", target):     # http:, https:, mailto:
+        if re.match(r"^[a-z]+:", target):  # http:, https:, mailto:
             continue
         file, _, anchor = target.partition("#")
         path = (doc.parent / file).resolve() if file else doc

@@ -57,8 +57,9 @@ class StrainRate(Equation):
         d_dvdx[d_idx] += dv * DWIJ[0]
         d_dvdy[d_idx] += dv * DWIJ[1]
 
-    def post_loop(self, d_idx, d_rho, d_arho, d_p, d_eta, d_sxx, d_syy, d_txy, d_dudx, d_dudy, d_dvdx,
-                  d_dvdy):
+    def post_loop(
+        self, d_idx, d_rho, d_arho, d_p, d_eta, d_sxx, d_syy, d_txy, d_dudx, d_dudy, d_dvdx, d_dvdy
+    ):
         exx = d_dudx[d_idx]
         eyy = d_dvdy[d_idx]
         exy = 0.5 * (d_dvdx[d_idx] + d_dudy[d_idx])
@@ -67,7 +68,8 @@ class StrainRate(Equation):
         p = 0.0
         if rho > self.rho_0:
             p = self.gamma * (rho - self.rho_0) / (self.rho_max - rho)
-        shear = sqrt((exx - eyy) * (exx - eyy) + 4.0 * exy * exy)
+        # sqrt is the C library's: PySPH translates this method to C
+        shear = sqrt((exx - eyy) * (exx - eyy) + 4.0 * exy * exy)  # noqa: F821
         eta = self.eta_max
         if p * self.sin_phi < self.eta_max * shear:
             eta = p * self.sin_phi / shear
@@ -77,6 +79,7 @@ class StrainRate(Equation):
         d_sxx[d_idx] = (p - eta * (exx - eyy)) * r2inv
         d_syy[d_idx] = (p + eta * (exx - eyy)) * r2inv
         d_txy[d_idx] = -2.0 * eta * exy * r2inv
+
 
 class StressDivergence(Equation):
     """Eqs. 22-23, the symmetric form of Eq. 21: ``a_i = -m sum_j (s_i + s_j) . grad_i W_ij``."""
@@ -99,8 +102,11 @@ class StressDivergence(Equation):
 
 def _equations(prm):
     return [
-        Group(equations=[StrainRate("ice", ["ice"], prm.gamma, prm.rho_0, prm.rho_max, prm.sin_phi,
-                                    prm.eta_max)]),
+        Group(
+            equations=[
+                StrainRate("ice", ["ice"], prm.gamma, prm.rho_0, prm.rho_max, prm.sin_phi, prm.eta_max)
+            ]
+        ),
         Group(equations=[StressDivergence("ice", ["ice"], prm.mass)]),
     ]
 
@@ -121,14 +127,34 @@ class Peer:
         n = len(x)
         z = np.zeros(n)
         self.pa = get_particle_array(
-            name="ice", x=np.array(x, float), y=np.array(y, float), u=np.array(u, float), v=np.array(v, float),
-            rho=np.array(rho, float), m=np.full(n, prm.mass), h=np.full(n, prm.h), vol=np.array(vol, float),
-            arho=z.copy(), eta=z.copy(), sxx=z.copy(), syy=z.copy(), txy=z.copy(), dudx=z.copy(), dudy=z.copy(),
-            dvdx=z.copy(), dvdy=z.copy())
+            name="ice",
+            x=np.array(x, float),
+            y=np.array(y, float),
+            u=np.array(u, float),
+            v=np.array(v, float),
+            rho=np.array(rho, float),
+            m=np.full(n, prm.mass),
+            h=np.full(n, prm.h),
+            vol=np.array(vol, float),
+            arho=z.copy(),
+            eta=z.copy(),
+            sxx=z.copy(),
+            syy=z.copy(),
+            txy=z.copy(),
+            dudx=z.copy(),
+            dudy=z.copy(),
+            dvdx=z.copy(),
+            dvdy=z.copy(),
+        )
         self.evaluator = SPHEvaluator([self.pa], _equations(prm), dim=2, kernel=Gaussian(dim=2))
 
     def evaluate(self) -> dict:
         self.evaluator.evaluate()
         pa = self.pa
-        return {"drho": pa.arho.copy(), "p": pa.p.copy(), "eta": pa.eta.copy(), "ax": pa.au.copy(),
-                "ay": pa.av.copy()}
+        return {
+            "drho": pa.arho.copy(),
+            "p": pa.p.copy(),
+            "eta": pa.eta.copy(),
+            "ax": pa.au.copy(),
+            "ay": pa.av.copy(),
+        }

@@ -48,7 +48,7 @@ def evaluate(x, y, u, v, rho, prm, segs, arcs, dt):
     rc = math.sqrt(prm.cut2) * h
     i, j, dx, dy = _pairs(x, y, rc, prm.period if prm.periodic else None)
     w = np.exp(-(dx * dx + dy * dy) / (h * h)) / (math.pi * h * h)
-    g = -2.0 * w / (h * h)          # grad_i W_ij = g (r_i - r_j)
+    g = -2.0 * w / (h * h)  # grad_i W_ij = g (r_i - r_j)
     m = prm.mass
     # Eq. 24 and Eq. 19.
     # For j both the velocity difference and the kernel gradient change sign.

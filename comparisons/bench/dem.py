@@ -30,7 +30,7 @@ def floe_size_probe(method: str, n: int) -> dict:
     """Run in a fresh process: peak memory per floe (body), set-up and step time of ``method``."""
     cls = simulation_class(method)
     warm = cls(floe_scene(200))
-    warm.advance(600.0, 10)   # compile
+    warm.advance(600.0, 10)  # compile
     del warm
     base = rss_bytes()
     hwm_ok = reset_peak_rss()
@@ -49,16 +49,24 @@ def floe_size_probe(method: str, n: int) -> dict:
     traced = tracemalloc.get_traced_memory()[1] if traced_run else None
     tracemalloc.stop()
     peak = (rss_bytes("VmHWM") if hwm_ok else rss_bytes()) - base
-    return {"method": method, "n": sim.n, "rss_bytes_per_floe": peak / sim.n,
-            "numpy_peak_bytes_per_floe": None if traced is None else traced / sim.n,
-            "setup_s_per_floe": setup / sim.n, "s_per_floe_step": step / sim.n, "hwm_reset": hwm_ok}
+    return {
+        "method": method,
+        "n": sim.n,
+        "rss_bytes_per_floe": peak / sim.n,
+        "numpy_peak_bytes_per_floe": None if traced is None else traced / sim.n,
+        "setup_s_per_floe": setup / sim.n,
+        "s_per_floe_step": step / sim.n,
+        "hwm_reset": hwm_ok,
+    }
 
 
 def bench_floe_sizes(sizes) -> dict:
     rows = []
     for method in ("dem", "pymunk"):
         for n in sizes:
-            rows.append(in_fresh_process("dem", f"floe_size_probe({method!r}, {n})", {"method": method, "n": n}))
+            rows.append(
+                in_fresh_process("dem", f"floe_size_probe({method!r}, {n})", {"method": method, "n": n})
+            )
     out = {"floe_sizes": rows}
     for method, key in (("dem", "numpy_peak_bytes_per_floe"), ("pymunk", "rss_bytes_per_floe")):
         good = [r for r in rows if r.get("method") == method and "error" not in r]

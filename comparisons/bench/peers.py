@@ -39,7 +39,7 @@ def bench_dem(quick: bool) -> dict:
     sims = {}
     for name, cls in (("dem", dem_cls), ("pymunk", pym_cls)):
         sim = cls(scene, {**scene.numerics(name), "dt": dt})
-        sim.advance(warmup, 10**9)   # compile, then form the contacts of a day's pack
+        sim.advance(warmup, 10**9)  # compile, then form the contacts of a day's pack
         sims[name] = sim
     best = {name: math.inf for name in sims}
     for _ in range(3):
@@ -88,13 +88,19 @@ def bench_numpy(n: int, reps: int) -> dict:
     sim.evaluate(1.0)
     scale = np.abs(ref["ax"]).max() + np.abs(ref["ay"]).max()
     kmax = max(counts)
-    return {"numpy_patch_n": sim.n, "numpy_step_s": best["numpy"], "sph_step_s_1_core": best[1],
-            "sph_step_s_all_cores": best[kmax], "sph_evaluate_from_scratch_s_1_core": best["scratch"],
-            "sph_vs_numpy_max_rel_diff": float(max(np.abs(sim.ax - ref["ax"]).max(),
-                                                   np.abs(sim.ay - ref["ay"]).max()) / scale),
-            "sph_vs_numpy_speedup": best["numpy"] / best[kmax],
-            "sph_vs_numpy_speedup_1_core": best["numpy"] / best[1],
-            "sph_vs_numpy_speedup_from_scratch_1_core": best["numpy"] / best["scratch"]}
+    return {
+        "numpy_patch_n": sim.n,
+        "numpy_step_s": best["numpy"],
+        "sph_step_s_1_core": best[1],
+        "sph_step_s_all_cores": best[kmax],
+        "sph_evaluate_from_scratch_s_1_core": best["scratch"],
+        "sph_vs_numpy_max_rel_diff": float(
+            max(np.abs(sim.ax - ref["ax"]).max(), np.abs(sim.ay - ref["ay"]).max()) / scale
+        ),
+        "sph_vs_numpy_speedup": best["numpy"] / best[kmax],
+        "sph_vs_numpy_speedup_1_core": best["numpy"] / best[1],
+        "sph_vs_numpy_speedup_from_scratch_1_core": best["numpy"] / best["scratch"],
+    }
 
 
 def bench_pysph(n: int, reps: int, min_total: float) -> dict:
@@ -111,7 +117,7 @@ def bench_pysph(n: int, reps: int, min_total: float) -> dict:
     t_peer = t_ours = math.inf
     t_all = time.perf_counter()
     r = 0
-    while r < reps or time.perf_counter() - t_all < min_total:   # alternate, keep the minima
+    while r < reps or time.perf_counter() - t_all < min_total:  # alternate, keep the minima
         t0 = time.perf_counter()
         peer.evaluate()
         t_peer = min(t_peer, time.perf_counter() - t0)
@@ -122,9 +128,15 @@ def bench_pysph(n: int, reps: int, min_total: float) -> dict:
         r += 1
     set_threads(all_threads())
     scale = np.abs(ref["ax"]).max() + np.abs(ref["ay"]).max()
-    return {"pysph_patch_n": sim.n, "pysph_pairs_per_s_per_core": 2 * pairs / t_peer,
-            "sph_pairs_per_s_per_core_same_run": 2 * pairs / t_ours, "sph_vs_pysph_speedup": t_peer / t_ours,
-            "sph_vs_pysph_max_rel_diff": float(max(np.abs(sim.ax - ref["ax"]).max(),
-                                                   np.abs(sim.ay - ref["ay"]).max()) / scale),
-            "sph_vs_pysph_drho_max_rel_diff": float(np.abs(sim.drho - ref["drho"]).max()
-                                                    / np.abs(ref["drho"]).max())}
+    return {
+        "pysph_patch_n": sim.n,
+        "pysph_pairs_per_s_per_core": 2 * pairs / t_peer,
+        "sph_pairs_per_s_per_core_same_run": 2 * pairs / t_ours,
+        "sph_vs_pysph_speedup": t_peer / t_ours,
+        "sph_vs_pysph_max_rel_diff": float(
+            max(np.abs(sim.ax - ref["ax"]).max(), np.abs(sim.ay - ref["ay"]).max()) / scale
+        ),
+        "sph_vs_pysph_drho_max_rel_diff": float(
+            np.abs(sim.drho - ref["drho"]).max() / np.abs(ref["drho"]).max()
+        ),
+    }

@@ -61,12 +61,47 @@ def passes(sim):
     prm = sim.prm
 
     def strain():
-        kernels.strain_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g,
-                            prm, sim.drho, sim.p, sim.eta, sim.sxx, sim.syy, sim.txy)
+        kernels.strain_pass(
+            sim.x,
+            sim.y,
+            sim.u,
+            sim.v,
+            sim.rho,
+            sim.vol,
+            sim.nl_start,
+            sim.nl,
+            sim.nl_img,
+            sim.nl_g,
+            prm,
+            sim.drho,
+            sim.p,
+            sim.eta,
+            sim.sxx,
+            sim.syy,
+            sim.txy,
+        )
 
     def force():
-        kernels.force_pass(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, prm,
-                           sim.sxx, sim.syy, sim.txy, sim.segs, sim.arcs, 1.0, sim.ax, sim.ay)
+        kernels.force_pass(
+            sim.x,
+            sim.y,
+            sim.u,
+            sim.v,
+            sim.rho,
+            sim.nl_start,
+            sim.nl,
+            sim.nl_img,
+            sim.nl_g,
+            prm,
+            sim.sxx,
+            sim.syy,
+            sim.txy,
+            sim.segs,
+            sim.arcs,
+            1.0,
+            sim.ax,
+            sim.ay,
+        )
 
     return strain, force
 
@@ -75,8 +110,11 @@ def bench_pairs(n: int, reps: int, min_total: float) -> dict:
     sim = disordered_sim(patch_scene(n))
     pairs = count_pairs(sim)
     strain, force = passes(sim)
-    out = {"pairs_patch_n": sim.n, "pairs_per_particle": pairs / sim.n,
-           "list_entries_per_pair": float(sim.nl_start[-1]) / pairs}
+    out = {
+        "pairs_patch_n": sim.n,
+        "pairs_per_particle": pairs / sim.n,
+        "list_entries_per_pair": float(sim.nl_start[-1]) / pairs,
+    }
     # One thread and all threads alternate, so that both see the same quiet and busy spells of
     # a shared machine; the minimum of each is kept.
     counts = sorted({1, all_threads()})
@@ -104,8 +142,10 @@ def bench_pairs(n: int, reps: int, min_total: float) -> dict:
     out["sph_parallel_speedup_strain"] = ts1 / tsk
     out["sph_parallel_speedup_force"] = tf1 / tfk
     same = all(np.array_equal(a, b) for a, b in zip(results[1][2:], results[kmax][2:]))
-    diff = max(float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-300))
-               for a, b in zip(results[1][2:], results[kmax][2:]))
+    diff = max(
+        float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-300))
+        for a, b in zip(results[1][2:], results[kmax][2:])
+    )
     out["sph_parallel_same_bits"] = bool(same)
     out["sph_parallel_max_rel_diff"] = diff
     set_threads(all_threads())
@@ -128,15 +168,20 @@ def bench_step_speedup(n: int, min_total: float) -> dict:
             sim.advance(sim.t + 1e9, 2)
             best[k] = min(best[k], (time.perf_counter() - t0) / 2)
     fields = {}
-    for k in counts:   # a fixed number of steps, for the bits
+    for k in counts:  # a fixed number of steps, for the bits
         ref = disordered_sim(scene, threads=k)
         ref.advance(ref.t + 1e9, 10)
         fields[k] = ref.fields()
     kmax = max(counts)
     same = all(np.array_equal(fields[1][f], fields[kmax][f]) for f in ("x", "y", "u", "v", "rho"))
     set_threads(all_threads())
-    return {"sph_step_parallel_speedup": best[1] / best[kmax], "sph_step_parallel_same_bits": bool(same),
-            "sph_step_s_1_thread": best[1], "sph_step_s_all_cores": best[kmax], "step_patch_n": n}
+    return {
+        "sph_step_parallel_speedup": best[1] / best[kmax],
+        "sph_step_parallel_same_bits": bool(same),
+        "sph_step_s_1_thread": best[1],
+        "sph_step_s_all_cores": best[kmax],
+        "step_patch_n": n,
+    }
 
 
 def size_probe(n: int, threads: int, steps: int) -> dict:
@@ -164,10 +209,18 @@ def size_probe(n: int, threads: int, steps: int) -> dict:
     _, traced_peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     peak = (rss_bytes("VmHWM") if hwm_ok else rss_bytes()) - base
-    return {"n": sim.n, "threads": threads, "s_per_particle_step": best / sim.n, "steps": done,
-            "sorts": sim.diagnostics()["sorts"], "status": sim.status, "peak_rss_bytes": peak,
-            "rss_bytes_per_particle": peak / sim.n, "numpy_peak_bytes_per_particle": traced_peak / sim.n,
-            "hwm_reset": hwm_ok}
+    return {
+        "n": sim.n,
+        "threads": threads,
+        "s_per_particle_step": best / sim.n,
+        "steps": done,
+        "sorts": sim.diagnostics()["sorts"],
+        "status": sim.status,
+        "peak_rss_bytes": peak,
+        "rss_bytes_per_particle": peak / sim.n,
+        "numpy_peak_bytes_per_particle": traced_peak / sim.n,
+        "hwm_reset": hwm_ok,
+    }
 
 
 def bench_sizes(sizes, threads_list) -> dict:
@@ -175,9 +228,14 @@ def bench_sizes(sizes, threads_list) -> dict:
     for threads in threads_list:
         for n in sizes:
             steps = max(3, int(2e6 // n))
-            rows.append(in_fresh_process("sph", f"size_probe({n}, {threads}, {steps})", {"n": n, "threads": threads}))
+            rows.append(
+                in_fresh_process("sph", f"size_probe({n}, {threads}, {steps})", {"n": n, "threads": threads})
+            )
     out = {"sizes": rows}
-    for threads, key in ((1, "sph_cost_ratio_1e6_vs_1e3"), (all_threads(), "sph_cost_ratio_1e6_vs_1e3_all_cores")):
+    for threads, key in (
+        (1, "sph_cost_ratio_1e6_vs_1e3"),
+        (all_threads(), "sph_cost_ratio_1e6_vs_1e3_all_cores"),
+    ):
         by_n = {r["n"]: r for r in rows if r.get("threads") == threads and "error" not in r}
         if by_n:
             lo, hi = by_n[min(by_n)], by_n[max(by_n)]
@@ -200,18 +258,29 @@ def _straight(overrides):
 def bench_straight_coast(quick: bool) -> dict:
     t_end = 7200.0 if quick else 57600.0
     result, s = _straight(["sph.C=0.005", f"time.t_end={t_end}"])
-    out = {"straight_coast_wall_s": result.wall_time_s, "straight_coast_steps": result.steps,
-           "straight_coast_t_end_s": t_end, "straight_coast_status": result.status,
-           "straight_coast_us_per_step": 1e6 * result.wall_time_s / max(result.steps, 1),
-           "straight_coast_threads": result.diagnostics.get("loop_threads")}
+    out = {
+        "straight_coast_wall_s": result.wall_time_s,
+        "straight_coast_steps": result.steps,
+        "straight_coast_t_end_s": t_end,
+        "straight_coast_status": result.status,
+        "straight_coast_us_per_step": 1e6 * result.wall_time_s / max(result.steps, 1),
+        "straight_coast_threads": result.diagnostics.get("loop_threads"),
+    }
     t_auto = 7200.0 if quick else 72000.0
     fine_res, fine = _straight(["sph.C=0.005", f"time.t_end={t_auto}"])
     auto_res, auto = _straight(["sph.dt=auto", f"time.t_end={t_auto}"])
-    out.update({"auto_t_end_s": t_auto, "cfl_0005_steps": fine["steps"], "auto_steps": auto["steps"],
-                "auto_step_ratio": fine["steps"] / max(auto["steps"], 1),
-                "auto_v_rel_diff": abs(auto["v_mean"] - fine["v_mean"]) / abs(fine["v_mean"]),
-                "auto_status": auto["status"], "auto_wall_s": auto_res.wall_time_s,
-                "cfl_0005_wall_s": fine_res.wall_time_s})
+    out.update(
+        {
+            "auto_t_end_s": t_auto,
+            "cfl_0005_steps": fine["steps"],
+            "auto_steps": auto["steps"],
+            "auto_step_ratio": fine["steps"] / max(auto["steps"], 1),
+            "auto_v_rel_diff": abs(auto["v_mean"] - fine["v_mean"]) / abs(fine["v_mean"]),
+            "auto_status": auto["status"],
+            "auto_wall_s": auto_res.wall_time_s,
+            "cfl_0005_wall_s": fine_res.wall_time_s,
+        }
+    )
     return out
 
 
@@ -221,15 +290,55 @@ def implicit_linearisation(sim, C: float = 1.0):
     residual (``ru, rv``) and the work vectors; the preconditioner's blocks are set."""
     dt = float(stepping.cfl_step(sim.rho, sim.u, sim.v, sim.prm, C))
     v = sim.vec
-    step = {name: v[k] for name, k in (("un", I.V_UN), ("vn", I.V_VN), ("ru", I.V_RU), ("rv", I.V_RV),
-                                        ("du", I.V_DU), ("dv", I.V_DV), ("zu", I.V_ZU), ("zv", I.V_ZV),
-                                        ("wu", I.V_WU), ("wv", I.V_WV), ("sxx", I.V_SXX), ("syy", I.V_SYY),
-                                        ("txy", I.V_TXY), ("up", I.V_UP), ("vp", I.V_VP))}
+    step = {
+        name: v[k]
+        for name, k in (
+            ("un", I.V_UN),
+            ("vn", I.V_VN),
+            ("ru", I.V_RU),
+            ("rv", I.V_RV),
+            ("du", I.V_DU),
+            ("dv", I.V_DV),
+            ("zu", I.V_ZU),
+            ("zv", I.V_ZV),
+            ("wu", I.V_WU),
+            ("wv", I.V_WV),
+            ("sxx", I.V_SXX),
+            ("syy", I.V_SYY),
+            ("txy", I.V_TXY),
+            ("up", I.V_UP),
+            ("vp", I.V_VP),
+        )
+    }
     op.kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, sim.nl_g)
     I.start_step(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, step["un"], step["vn"], step["up"], step["vp"])
-    I.evaluate_residual(sim.x, sim.y, sim.u, sim.v, step["up"], step["vp"], step["un"], step["vn"], sim.rho,
-                        sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs, sim.arcs, dt, sim.co,
-                        step["sxx"], step["syy"], step["txy"], step["ru"], step["rv"], sim.red)
+    I.evaluate_residual(
+        sim.x,
+        sim.y,
+        sim.u,
+        sim.v,
+        step["up"],
+        step["vp"],
+        step["un"],
+        step["vn"],
+        sim.rho,
+        sim.vol,
+        sim.nl_start,
+        sim.nl,
+        sim.nl_img,
+        sim.nl_g,
+        sim.prm,
+        sim.segs,
+        sim.arcs,
+        dt,
+        sim.co,
+        step["sxx"],
+        step["syy"],
+        step["txy"],
+        step["ru"],
+        step["rv"],
+        sim.red,
+    )
     op.diagonal_blocks(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, sim.co)
     return dt, step
 
@@ -243,9 +352,37 @@ def _linear_solvers(sim, dt, step, rtol: float, direct: bool) -> dict:
     kdim = sim.kb.shape[0] - 1
 
     def matrix_free():
-        return gmres(sim.x, sim.y, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs,
-                     sim.arcs, dt, sim.co, step["ru"], step["rv"], step["du"], step["dv"], step["zu"], step["zv"],
-                     step["wu"], step["wv"], step["sxx"], step["syy"], step["txy"], sim.kb, sim.hs, sim.red, rtol)
+        return gmres(
+            sim.x,
+            sim.y,
+            sim.rho,
+            sim.vol,
+            sim.nl_start,
+            sim.nl,
+            sim.nl_img,
+            sim.nl_g,
+            sim.prm,
+            sim.segs,
+            sim.arcs,
+            dt,
+            sim.co,
+            step["ru"],
+            step["rv"],
+            step["du"],
+            step["dv"],
+            step["zu"],
+            step["zv"],
+            step["wu"],
+            step["wv"],
+            step["sxx"],
+            step["syy"],
+            step["txy"],
+            sim.kb,
+            sim.hs,
+            sim.red,
+            rtol,
+        )
+
     its = matrix_free()
     out["matrix_free_s"] = best_time(matrix_free, 3)
     out["matrix_free_iterations"] = int(its)
@@ -264,7 +401,8 @@ def _linear_solvers(sim, dt, step, rtol: float, direct: bool) -> dict:
                 ilu = spla.spilu(A.tocsc(), drop_tol=1e-4, fill_factor=10)
                 prec = spla.LinearOperator(A.shape, ilu.solve)
             elif name == "pyamg":
-                import pyamg   # optional: measured when installed
+                import pyamg  # optional: measured when installed
+
                 ml = pyamg.smoothed_aggregation_solver(A, symmetry="nonsymmetric")
                 prec = ml.aspreconditioner()
             else:
@@ -272,15 +410,23 @@ def _linear_solvers(sim, dt, step, rtol: float, direct: bool) -> dict:
             setup = time.perf_counter() - t0
             t0 = time.perf_counter()
             count = [0]
-            d, info = spla.gmres(A, r, rtol=rtol, restart=kdim, maxiter=20, M=prec,
-                                 callback=lambda *_: count.__setitem__(0, count[0] + 1), callback_type="pr_norm")
+            d, info = spla.gmres(
+                A,
+                r,
+                rtol=rtol,
+                restart=kdim,
+                maxiter=20,
+                M=prec,
+                callback=lambda *_, count=count: count.__setitem__(0, count[0] + 1),
+                callback_type="pr_norm",
+            )
             out[f"{name}_setup_s"] = setup
             out[f"{name}_solve_s"] = time.perf_counter() - t0
             out[f"{name}_iterations"] = count[0]
             out[f"{name}_residual"] = float(np.linalg.norm(r - A @ d) / np.linalg.norm(r))
         except ImportError:
             out[f"{name}_note"] = "not installed (pip install pyamg)"
-        except Exception as err:   # a preconditioner that cannot be built is itself a result
+        except Exception as err:  # a preconditioner that cannot be built is itself a result
             out[f"{name}_note"] = f"failed: {type(err).__name__}: {err}"[:200]
     if direct:
         t0 = time.perf_counter()
@@ -298,14 +444,14 @@ def bench_implicit(quick: bool) -> dict:
     --long figure's corner priced by step costs measured side by side (:func:`bench_corner_step_costs`)."""
     res = {}
     t_jam = 21600.0 if quick else 86400.0
-    corner = scenes.load("corner_coast", ["sph.stress=implicit", "sph.C=1", "time.t_end=%g" % t_jam])
+    corner = scenes.load("corner_coast", ["sph.stress=implicit", "sph.C=1", f"time.t_end={t_jam:g}"])
     sim = sph.Simulation(corner)
     sim.advance(t_jam, 10**9)
-    with on_threads(sim.loop_threads):   # one thread below sph.solver.PARALLEL_MIN_PARTICLES, as in a run
+    with on_threads(sim.loop_threads):  # one thread below sph.solver.PARALLEL_MIN_PARTICLES, as in a run
         dt, step = implicit_linearisation(sim)
         for k, v in _linear_solvers(sim, dt, step, 1e-2, direct=True).items():
             res[f"sph_implicit_la_corner_{k}"] = v
-    n_patch = 2_500 if quick else 100_000   # --quick: ILU's set-up alone takes a minute at 1e4
+    n_patch = 2_500 if quick else 100_000  # --quick: ILU's set-up alone takes a minute at 1e4
     psim = disordered_sim(patch_scene(n_patch, periodic=True), numerics={"stress": "implicit", "C": 1.0})
     with on_threads(psim.loop_threads):
         dt, step = implicit_linearisation(psim)
@@ -353,7 +499,8 @@ def bench_jam_speedup(quick: bool) -> dict:
             f"explicit {_numerics_label(sp['explicit'])} {sp['explicit_wall_s']:.1f} s, "
             f"implicit {_numerics_label(sp['implicit'])} {sp['implicit_wall_s']:.1f} s "
             f"(reference: explicit dt = {', '.join(f'{d:g}' for d in jam.plan(mode)[eta]['dt'])} s, "
-            f"{'extrapolated' if ref['probe_ratio'] and 0 < ref['probe_ratio'] < 0.9 else 'the finest run'})")
+            f"{'extrapolated' if ref['probe_ratio'] and 0 < ref['probe_ratio'] < 0.9 else 'the finest run'})"
+        )
         out["sph_implicit_jam_errors"] = {_numerics_label(c): jam.error(runs.summary(c), ref) for c in table}
     return out
 
@@ -384,24 +531,28 @@ def bench_corner_step_costs(quick: bool) -> dict:
     t_warm = 21600.0 if quick else 3 * 86400.0
     n_steps = 2_000 if quick else 20_000
     base = [f"sph.eta_max={CORNER_ETA:g}", f"time.t_end={t_end:g}"]
-    implicit = runner.execute(scenes.load("corner_coast", base + ["sph.stress=implicit", f"sph.C={CORNER_IMPLICIT_C:g}"]),
-                              "sph")
+    implicit = runner.execute(
+        scenes.load("corner_coast", base + ["sph.stress=implicit", f"sph.C={CORNER_IMPLICIT_C:g}"]), "sph"
+    )
     warm = sph.Simulation(scenes.load("corner_coast", base + ["sph.C=0.1"]))
     warm.advance(t_warm, 10**9)
     explicit = sph.Simulation(scenes.load("corner_coast", base + [f"sph.dt={CORNER_EXPLICIT_DT:g}"]))
     explicit.restore(warm.state())
-    explicit.advance(explicit.t + 10 * CORNER_EXPLICIT_DT, 10)   # the first steps after a restore re-sort
+    explicit.advance(explicit.t + 10 * CORNER_EXPLICIT_DT, 10)  # the first steps after a restore re-sort
     t0 = time.perf_counter()
     steps0 = explicit.steps
     explicit.advance(explicit.t + 1e9, n_steps)
     per_step = (time.perf_counter() - t0) / max(explicit.steps - steps0, 1)
     explicit_steps = math.ceil(t_end / CORNER_EXPLICIT_DT)
-    out = {"sph_implicit_corner_priced_speedup": explicit_steps * per_step / implicit.wall_time_s,
-           "sph_implicit_corner_priced_runs": (
-               f"explicit dt = {CORNER_EXPLICIT_DT:g} s: {explicit_steps} steps x {1e3 * per_step:.3f} ms "
-               f"(timed over {explicit.steps - steps0}); implicit C = {CORNER_IMPLICIT_C:g}: {implicit.steps} steps "
-               f"in {implicit.wall_time_s:.1f} s; {t_end / 86400:g} days, eta_max = {CORNER_ETA:g}"),
-           "sph_implicit_corner_priced_status": f"{implicit.status} / {explicit.status}"}
+    out = {
+        "sph_implicit_corner_priced_speedup": explicit_steps * per_step / implicit.wall_time_s,
+        "sph_implicit_corner_priced_runs": (
+            f"explicit dt = {CORNER_EXPLICIT_DT:g} s: {explicit_steps} steps x {1e3 * per_step:.3f} ms "
+            f"(timed over {explicit.steps - steps0}); implicit C = {CORNER_IMPLICIT_C:g}: {implicit.steps} steps "
+            f"in {implicit.wall_time_s:.1f} s; {t_end / 86400:g} days, eta_max = {CORNER_ETA:g}"
+        ),
+        "sph_implicit_corner_priced_status": f"{implicit.status} / {explicit.status}",
+    }
     cached = sweep.cached_cases(jam.cases(False))
     if len(cached) == len(set(jam.cases(False))):
         runs = _Summaries({c: summary for c, (_, summary) in cached.items()})
@@ -410,7 +561,8 @@ def bench_corner_step_costs(quick: bool) -> dict:
     else:
         out["sph_implicit_corner_figure_note"] = (
             "the --long figure's own speed-up is not cached here (broken-ice figures --long computes its runs: "
-            "hours); the priced value above is measured")
+            "hours); the priced value above is measured"
+        )
     return out
 
 
@@ -431,8 +583,14 @@ def chatter(scene, numerics: dict, t_start: float, steps: int = 200, box: str = 
         dts.append(sim.t - t0)
         prev = f
     speed = float(np.mean(np.hypot(prev["u"][sel], prev["v"][sel])))
-    return {"per_step_m_s": float(np.mean(jumps)), "per_s_m_s2": float(np.mean(jumps) / np.mean(dts)),
-            "dt_s": float(np.mean(dts)), "n": int(sel.sum()), "box_speed_m_s": speed, "status": sim.status}
+    return {
+        "per_step_m_s": float(np.mean(jumps)),
+        "per_s_m_s2": float(np.mean(jumps) / np.mean(dts)),
+        "dt_s": float(np.mean(dts)),
+        "n": int(sel.sum()),
+        "box_speed_m_s": speed,
+        "status": sim.status,
+    }
 
 
 def bench_chatter(quick: bool) -> dict:

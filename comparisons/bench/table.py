@@ -13,7 +13,6 @@ from pathlib import Path
 from . import dem, grid, peers, sph
 from .timing import all_threads
 
-
 #: SPH patch sizes of the cost and memory table (particles)
 FULL_SIZES = (1_000, 10_000, 100_000, 1_000_000)
 QUICK_SIZES = (1_000, 10_000)
@@ -41,7 +40,12 @@ ROWS = [
     ("pymunk_steps_per_s", "  pymunk", "1/s", ".1f"),
     ("sph_vs_numpy_speedup", "SPH step (all cores) / numpy step", "x", ".1f"),
     ("sph_vs_numpy_speedup_1_core", "  SPH on one core", "x", ".1f"),
-    ("sph_vs_numpy_speedup_from_scratch_1_core", "  SPH evaluation from scratch (lists rebuilt), 1 core", "x", ".1f"),
+    (
+        "sph_vs_numpy_speedup_from_scratch_1_core",
+        "  SPH evaluation from scratch (lists rebuilt), 1 core",
+        "x",
+        ".1f",
+    ),
     ("sph_vs_numpy_max_rel_diff", "  max |a - a_numpy| / max |a|", "", ".1e"),
     ("sph_vs_pysph_speedup", "SPH pair loops / PySPH's, 1 core", "x", ".1f"),
     ("pysph_pairs_per_s_per_core", "  PySPH pair interactions per core", "1/s", ".3g"),
@@ -53,12 +57,27 @@ ROWS = [
     ("dem_bytes_per_floe", "DEM memory per floe (allocated), largest size", "B", ".0f"),
     ("dem_setup_s_per_floe", "  packing and set-up per floe", "s", ".2g"),
     ("pymunk_bytes_per_floe", "pymunk memory per body (RSS), largest size", "B", ".0f"),
-    ("sph_implicit_jam_speedup", "implicit SPH: speed-up on a short jam (own reference, side by side)", "x", ".1f"),
+    (
+        "sph_implicit_jam_speedup",
+        "implicit SPH: speed-up on a short jam (own reference, side by side)",
+        "x",
+        ".1f",
+    ),
     ("sph_implicit_jam_runs", "  the runs", "", ""),
-    ("sph_implicit_corner_priced_speedup", "implicit SPH: the corner's 4 days priced by step costs", "x", ".1f"),
+    (
+        "sph_implicit_corner_priced_speedup",
+        "implicit SPH: the corner's 4 days priced by step costs",
+        "x",
+        ".1f",
+    ),
     ("sph_implicit_corner_priced_runs", "  the runs", "", ""),
     ("sph_implicit_corner_figure_speedup", "  the --long figure's own value (cached runs)", "x", ".1f"),
-    ("grid_cell_steps_per_s", "grid: ice-cell steps per second, corner coast (1 day; --quick 3 h)", "1/s", ".3g"),
+    (
+        "grid_cell_steps_per_s",
+        "grid: ice-cell steps per second, corner coast (1 day; --quick 3 h)",
+        "1/s",
+        ".3g",
+    ),
     ("grid_corner_iterations_per_step", "  nonlinear iterations per step", "", ".1f"),
     ("grid_vs_sph_cost_ratio", "grid: SPH / grid wall time to v_mean within 1 % of Eq. 41", "x", ".1f"),
     ("grid_vs_sph_cost_runs", "  the runs", "", ""),
@@ -77,29 +96,47 @@ def table(res: dict) -> str:
         lines.append(f"note: {res[key]}")
     if "sizes" in res:
         lines.append("")
-        lines.append(f"{'n':>9s} {'threads':>7s} {'ns/particle-step':>17s} {'RSS B/particle':>15s} "
-                     f"{'numpy B/particle':>17s}")
+        lines.append(
+            f"{'n':>9s} {'threads':>7s} {'ns/particle-step':>17s} {'RSS B/particle':>15s} "
+            f"{'numpy B/particle':>17s}"
+        )
         for r in res["sizes"]:
             if "error" in r:
                 lines.append(f"{r['n']:>9d} {r['threads']:>7d}  failed: {r['error']}")
                 continue
-            lines.append(f"{r['n']:>9d} {r['threads']:>7d} {1e9 * r['s_per_particle_step']:>17.1f} "
-                         f"{r['rss_bytes_per_particle']:>15.0f} {r['numpy_peak_bytes_per_particle']:>17.0f}")
+            lines.append(
+                f"{r['n']:>9d} {r['threads']:>7d} {1e9 * r['s_per_particle_step']:>17.1f} "
+                f"{r['rss_bytes_per_particle']:>15.0f} {r['numpy_peak_bytes_per_particle']:>17.0f}"
+            )
     return "\n".join(lines)
 
 
 def main(args) -> int:
     quick = bool(getattr(args, "quick", False))
-    res: dict = {"quick": quick, "machine": {"cpu": platform.processor() or platform.machine(),
-                                              "cores": os.cpu_count(), "numba_threads": all_threads(),
-                                              "python": platform.python_version()},
-                 "load_average_start": os.getloadavg()}
+    res: dict = {
+        "quick": quick,
+        "machine": {
+            "cpu": platform.processor() or platform.machine(),
+            "cores": os.cpu_count(),
+            "numba_threads": all_threads(),
+            "python": platform.python_version(),
+        },
+        "load_average_start": os.getloadavg(),
+    }
     t0 = time.perf_counter()
     reps = 3 if quick else 15
     steps = [
         ("pairs", lambda: sph.bench_pairs(10_000 if quick else 100_000, reps, 2.0 if quick else 20.0)),
-        ("step_speedup", lambda: sph.bench_step_speedup(10_000 if quick else 100_000, 1.0 if quick else 20.0)),
-        ("sizes", lambda: sph.bench_sizes(QUICK_SIZES if quick else FULL_SIZES, (1,) if quick else (1, all_threads()))),
+        (
+            "step_speedup",
+            lambda: sph.bench_step_speedup(10_000 if quick else 100_000, 1.0 if quick else 20.0),
+        ),
+        (
+            "sizes",
+            lambda: sph.bench_sizes(
+                QUICK_SIZES if quick else FULL_SIZES, (1,) if quick else (1, all_threads())
+            ),
+        ),
         ("straight_coast", lambda: sph.bench_straight_coast(quick)),
         ("dem", lambda: peers.bench_dem(quick)),
         ("numpy", lambda: peers.bench_numpy(2_500 if quick else 100_000, reps)),
@@ -119,8 +156,10 @@ def main(args) -> int:
     res["load_average_end"] = os.getloadavg()
     res["bench_wall_s"] = time.perf_counter() - t0
     print(table(res))
-    print(f"\nload averages (1, 5, 15 min): start {res['load_average_start']}, end {res['load_average_end']}; "
-          f"{res['bench_wall_s']:.0f} s in all")
+    print(
+        f"\nload averages (1, 5, 15 min): start {res['load_average_start']}, end {res['load_average_end']}; "
+        f"{res['bench_wall_s']:.0f} s in all"
+    )
     if getattr(args, "json", None):
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(res, indent=1, default=float) + "\n")

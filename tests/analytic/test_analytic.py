@@ -21,7 +21,11 @@ def test_paper_numbers():
     # By hand: C_a V_a = 0.11718; numerator 0.11718 (sin 67.5 - 0.3 cos 67.5) = 0.09481;
     # denominator 0.039312 + 0.652 (0.3 sin 22.5 + cos 22.5) = 0.71654.
     assert sol.v == pytest.approx(0.09481 / 0.71654, rel=1e-4)
-    assert sol.dpdx == pytest.approx(0.11718 * math.cos(math.radians(67.5)) + (910 * 1.44e-4 + 0.652 * math.sin(math.radians(22.5))) * sol.v, rel=1e-4)
+    assert sol.dpdx == pytest.approx(
+        0.11718 * math.cos(math.radians(67.5))
+        + (910 * 1.44e-4 + 0.652 * math.sin(math.radians(22.5))) * sol.v,
+        rel=1e-4,
+    )
     assert sol.p_wall == pytest.approx(sol.dpdx * 112e3)
     assert sol.applicable
 
@@ -61,9 +65,16 @@ def test_rotated_coast_frame():
 
 
 @settings(max_examples=200, deadline=None)
-@given(speed=st.floats(0, 30), zeta=st.floats(-180, 180), f=st.floats(-2e-4, 2e-4),
-       cw=st.floats(0.01, 2), ca=st.floats(0, 0.05), beta=st.floats(-45, 45), alpha=st.floats(-45, 45),
-       conc=st.floats(0.3, 1.0))
+@given(
+    speed=st.floats(0, 30),
+    zeta=st.floats(-180, 180),
+    f=st.floats(-2e-4, 2e-4),
+    cw=st.floats(0.01, 2),
+    ca=st.floats(0, 0.05),
+    beta=st.floats(-45, 45),
+    alpha=st.floats(-45, 45),
+    conc=st.floats(0.3, 1.0),
+)
 def test_free_drift_balances_eqs_4_5_to_round_off(speed, zeta, f, cw, ca, beta, alpha, conc):
     p = replace(PAPER, f=f, C_w=cw, C_a=ca, beta_deg=beta, alpha_deg=alpha)
     w = Wind(speed, zeta)

@@ -28,8 +28,8 @@ def test_deformation_equals_hiblers_expanded_form():
     rng = np.random.default_rng(1)
     e11, e22, e12 = random_strain_rates(rng, 1000, 1e-6)
     for e in (0.7, 1.0, 2.0, 3.5):
-        ei2 = e ** -2
-        hibler = np.sqrt((e11 ** 2 + e22 ** 2) * (1 + ei2) + 4 * ei2 * e12 ** 2 + 2 * e11 * e22 * (1 - ei2))
+        ei2 = e**-2
+        hibler = np.sqrt((e11**2 + e22**2) * (1 + ei2) + 4 * ei2 * e12**2 + 2 * e11 * e22 * (1 - ei2))
         assert np.allclose(ell.deformation(e11, e22, e12, e=e), hibler, rtol=1e-13, atol=0)
 
 
@@ -41,8 +41,9 @@ def test_deformation_is_invariant_under_rotation():
     r11 = c * c * e11 + s * s * e22 + 2 * s * c * e12
     r22 = s * s * e11 + c * c * e22 - 2 * s * c * e12
     r12 = (c * c - s * s) * e12 + s * c * (e22 - e11)
-    assert np.allclose(ell.deformation(r11, r22, r12, e=2.0), ell.deformation(e11, e22, e12, e=2.0),
-                       rtol=1e-12)
+    assert np.allclose(
+        ell.deformation(r11, r22, r12, e=2.0), ell.deformation(e11, e22, e12, e=2.0), rtol=1e-12
+    )
 
 
 @pytest.mark.parametrize("k_t", [0.0, 0.05, 0.3, 0.9])
@@ -182,11 +183,22 @@ DRAG = {"rho_a": 1.3, "C_da": 1.2e-3, "rho_w": 1026.0, "C_dw": 5.5e-3}
 @pytest.mark.parametrize("current", [(0.0, 0.0), (0.1, -0.05)])
 @pytest.mark.parametrize("tilt", [False, True])
 def test_quadratic_free_drift_balances_to_round_off(f, alpha_deg, beta_deg, current, tilt):
-    kw = dict(DRAG, U_a=7.0, V_a=-4.0, m=910.0 * 1.3, f=f, alpha_deg=alpha_deg, beta_deg=beta_deg,
-              U_w=current[0], V_w=current[1], A=0.9, geostrophic_tilt=tilt)
+    kw = dict(
+        DRAG,
+        U_a=7.0,
+        V_a=-4.0,
+        m=910.0 * 1.3,
+        f=f,
+        alpha_deg=alpha_deg,
+        beta_deg=beta_deg,
+        U_w=current[0],
+        V_w=current[1],
+        A=0.9,
+        geostrophic_tilt=tilt,
+    )
     u, v = qd.quadratic_free_drift_velocity(**kw)
     rx, ry = qd.quadratic_momentum_residual(u, v, **kw)
-    scale = DRAG["rho_a"] * DRAG["C_da"] * (7.0 ** 2 + 4.0 ** 2)
+    scale = DRAG["rho_a"] * DRAG["C_da"] * (7.0**2 + 4.0**2)
     assert abs(rx) < 1e-12 * scale and abs(ry) < 1e-12 * scale
     # an independent root finder from the free-drift guess lands on the same velocity
     ref = fsolve(lambda x: qd.quadratic_momentum_residual(x[0], x[1], **kw), [0.1, 0.1], xtol=1e-12)
@@ -194,8 +206,9 @@ def test_quadratic_free_drift_balances_to_round_off(f, alpha_deg, beta_deg, curr
 
 
 def test_quadratic_free_drift_limit_without_coriolis_or_turning():
-    u, v = qd.quadratic_free_drift_velocity(**DRAG, U_a=9.3 * math.cos(1.0), V_a=9.3 * math.sin(1.0), m=910.0,
-                                            f=0.0, alpha_deg=0.0, beta_deg=0.0)
+    u, v = qd.quadratic_free_drift_velocity(
+        **DRAG, U_a=9.3 * math.cos(1.0), V_a=9.3 * math.sin(1.0), m=910.0, f=0.0, alpha_deg=0.0, beta_deg=0.0
+    )
     ratio = math.sqrt(DRAG["rho_a"] * DRAG["C_da"] / (DRAG["rho_w"] * DRAG["C_dw"]))
     assert math.hypot(u, v) == pytest.approx(ratio * 9.3, rel=1e-14)
     assert math.atan2(v, u) == pytest.approx(1.0, rel=1e-14)
@@ -210,30 +223,43 @@ def test_quadratic_free_drift_turns_right_in_the_north_and_slows():
 
 def test_quadratic_free_drift_refuses_what_it_cannot_solve():
     with pytest.raises(ValueError, match="rho_w C_dw"):
-        qd.quadratic_free_drift_velocity(rho_a=1.3, C_da=1e-3, rho_w=1026.0, C_dw=0.0, U_a=1.0, V_a=0.0,
-                                         m=900.0, f=1e-4, alpha_deg=0.0, beta_deg=0.0)
+        qd.quadratic_free_drift_velocity(
+            rho_a=1.3,
+            C_da=1e-3,
+            rho_w=1026.0,
+            C_dw=0.0,
+            U_a=1.0,
+            V_a=0.0,
+            m=900.0,
+            f=1e-4,
+            alpha_deg=0.0,
+            beta_deg=0.0,
+        )
     with pytest.raises(ValueError, match="beta"):
-        qd.quadratic_free_drift_velocity(**DRAG, U_a=1.0, V_a=0.0, m=900.0, f=1e-4, alpha_deg=0.0,
-                                         beta_deg=80.0)
+        qd.quadratic_free_drift_velocity(
+            **DRAG, U_a=1.0, V_a=0.0, m=900.0, f=1e-4, alpha_deg=0.0, beta_deg=80.0
+        )
 
 
 # ------------------------------------------------------------------ 4. the one-cell channel
 
 # J.-F. Lemieux's parameters in CICE-Consortium/CICE issue 687
-CHANNEL = ell.ChannelParams(P=2.75e4, e=2.0, k_t=0.0, delta_min=2e-9, width=20e3, rho_a=1.2, C_da=1.2e-3,
-                            rho_w=1026.0, C_dw=5.5e-3)
+CHANNEL = ell.ChannelParams(
+    P=2.75e4, e=2.0, k_t=0.0, delta_min=2e-9, width=20e3, rho_a=1.2, C_da=1.2e-3, rho_w=1026.0, C_dw=5.5e-3
+)
 
 
 def lemieux_687(ua):
     """The formulas of the issue's script, A = 1 (uastar, uplast, uvisc)."""
     p = CHANNEL
     ratio = p.rho_a * p.C_da / (p.rho_w * p.C_dw)
-    uastar = math.sqrt((0.5 * p.e * p.delta_min * p.width) ** 2 / ratio
-                       + p.P / (p.rho_a * p.C_da * p.e * p.width))
+    uastar = math.sqrt(
+        (0.5 * p.e * p.delta_min * p.width) ** 2 / ratio + p.P / (p.rho_a * p.C_da * p.e * p.width)
+    )
     if ua >= uastar:
-        return uastar, math.sqrt(ratio * ua ** 2 - p.P / (p.rho_w * p.C_dw * p.e * p.width))
-    B = p.P / (p.rho_w * p.C_dw * p.e ** 2 * p.width ** 2 * p.delta_min)
-    return uastar, -B + math.sqrt(B ** 2 + ratio * ua ** 2)
+        return uastar, math.sqrt(ratio * ua**2 - p.P / (p.rho_w * p.C_dw * p.e * p.width))
+    B = p.P / (p.rho_w * p.C_dw * p.e**2 * p.width**2 * p.delta_min)
+    return uastar, -B + math.sqrt(B**2 + ratio * ua**2)
 
 
 def test_channel_reproduces_the_issue_687_formulas():
@@ -277,9 +303,23 @@ def test_channel_limits():
 
 # ------------------------------------------------------------------ 5. the straight coast
 
-COAST = {"wind_speed": 9.3, "zeta_deg": 45.0, "width": 112e3, "rho_a": 1.3, "C_da": 1.2e-3, "alpha_deg": 22.5,
-         "rho_w": 1026.0, "C_dw": 5.5e-3, "beta_deg": 22.5, "f": 1.44e-4, "rho_i": 910.0, "P_star": 2.75e4,
-         "e": 2.0, "k_t": 0.0, "delta_min": 2e-9}
+COAST = {
+    "wind_speed": 9.3,
+    "zeta_deg": 45.0,
+    "width": 112e3,
+    "rho_a": 1.3,
+    "C_da": 1.2e-3,
+    "alpha_deg": 22.5,
+    "rho_w": 1026.0,
+    "C_dw": 5.5e-3,
+    "beta_deg": 22.5,
+    "f": 1.44e-4,
+    "rho_i": 910.0,
+    "P_star": 2.75e4,
+    "e": 2.0,
+    "k_t": 0.0,
+    "delta_min": 2e-9,
+}
 
 
 @pytest.mark.parametrize("k_t", [0.0, 0.05])
@@ -288,8 +328,13 @@ def test_straight_coast_satisfies_the_1d_momentum_balance(k_t):
     assert sol.applicable, sol.reason
     x = np.linspace(5e3, 107e3, 40)
     dx = 20.0
-    kw = {"P_star": COAST["P_star"], "C_strength": 20.0, "e": COAST["e"], "k_t": k_t,
-          "delta_min": COAST["delta_min"]}
+    kw = {
+        "P_star": COAST["P_star"],
+        "C_strength": 20.0,
+        "e": COAST["e"],
+        "k_t": k_t,
+        "delta_min": COAST["delta_min"],
+    }
 
     def stresses(xx):
         _v, dvdx, _p, h = sol.at(xx)

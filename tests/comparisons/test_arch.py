@@ -11,7 +11,7 @@ from scenes.scene import Gate
 
 DAY = 86400.0
 T = np.arange(0.0, 6 * DAY + 1, 3600.0)
-PEAK = 2.0e6   # kg/s
+PEAK = 2.0e6  # kg/s
 
 
 def ramp_then(t, after):
@@ -26,7 +26,7 @@ def test_an_arch_is_found_and_dated():
     assert v.regime == "arch" and v.t_break_s is None
     assert v.peak_kg_s == PEAK and v.threshold_kg_s == pytest.approx(0.01 * PEAK)
     expect = 6 * 3600.0 + np.log(100) * 3 * 3600.0
-    assert expect <= v.t_arch_s < expect + 3600.0     # the first output below the threshold
+    assert expect <= v.t_arch_s < expect + 3600.0  # the first output below the threshold
 
 
 def test_steady_flow_is_flow_and_the_sign_does_not_matter():
@@ -70,27 +70,32 @@ def test_too_short_or_empty_series_are_undecided():
     # 1.5 days of flow cannot rule out an arch: undecided; the same jam is an arch only with a whole day
     mid = T[T <= 1.5 * DAY]
     assert arch.detect(mid, ramp_then(mid, lambda t: 0.5 * PEAK + 0 * t)).regime == "undecided"
-    assert arch.detect(T, np.zeros_like(T)).regime == "undecided"        # nothing reached the gate
+    assert arch.detect(T, np.zeros_like(T)).regime == "undecided"  # nothing reached the gate
     assert arch.detect(np.array([0.0]), np.array([1.0])).regime == "undecided"
 
 
 def test_arch_position_is_the_downstream_face_of_the_ice_at_rest():
     """Ice at rest upstream (north) of a gate at y = 0 with its face 10 km (west half) and 20 km
     (east half) north of it; moving ice downstream of the gate is not the arch."""
-    gate = Gate(name="g", a=(40e3, 0.0), b=(0.0, 0.0))        # left of a -> b is south
+    gate = Gate(name="g", a=(40e3, 0.0), b=(0.0, 0.0))  # left of a -> b is south
     xs, ys = np.meshgrid(np.arange(2.5e3, 40e3, 5e3), np.arange(-50e3, 100e3, 5e3))
     x, y = xs.ravel(), ys.ravel()
     face = np.where(x < 20e3, 10e3, 20e3)
     keep = (y >= face) | (y < -20e3)
     x, y = x[keep], y[keep]
-    v = np.where(y < 0, -0.2, 0.0)                             # the polynya's ice drifts south
-    result = SimpleNamespace(fields={"x": x[None], "y": y[None], "u": 0 * v[None], "v": v[None]},
-                             params={}, scene=SimpleNamespace(ice=SimpleNamespace(spacing=5e3)))
+    v = np.where(y < 0, -0.2, 0.0)  # the polynya's ice drifts south
+    result = SimpleNamespace(
+        fields={"x": x[None], "y": y[None], "u": 0 * v[None], "v": v[None]},
+        params={},
+        scene=SimpleNamespace(ice=SimpleNamespace(spacing=5e3)),
+    )
     where = arch.position(result, gate, -1, flow_sign=1.0)
     assert where["distance_m"] == pytest.approx(15e3)
     assert (where["distance_min_m"], where["distance_max_m"]) == (10e3, 20e3)
     assert where["strips_at_rest"] == 1.0
-    flowing = SimpleNamespace(**{**result.__dict__, "fields": {**result.fields, "v": np.full_like(v, -0.2)[None]}})
+    flowing = SimpleNamespace(
+        **{**result.__dict__, "fields": {**result.fields, "v": np.full_like(v, -0.2)[None]}}
+    )
     assert arch.position(flowing, gate, -1, 1.0)["distance_m"] is None
 
 

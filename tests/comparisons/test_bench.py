@@ -4,17 +4,37 @@ import json
 import subprocess
 import sys
 
-KEYS = ("sph_pairs_per_s_per_core", "sph_strain_pairs_per_s_per_core", "sph_force_pairs_per_s_per_core",
-        "sph_parallel_speedup", "sph_parallel_same_bits", "sph_cost_ratio_1e6_vs_1e3", "sph_bytes_per_particle",
-        "straight_coast_wall_s", "straight_coast_steps", "sph_vs_numpy_speedup", "sph_vs_numpy_max_rel_diff",
-        "auto_steps", "cfl_0005_steps", "auto_v_rel_diff", "dem_bytes_per_floe", "pymunk_bytes_per_floe",
-        "grid_cell_steps_per_s", "sph_implicit_jam_speedup", "sph_implicit_corner_priced_speedup")
+KEYS = (
+    "sph_pairs_per_s_per_core",
+    "sph_strain_pairs_per_s_per_core",
+    "sph_force_pairs_per_s_per_core",
+    "sph_parallel_speedup",
+    "sph_parallel_same_bits",
+    "sph_cost_ratio_1e6_vs_1e3",
+    "sph_bytes_per_particle",
+    "straight_coast_wall_s",
+    "straight_coast_steps",
+    "sph_vs_numpy_speedup",
+    "sph_vs_numpy_max_rel_diff",
+    "auto_steps",
+    "cfl_0005_steps",
+    "auto_v_rel_diff",
+    "dem_bytes_per_floe",
+    "pymunk_bytes_per_floe",
+    "grid_cell_steps_per_s",
+    "sph_implicit_jam_speedup",
+    "sph_implicit_corner_priced_speedup",
+)
 
 
 def test_bench_quick_writes_every_key(tmp_path):
     out = tmp_path / "bench.json"
-    proc = subprocess.run([sys.executable, "-m", "comparisons.cli", "bench", "--quick", "--json", str(out)],
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-m", "comparisons.cli", "bench", "--quick", "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr
     res = json.loads(out.read_text())
     for key in KEYS:
@@ -27,6 +47,7 @@ def test_bench_quick_writes_every_key(tmp_path):
     assert "grid_vs_sph_cost_ratio" in res or "grid_note" in res
     # PySPH: absent only when the [peers] extra is not installed.
     from comparisons.baselines import pysph_peer
+
     if pysph_peer.available():
         assert "sph_vs_pysph_speedup" in res and res["sph_vs_pysph_max_rel_diff"] < 1e-11
     else:

@@ -15,9 +15,11 @@ from comparisons import budget, runner, sweep
 from comparisons.methods import simulation_class
 
 # The slips of issue 15: kilometres meant, metres read.
-SLIPS = [("corner_coast", "sph", ["ice.spacing=7.1"]),
-         ("corner_coast", "dem", ["ice.floe_diameter=[4,10]"]),
-         ("corner_coast", "grid", ["grid.dx=7.1"])]
+SLIPS = [
+    ("corner_coast", "sph", ["ice.spacing=7.1"]),
+    ("corner_coast", "dem", ["ice.floe_diameter=[4,10]"]),
+    ("corner_coast", "grid", ["grid.dx=7.1"]),
+]
 
 # Runs the command in a fresh wrapper process, so that RUSAGE_CHILDREN sees only the command.
 WRAPPER = r"""
@@ -55,8 +57,9 @@ def test_unit_slips_are_refused_fast_small_and_touch_nothing(tmp_path, scene, me
     cmd = [sys.executable, "-m", "comparisons.cli", "run", scene, "--method", method, "--out", str(out)]
     for s in sets:
         cmd += ["--set", s]
-    proc = subprocess.run([sys.executable, "-c", WRAPPER] + cmd, capture_output=True, text=True,
-                          cwd=tmp_path, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-c", WRAPPER] + cmd, capture_output=True, text=True, cwd=tmp_path, timeout=120
+    )
     res = json.loads(proc.stdout)
     assert res["rc"] == 2, res["stderr"][-2000:]
     err = res["stderr"]
@@ -76,7 +79,9 @@ def test_unit_slips_are_refused_fast_small_and_touch_nothing(tmp_path, scene, me
 
 def test_the_metres_hint_names_only_lengths_a_thousand_times_too_small():
     scene = scenes.load("corner_coast")
-    assert "kilometres meant? then --set ice.spacing=7100" in scenes.limits.metres_hint(scene, {"ice.spacing": 7.1})
+    assert "kilometres meant? then --set ice.spacing=7100" in scenes.limits.metres_hint(
+        scene, {"ice.spacing": 7.1}
+    )
     assert scenes.limits.metres_hint(scene, {"ice.spacing": 700.0}) == ""
     assert "[4000, 10000]" in scenes.limits.metres_hint(scene, {"ice.floe_diameter": (4.0, 10.0)})
 
@@ -90,8 +95,10 @@ def test_a_lattice_too_large_is_refused_by_the_scene_itself():
 
 
 def _cap_sets(demand, memory_factor, hours_factor):
-    return [f"run.max_memory_gb={demand.bytes / 1e9 * memory_factor!r}",
-            f"run.max_hours={demand.seconds / 3600 * hours_factor!r}"]
+    return [
+        f"run.max_memory_gb={demand.bytes / 1e9 * memory_factor!r}",
+        f"run.max_hours={demand.seconds / 3600 * hours_factor!r}",
+    ]
 
 
 @pytest.mark.parametrize("method", ["sph", "dem"])
@@ -134,7 +141,7 @@ def _refused_or_runs(name, method, sets):
     demand = budget.check(scene, method)
     sim = simulation_class(method)(scene, scene.numerics(method))
     assert sim.n <= demand.count
-    if method != "pymunk":   # pymunk's bodies live in Chipmunk's memory, not in numpy arrays
+    if method != "pymunk":  # pymunk's bodies live in Chipmunk's memory, not in numpy arrays
         assert _allocated(sim) <= demand.bytes
     sim.advance(scene.time.t_end, 2)
     assert sim.status == "ok" and sim.steps == 2
@@ -148,11 +155,18 @@ def test_any_spacing_is_refused_with_the_message_or_runs(spacing):
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(d_min=st.floats(min_value=0.5, max_value=6000.0), ratio=st.floats(min_value=1.0, max_value=3.0),
-       method=st.sampled_from(["dem", "pymunk"]))
+@given(
+    d_min=st.floats(min_value=0.5, max_value=6000.0),
+    ratio=st.floats(min_value=1.0, max_value=3.0),
+    method=st.sampled_from(["dem", "pymunk"]),
+)
 def test_any_floe_size_is_refused_with_the_message_or_runs(d_min, ratio, method):
-    sets = [f"ice.floe_diameter=[{d_min!r}, {d_min * ratio!r}]", "ice.concentration=0.6", "time.t_end=3600",
-            "time.output_interval=3600"]
+    sets = [
+        f"ice.floe_diameter=[{d_min!r}, {d_min * ratio!r}]",
+        "ice.concentration=0.6",
+        "time.t_end=3600",
+        "time.output_interval=3600",
+    ]
     _refused_or_runs("free_drift", method, sets)
 
 
@@ -160,25 +174,43 @@ def test_both_outcomes_occur():
     """The property tests above see both refusals and runs on their ranges."""
     assert _refused_or_runs("straight_coast", "sph", ["ice.spacing=70", "time.t_end=3600"]) == "refused"
     assert _refused_or_runs("straight_coast", "sph", ["ice.spacing=14000", "time.t_end=3600"]) == "ran"
-    assert _refused_or_runs("free_drift", "dem", ["ice.floe_diameter=[40, 100]", "ice.concentration=0.6"]) == "refused"
-    assert _refused_or_runs("free_drift", "dem", ["ice.floe_diameter=[4000, 6000]", "ice.concentration=0.6",
-                                                  "time.t_end=3600", "time.output_interval=3600"]) == "ran"
+    assert (
+        _refused_or_runs("free_drift", "dem", ["ice.floe_diameter=[40, 100]", "ice.concentration=0.6"])
+        == "refused"
+    )
+    assert (
+        _refused_or_runs(
+            "free_drift",
+            "dem",
+            [
+                "ice.floe_diameter=[4000, 6000]",
+                "ice.concentration=0.6",
+                "time.t_end=3600",
+                "time.output_interval=3600",
+            ],
+        )
+        == "ran"
+    )
 
 
 def test_a_sweep_checks_every_case_before_any_starts(tmp_path):
     cases = sweep.grid_cases("straight_coast", "sph", ["ice.spacing=7000,7.1"], ["time.t_end=3600"])
     with pytest.raises(scenes.ResourceError, match="ice.spacing = 7.1 m"):
         sweep.run_cases(cases, jobs=1, cache_dir=tmp_path, progress=False)
-    assert list(tmp_path.iterdir()) == []   # the good case did not run either
+    assert list(tmp_path.iterdir()) == []  # the good case did not run either
 
 
 def test_figures_check_every_case_before_drawing(tmp_path, monkeypatch):
     from comparisons import figures
     from comparisons.figures import fig05_initial_straight as fig
-    monkeypatch.setattr(fig, "cases", lambda quick: [sweep.Case("straight_coast", "sph", ("ice.spacing=7.1",))])
+
+    monkeypatch.setattr(
+        fig, "cases", lambda quick: [sweep.Case("straight_coast", "sph", ("ice.spacing=7.1",))]
+    )
     with pytest.raises(scenes.ResourceError):
-        figures.draw_all(tmp_path / "figs", only=["fig05_initial_straight"], cache_dir=tmp_path / "cache",
-                         progress=False)
+        figures.draw_all(
+            tmp_path / "figs", only=["fig05_initial_straight"], cache_dir=tmp_path / "cache", progress=False
+        )
     assert not (tmp_path / "figs").exists() and not (tmp_path / "cache").exists()
 
 
@@ -200,6 +232,7 @@ def test_run_limits_are_validated():
 
 def test_the_caps_do_not_change_the_cache_key():
     from comparisons import cache
+
     a = scenes.load("straight_coast")
     b = scenes.load("straight_coast", ["run.max_memory_gb=100", "run.max_hours=1000"])
     assert cache.key(a, "sph") == cache.key(b, "sph")
@@ -208,6 +241,7 @@ def test_the_caps_do_not_change_the_cache_key():
 
 def test_available_memory_falls_back_without_proc(monkeypatch):
     import builtins
+
     real_open = builtins.open
 
     def no_proc(path, *a, **k):
@@ -224,6 +258,7 @@ def test_the_progress_line_shows_simulated_time_rate_and_time_left():
     import io
 
     from comparisons.progress import Progress
+
     out = io.StringIO()
     bar = Progress("sph test", stream=out, lines=True)
     for k in range(1, 11):

@@ -30,12 +30,12 @@ def test_second_request_is_served_from_the_cache(tmp_path):
 
 def test_key_depends_on_exactly_what_changes_the_run():
     base = cache.key(_scene(), "sph")
-    assert cache.key(_scene("sph.C=0.03"), "sph") != base             # the method's numerics
-    assert cache.key(_scene("wind.speed=5.0"), "sph") != base         # the physics
-    assert cache.key(_scene("time.t_end=7200"), "sph") != base        # the times
-    assert cache.key(_scene("dem.K1=1e6"), "sph") == base              # another method's numerics
-    assert cache.key(_scene("sph.threads=1"), "sph") == base          # thread count never changes results
-    assert cache.key(_scene(), "dem") != base                          # the method
+    assert cache.key(_scene("sph.C=0.03"), "sph") != base  # the method's numerics
+    assert cache.key(_scene("wind.speed=5.0"), "sph") != base  # the physics
+    assert cache.key(_scene("time.t_end=7200"), "sph") != base  # the times
+    assert cache.key(_scene("dem.K1=1e6"), "sph") == base  # another method's numerics
+    assert cache.key(_scene("sph.threads=1"), "sph") == base  # thread count never changes results
+    assert cache.key(_scene(), "dem") != base  # the method
 
 
 def test_an_older_summary_is_derived_again_from_the_snapshots_not_rerun(tmp_path):
@@ -55,12 +55,15 @@ def test_an_older_summary_is_derived_again_from_the_snapshots_not_rerun(tmp_path
     (a.path / "gates.csv").write_text(gates.replace("mouth", "gate"))
     (a.path / "edges.csv").unlink()
     (a.path / "params.json").write_text(json.dumps({**params, "summary_code_version": "0+older"}))
-    assert cache.read_summary(a.path) == a.summary                    # without a run
+    assert cache.read_summary(a.path) == a.summary  # without a run
     b = cache.get_run(scene, "sph", cache_dir=tmp_path)
     assert not b.computed and b.path == a.path and b.summary == a.summary
     assert json.loads((a.path / "summary.json").read_text()) == a.summary
     assert (a.path / "gates.csv").read_text() == gates and (a.path / "edges.csv").read_text() == edges
-    assert json.loads((a.path / "params.json").read_text())["summary_code_version"] == version.summary_code_version()
+    assert (
+        json.loads((a.path / "params.json").read_text())["summary_code_version"]
+        == version.summary_code_version()
+    )
     assert not list(a.path.glob(".refresh.tmp-*"))
 
 
@@ -69,6 +72,7 @@ def test_run_and_summary_code_are_versioned_apart():
     # Every harness module a run reads on its way from the scene to the snapshots is in the run's
     # version (the resource guard, budget.py, only refuses runs; it never changes one).
     import ast
+
     imported = set()
     for name in version.RUN_HARNESS:
         tree = ast.parse((Path(cache.__file__).parent / name).read_text())
@@ -128,11 +132,18 @@ def test_dask_cluster_gives_the_same_table(tmp_path):
     distributed = pytest.importorskip("distributed")
     cases = sweep.grid_cases("straight_coast", "sph", ["sph.C=0.05,0.1"], SHORT)
     local = sweep.table(sweep.run_cases(cases, jobs=1, cache_dir=tmp_path / "local", progress=False))
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
-        remote = sweep.table(sweep.run_cases(cases, cache_dir=tmp_path / "dask", progress=False,
-                                             scheduler=cl.scheduler_address))
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cl:
+        remote = sweep.table(
+            sweep.run_cases(
+                cases, cache_dir=tmp_path / "dask", progress=False, scheduler=cl.scheduler_address
+            )
+        )
     # Wall times and thread counts describe how a case ran, not what it computed.
-    drop = [c for c in local.columns if "wall_time" in c or "setup_time" in c or "thread" in c or c == "folder"]
+    drop = [
+        c for c in local.columns if "wall_time" in c or "setup_time" in c or "thread" in c or c == "folder"
+    ]
     pd.testing.assert_frame_equal(local.drop(columns=drop), remote.drop(columns=drop))
 
 
@@ -145,7 +156,9 @@ def test_cached_cases_reads_what_is_there_and_computes_nothing(tmp_path):
     assert list(table) == [done]
     path, summary = table[done]
     assert summary == json.loads((path / "summary.json").read_text())
-    assert len([p for p in (tmp_path / "sph" / "straight_coast").iterdir() if not p.name.startswith(".")]) == 1
+    assert (
+        len([p for p in (tmp_path / "sph" / "straight_coast").iterdir() if not p.name.startswith(".")]) == 1
+    )
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
@@ -162,4 +175,4 @@ def test_case_refused_while_running_spares_the_others(tmp_path, jobs):
         sweep.run_cases([bad, good], jobs=jobs, cache_dir=tmp_path, progress=False)
     assert info.value.value == [bad.label] and "checkpoint" in str(info.value)
     assert set(sweep.cached_cases([bad, good], cache_dir=tmp_path)) == {good}
-    assert (partial / "checkpoint.npz").read_bytes() == b"\x00garbage"   # kept, as the CLI keeps it
+    assert (partial / "checkpoint.npz").read_bytes() == b"\x00garbage"  # kept, as the CLI keeps it

@@ -4,8 +4,8 @@ import sys
 
 import pytest
 
-from comparisons.cli import analytic_summary, build_parser, main
 import scenes
+from comparisons.cli import analytic_summary, build_parser, main
 
 
 def test_analytic_json_has_the_contract_keys(capsys):
@@ -34,8 +34,9 @@ def test_eos_reproduces_the_papers_step_mapping():
 
 @pytest.mark.parametrize("command", [[], ["analytic"], ["run"], ["scenes"], ["figures"]])
 def test_every_command_explains_itself(command):
-    proc = subprocess.run([sys.executable, "-m", "comparisons.cli", *command, "--help"],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "comparisons.cli", *command, "--help"], capture_output=True, text=True
+    )
     assert proc.returncode == 0 and "usage:" in proc.stdout
 
 
@@ -48,8 +49,14 @@ def test_no_coast_no_straight_coast_results(capsys):
     assert main(["analytic", "free_drift", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["coast"] is None
-    for key in ("v_analytic", "p_wall", "width_m", "analytic_applicable", "dt_cfl_wall_s",
-                "straight_coast_segments"):
+    for key in (
+        "v_analytic",
+        "p_wall",
+        "width_m",
+        "analytic_applicable",
+        "dt_cfl_wall_s",
+        "straight_coast_segments",
+    ):
         assert key not in out, key
     assert out["free_drift_speed"] > 0 and out["dt_cfl_rest_s"] > 0
 

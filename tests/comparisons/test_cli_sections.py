@@ -31,8 +31,12 @@ def test_the_command_line_refuses_it_with_status_2(capsys):
 
 def test_an_unknown_key_in_the_scene_file_of_another_method_is_refused(tmp_path):
     path = tmp_path / "typo.toml"
-    text = (scenes.scene.resources.files("scenes").joinpath("data", "two_floes.toml").read_text()
-            .replace("[sph]\n", "[sph]\nbeta_bcc = 1.0\n"))
+    text = (
+        scenes.scene.resources.files("scenes")
+        .joinpath("data", "two_floes.toml")
+        .read_text()
+        .replace("[sph]\n", "[sph]\nbeta_bcc = 1.0\n")
+    )
     path.write_text(text)
     with pytest.raises(scenes.SceneError, match=r"sph\.beta_bcc"):
         budget.load(str(path), [], "dem")
@@ -45,13 +49,31 @@ def test_foreign_lists_the_overrides_of_sections_the_method_does_not_read():
 
 
 def test_run_warns_of_a_valid_key_its_method_does_not_read():
-    proc = subprocess.run([sys.executable, "-m", "comparisons.cli", "run", "two_floes", "--method", "dem",
-                           "--set", "sph.C=0.05", "--set", "time.t_end=600", "--quiet", "--json"],
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "comparisons.cli",
+            "run",
+            "two_floes",
+            "--method",
+            "dem",
+            "--set",
+            "sph.C=0.05",
+            "--set",
+            "time.t_end=600",
+            "--quiet",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if "sph.C" in ln]
-    assert lines == [("broken-ice: warning: --set sph.C=0.05: the dem method does not read [sph], "
-                      "so this run ignores it")]
+    assert lines == [
+        ("broken-ice: warning: --set sph.C=0.05: the dem method does not read [sph], so this run ignores it")
+    ]
 
 
 @pytest.mark.parametrize("how", [["--grid", "sph.C=0.01,0.05"], ["--set", "sph.C=0.05"]])
@@ -65,6 +87,19 @@ def test_sweep_refuses_a_key_its_method_does_not_read(tmp_path, capsys, how):
 
 
 def test_sweep_still_refuses_an_unknown_key_of_its_own_method(tmp_path, capsys):
-    assert cli.main(["sweep", "straight_coast", "--method", "dem", "--grid", "dem.K11=1,2",
-                     "--cache", str(tmp_path / "cache")]) == 2
+    assert (
+        cli.main(
+            [
+                "sweep",
+                "straight_coast",
+                "--method",
+                "dem",
+                "--grid",
+                "dem.K11=1,2",
+                "--cache",
+                str(tmp_path / "cache"),
+            ]
+        )
+        == 2
+    )
     assert "dem.K11" in capsys.readouterr().err

@@ -7,17 +7,43 @@ import pytest
 
 from comparisons.figures import layout
 
-CONTRACT = ("fig05_initial_straight.png", "fig06a_velocity_vs_x.png", "fig06b_pressure_vs_x.png",
-            "fig07_eta_max.png", "fig08_beta_bc.png", "fig10_initial_corner.png", "fig11_corner_9_5_days.png",
-            "fig12_probe_timeseries.png", "speed_vs_accuracy.png", "stability_map.png", "convergence.png",
-            "sph_vs_dem_corner.png", "corners_sharp_vs_rounded.png", "corner_coast.gif", "edge_sharpness.png",
-            "grid_vs_sph_corner.png", "strait_arch.png", "arch_regime_map.png", "REPORT.md")
+CONTRACT = (
+    "fig05_initial_straight.png",
+    "fig06a_velocity_vs_x.png",
+    "fig06b_pressure_vs_x.png",
+    "fig07_eta_max.png",
+    "fig08_beta_bc.png",
+    "fig10_initial_corner.png",
+    "fig11_corner_9_5_days.png",
+    "fig12_probe_timeseries.png",
+    "speed_vs_accuracy.png",
+    "stability_map.png",
+    "convergence.png",
+    "sph_vs_dem_corner.png",
+    "corners_sharp_vs_rounded.png",
+    "corner_coast.gif",
+    "edge_sharpness.png",
+    "grid_vs_sph_corner.png",
+    "strait_arch.png",
+    "arch_regime_map.png",
+    "REPORT.md",
+)
 
 
 @pytest.mark.slow
 def test_quick_figures_produce_every_file(tmp_path):
     out, cache = tmp_path / "figures", tmp_path / "cache"
-    cmd = [sys.executable, "-m", "comparisons.cli", "figures", "--quick", "--out", str(out), "--cache", str(cache)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "comparisons.cli",
+        "figures",
+        "--quick",
+        "--out",
+        str(out),
+        "--cache",
+        str(cache),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     for name in CONTRACT:
@@ -44,11 +70,12 @@ def test_quick_figures_produce_every_file(tmp_path):
 
 def test_cached_draws_a_long_figure_from_what_is_there_and_computes_nothing(tmp_path):
     from comparisons.figures import draw_all
+
     out, cache = tmp_path / "figures", tmp_path / "cache"
     draw_all(out, only=["corner_speed_vs_accuracy"], long=True, cached=True, cache_dir=cache, progress=False)
     assert (out / "corner_speed_vs_accuracy.png").stat().st_size > 0
     report = (out / "REPORT.md").read_text()
-    assert report.count("reference runs not computed yet") == 2   # one per eta_max
+    assert report.count("reference runs not computed yet") == 2  # one per eta_max
     assert not cache.exists() or not any(cache.rglob("summary.json"))
     assert layout.read(out)["corner_speed_vs_accuracy.png"] == []
 
@@ -58,23 +85,32 @@ def test_only_keeps_the_other_sections_of_a_committed_report_without_stamps(tmp_
     one figure must keep every other section of that report, verbatim and marked as kept, and drop
     none; a section whose files are gone, or a report of the other mode, is not kept."""
     from comparisons.figures import draw_all
+
     out = tmp_path / "figures"
     out.mkdir()
     (out / "fig05_initial_straight.png").write_bytes(b"png")
     (out / "strait_arch.png").write_bytes(b"png")
-    fig05 = ("## Fig. 5: initial SPH particles, straight coast\n\n![fig05_initial_straight](fig05_initial_straight.png)\n\n"
-             "A lattice.\n\n| quantity | ours | paper / analytic |\n|---|---|---|\n| particles | 256 | 256 |\n\n"
-             "Runs behind it: 1, 27.3 s of stepping wall time in all.")
+    fig05 = (
+        "## Fig. 5: initial SPH particles, straight coast\n\n![fig05_initial_straight](fig05_initial_straight.png)\n\n"
+        "A lattice.\n\n| quantity | ours | paper / analytic |\n|---|---|---|\n| particles | 256 | 256 |\n\n"
+        "Runs behind it: 1, 27.3 s of stepping wall time in all."
+    )
     gone = "## Fig. 7: eta_max\n\n![fig07_eta_max](fig07_eta_max.png)\n\nIts picture is not there."
-    strait = ("## The strait\n\n![strait_arch](strait_arch.png)\n\nFour runs.\n\n*Kept from an earlier call: `--only` "
-              "named other figures, so this one was neither redrawn nor checked against the current runs.*")
-    report = "# broken-ice figures\n\nMode: full (paper resolution). Runs took 1 s.\n\n" + "\n\n".join([fig05, gone, strait]) + "\n"
+    strait = (
+        "## The strait\n\n![strait_arch](strait_arch.png)\n\nFour runs.\n\n*Kept from an earlier call: `--only` "
+        "named other figures, so this one was neither redrawn nor checked against the current runs.*"
+    )
+    report = (
+        "# broken-ice figures\n\nMode: full (paper resolution). Runs took 1 s.\n\n"
+        + "\n\n".join([fig05, gone, strait])
+        + "\n"
+    )
     (out / "REPORT.md").write_text(report)
     draw_all(out, only=["analytic_profiles"], progress=False)
     text = (out / "REPORT.md").read_text()
     assert fig05 in text and strait in text and "Fig. 7" not in text
     assert text.index("Fig. 5") < text.index("Analytic straight-coast") < text.index("## The strait")
-    assert text.count("Kept from an earlier call") == 2          # fig05 newly marked, the strait's once
+    assert text.count("Kept from an earlier call") == 2  # fig05 newly marked, the strait's once
     # A quick report's sections are not kept by a full call (nor the other way round).
     (out / "REPORT.md").write_text(report.replace("Mode: full (paper resolution)", "Mode: quick"))
     draw_all(out, only=["analytic_profiles"], progress=False)

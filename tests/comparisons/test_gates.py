@@ -12,7 +12,7 @@ import analytic
 import scenes
 from comparisons import gates, metrics, output, probes, runner
 
-L = 12 * 7000.0          # the patch: 12 x 12 lattice sites at Delta = 7 km
+L = 12 * 7000.0  # the patch: 12 x 12 lattice sites at Delta = 7 km
 MID = L / 2
 
 
@@ -52,7 +52,7 @@ def test_uniform_drift_gives_the_analytic_flux(drift):
     g = scene.gates[0]
     vn = u * g.normal[0] + v * g.normal[1]
     expect = scene.physics.rho * scene.physics.h_ice * scene.ice.concentration * vn * g.length
-    assert vn < 0   # the drift has a northward component: it crosses the gate to its right
+    assert vn < 0  # the drift has a northward component: it crosses the gate to its right
     late = drift.t >= 3 * 3600.0
     assert np.allclose(s["mass_flux"][late], expect, rtol=5e-3), (s["mass_flux"][late], expect)
     area = scene.ice.concentration * vn * g.length
@@ -77,7 +77,7 @@ def test_mass_through_a_gate_is_the_mass_that_left_its_side(method):
     uniform interior and differ at the pack's flanks). From 2 h on (the spin-up, e-folding in
     20 min, would otherwise bias a trapezoidal integral over 30-min outputs by ~1 %) the flux is
     nearly constant: 0.1 % for SPH (the trapezoidal rule), 0.2 % for the grid (measured 0.05 %)."""
-    line = {"name": "line", "a": [L + 28e3, MID], "b": [-28e3, MID]}   # left of a -> b is south
+    line = {"name": "line", "a": [L + 28e3, MID], "b": [-28e3, MID]}  # left of a -> b is south
     scene = drift_scene([line], t_end=12 * 3600.0)
     result = runner.execute(scene, method)
     s = gates.series(result)["line"]
@@ -91,7 +91,7 @@ def test_mass_through_a_gate_is_the_mass_that_left_its_side(method):
         south = [float(np.sum(m[y < MID])) for m, y in zip(result.fields["mass"], result.fields["y"])]
     k = int(np.searchsorted(result.t, 2 * 3600.0))
     through = gates.time_integral(result.t[k:], s["mass_flux"][k:])
-    assert through < 0 and abs(through) > 0.03 * south[0]   # rows of the pack crossed northward
+    assert through < 0 and abs(through) > 0.03 * south[0]  # rows of the pack crossed northward
     tol = 1e-3 if method == "sph" else 2e-3
     assert math.isclose(through, south[-1] - south[k], rel_tol=tol), (through, south[-1] - south[k])
 
@@ -100,6 +100,7 @@ def test_gates_csv_and_summary_hold_the_series(tmp_path, drift):
     summary = metrics.summarize(drift)
     output.write_run(drift, summary, tmp_path / "run", "test")
     import pandas as pd
+
     table = pd.read_csv(tmp_path / "run" / "gates.csv")
     assert list(table.columns) == ["t_s", "gate", "area_flux_m2_s", "mass_flux_kg_s"]
     cross = table[table.gate == "cross"]
@@ -109,4 +110,4 @@ def test_gates_csv_and_summary_hold_the_series(tmp_path, drift):
     # recomputed from the CSV alone
     assert math.isclose(item["mass_through_kg"], np.trapezoid(cross.mass_flux_kg_s, cross.t_s), rel_tol=1e-9)
     assert math.isclose(item["mass_flux_mean_last_day_kg_s"], cross.mass_flux_kg_s.mean(), rel_tol=1e-9)
-    assert item["arch_regime"] == "undecided"   # 6 h: shorter than the first day
+    assert item["arch_regime"] == "undecided"  # 6 h: shorter than the first day

@@ -20,14 +20,57 @@ def test_assembled_matrix_is_the_matrix_free_operator():
     A = sph_sparse.assemble(sim, dt)
     rng = np.random.default_rng(3)
     zu, zv = rng.normal(size=sim.n), rng.normal(size=sim.n)
-    op.gradient_pass(sim.x, sim.y, zu, zv, zu, zv, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g,
-                     sim.prm, sim.segs, sim.arcs, dt, False, sim.co, step["sxx"], step["syy"], step["txy"])
-    op.divergence_pass(sim.x, sim.y, zu, zv, zu, zv, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, False,
-                       sim.co, step["sxx"], step["syy"], step["txy"], step["wu"], step["wv"], sim.red)
+    op.gradient_pass(
+        sim.x,
+        sim.y,
+        zu,
+        zv,
+        zu,
+        zv,
+        sim.rho,
+        sim.vol,
+        sim.nl_start,
+        sim.nl,
+        sim.nl_img,
+        sim.nl_g,
+        sim.prm,
+        sim.segs,
+        sim.arcs,
+        dt,
+        False,
+        sim.co,
+        step["sxx"],
+        step["syy"],
+        step["txy"],
+    )
+    op.divergence_pass(
+        sim.x,
+        sim.y,
+        zu,
+        zv,
+        zu,
+        zv,
+        sim.nl_start,
+        sim.nl,
+        sim.nl_img,
+        sim.nl_g,
+        sim.prm,
+        dt,
+        False,
+        sim.co,
+        step["sxx"],
+        step["syy"],
+        step["txy"],
+        step["wu"],
+        step["wv"],
+        sim.red,
+    )
     az = A @ np.concatenate([zu, zv])
-    np.testing.assert_allclose(az, np.concatenate([step["wu"], step["wv"]]), rtol=1e-9, atol=1e-12 * np.abs(az).max())
+    np.testing.assert_allclose(
+        az, np.concatenate([step["wu"], step["wv"]]), rtol=1e-9, atol=1e-12 * np.abs(az).max()
+    )
     M = sph_sparse.block_jacobi(sim)
-    for i in (0, 100):   # the preconditioner inverts A's diagonal 2 x 2 blocks
+    for i in (0, 100):  # the preconditioner inverts A's diagonal 2 x 2 blocks
         blk = A[np.ix_([i, sim.n + i], [i, sim.n + i])].toarray()
         inv = M[np.ix_([i, sim.n + i], [i, sim.n + i])].toarray()
         np.testing.assert_allclose(inv @ blk, np.eye(2), atol=1e-9)
@@ -38,5 +81,5 @@ def test_converged_extrapolates_a_geometric_sequence_and_refuses_a_diverging_one
     f = [1 + 0.5 * d**0.7 for d in (4.0, 2.0, 1.0)]
     limit, unc, ratio = converged(f)
     assert abs(limit - 1.0) < 1e-12 and abs(ratio - 2**-0.7) < 1e-12 and abs(unc - 0.5) < 1e-12
-    limit, unc, ratio = converged([1.0, 2.0, 4.0])   # growing differences: no limit claimed
+    limit, unc, ratio = converged([1.0, 2.0, 4.0])  # growing differences: no limit claimed
     assert limit == 4.0 and unc == 2.0

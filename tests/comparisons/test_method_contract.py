@@ -50,7 +50,9 @@ def _estimate_of(method):
 
 
 def test_the_protocol_names_what_the_registry_checks():
-    members = set(Simulation.__annotations__) | {n for n, _ in inspect.getmembers(Simulation, inspect.isfunction)}
+    members = set(Simulation.__annotations__) | {
+        n for n, _ in inspect.getmembers(Simulation, inspect.isfunction)
+    }
     assert set(ATTRIBUTES) <= members and set(CALLS) <= members and "estimate" in members
     assert set(scenes.scene.METHOD_SECTIONS) == set(METHODS)
 
@@ -80,11 +82,11 @@ def test_outputs_are_per_particle_arrays_in_si_units(scene, runs, method):
     assert n > 0 and result.area.shape == (n,) and np.all(result.area > 0)
     assert set(REQUIRED) <= set(result.fields)
     for name, values in result.fields.items():
-        assert name in runner.SNAPSHOT_FIELDS and name in formats.VARIABLES, name   # a documented SI field
+        assert name in runner.SNAPSHOT_FIELDS and name in formats.VARIABLES, name  # a documented SI field
         assert values.shape == (len(times), n) and values.dtype == np.float64, name
         assert np.all(np.isfinite(values)), name
     moved = np.hypot(result.fields["u"][-1], result.fields["v"][-1])
-    assert np.all(moved < 5.0)   # m/s: SI, not km or cm
+    assert np.all(moved < 5.0)  # m/s: SI, not km or cm
 
 
 class _StopAfter:
@@ -102,7 +104,7 @@ class _StopAfter:
 def _same(method, a, b):
     assert a.keys() == b.keys()
     for k in a:
-        if k in ROUNDED.get(method, ()):   # a field the method does not reproduce run to run
+        if k in ROUNDED.get(method, ()):  # a field the method does not reproduce run to run
             np.testing.assert_allclose(a[k], b[k], rtol=1e-9, err_msg=k)
         else:
             assert np.array_equal(a[k], b[k]), k
@@ -114,7 +116,7 @@ def test_a_checkpointed_run_interrupted_and_resumed_ends_bit_for_bit(scene, runs
     with pytest.raises(runner.Interrupted) as stop:
         runner.execute(scene, method, checkpoint_dir=tmp_path, progress=_StopAfter())
     assert stop.value.checkpoint == tmp_path / runner.CHECKPOINT_NAME and stop.value.checkpoint.exists()
-    with np.load(stop.value.checkpoint) as saved:   # stopped part of the way, with outputs still to come
+    with np.load(stop.value.checkpoint) as saved:  # stopped part of the way, with outputs still to come
         assert 0 < len([k for k in saved.files if k.startswith("out") and k.endswith("__x")]) < len(whole.t)
     resumed = runner.execute(scene, method, checkpoint_dir=tmp_path, resume=True)
     assert (resumed.status, resumed.steps) == (whole.status, whole.steps)
@@ -124,12 +126,16 @@ def test_a_checkpointed_run_interrupted_and_resumed_ends_bit_for_bit(scene, runs
 
 
 @pytest.mark.parametrize("method", sorted(METHODS))
-@pytest.mark.parametrize("bad, key", [({"no_such_key": 1.0}, "no_such_key"), ({"max_speed": -1.0}, "max_speed")])
+@pytest.mark.parametrize(
+    "bad, key", [({"no_such_key": 1.0}, "no_such_key"), ({"max_speed": -1.0}, "max_speed")]
+)
 def test_bad_numerics_are_refused_naming_the_field(scene, method, bad, key):
     numerics = {**scene.numerics(method), **bad}
-    for build in (lambda: simulation_class(method)(scene, numerics),
-                  lambda: _estimate_of(method)(scene.for_method(method), numerics),
-                  lambda: runner.execute(scene, method, numerics)):
+    for build in (
+        lambda: simulation_class(method)(scene, numerics),
+        lambda: _estimate_of(method)(scene.for_method(method), numerics),
+        lambda: runner.execute(scene, method, numerics),
+    ):
         with pytest.raises(scenes.SceneError) as err:
             build()
         assert err.value.field == f"{method}.{key}"
@@ -140,10 +146,10 @@ def test_the_estimate_is_present_and_sane(scene, runs, method):
     result = _run(runs, scene, method)
     est = _estimate_of(method)(scene.for_method(method), scene.numerics(method))
     assert isinstance(est["count"], int) and est["count"] > 0
-    assert isinstance(est["what"], str) and est["what"].endswith("s")   # plural
-    assert est.get("recorded", est["count"]) == result.n   # counted, not guessed, for a rectangle of ice
+    assert isinstance(est["what"], str) and est["what"].endswith("s")  # plural
+    assert est.get("recorded", est["count"]) == result.n  # counted, not guessed, for a rectangle of ice
     assert math.isfinite(est["bytes"]) and est["bytes"] > 0
-    if est.get("steps") is not None:   # an estimate, meant to tell minutes from days
+    if est.get("steps") is not None:  # an estimate, meant to tell minutes from days
         assert result.steps / 10 <= est["steps"] <= 10 * result.steps
     if est.get("seconds") is not None:
         assert math.isfinite(est["seconds"]) and est["seconds"] >= 0

@@ -10,8 +10,18 @@ from comparisons.runner import RunResult
 def _result(fields, t):
     scene = scenes.load("corner_coast")
     n = fields["x"].shape[1]
-    return RunResult(scene=scene, method="sph", params={}, t=np.asarray(t, float), fields=fields,
-                     area=np.full(n, 7100.0**2), status="ok", reason="", steps=1, wall_time_s=0.0)
+    return RunResult(
+        scene=scene,
+        method="sph",
+        params={},
+        t=np.asarray(t, float),
+        fields=fields,
+        area=np.full(n, 7100.0**2),
+        status="ok",
+        reason="",
+        steps=1,
+        wall_time_s=0.0,
+    )
 
 
 def test_box_means_and_moving_fraction_by_hand():
@@ -32,8 +42,14 @@ def test_mass_weights_and_empty_cells():
     x = np.array([[110e3, 120e3, 125e3]])
     y = np.full((1, 3), 200e3)
     v = np.array([[0.01, 0.02, 5.0]])
-    fields = {"x": x, "y": y, "u": np.zeros((1, 3)), "v": v, "rho": np.array([[700.0, 700.0, 0.0]]),
-              "mass": np.array([[1.0, 3.0, 0.0]])}
+    fields = {
+        "x": x,
+        "y": y,
+        "u": np.zeros((1, 3)),
+        "v": v,
+        "rho": np.array([[700.0, 700.0, 0.0]]),
+        "mass": np.array([[1.0, 3.0, 0.0]]),
+    }
     b = metrics.box_summary(_result(fields, [0.0]))["jammed"]
     assert b["n"] == 2 and np.isclose(b["v_mean"], (0.01 + 3 * 0.02) / 4)
 
@@ -54,14 +70,14 @@ def _drifting(v_of_t, t):
 
 
 def test_steadiness_from_the_drift_of_the_mean_velocity_over_the_last_quarter():
-    t = np.arange(0.0, 16 * 3600 + 1, 3600.0)   # last quarter: 12-16 h, five outputs
+    t = np.arange(0.0, 16 * 3600 + 1, 3600.0)  # last quarter: 12-16 h, five outputs
     flat = metrics.steadiness(_drifting(lambda s: 0.1, t))
     assert flat["steady"] is True and flat["steady_drift_m_s"] == 0.0
     assert np.isclose(flat["steady_speed_m_s"], np.hypot(0.02, 0.1))
     # Before the window anything goes: a spin-up does not matter.
     assert metrics.steadiness(_drifting(lambda s: 0.1 if s >= 12 * 3600 else 0.0, t))["steady"] is True
     # A trend of 5 % across the window (drift 2.5 % of the speed about the mean) is not steady, 2 % is.
-    trend = lambda rel: (lambda s: 0.1 * (1 + rel * max(0.0, s - 12 * 3600) / (4 * 3600)))  # noqa: E731
+    trend = lambda rel: lambda s: 0.1 * (1 + rel * max(0.0, s - 12 * 3600) / (4 * 3600))  # noqa: E731
     assert metrics.steadiness(_drifting(trend(0.05), t))["steady"] is False
     assert metrics.steadiness(_drifting(trend(0.02), t))["steady"] is True
     # A swing with no trend counts too (stick-slip episodes).
@@ -77,8 +93,12 @@ def test_steady_null_says_why_and_decided_says_nothing():
     assert short["steady"] is None
     assert "1 output(s) in the last quarter" in short["steady_reason"]
     assert "time.t_end of at least 8 time.output_interval" in short["steady_reason"]
-    assert metrics.steadiness(_drifting(lambda s: float("nan"), np.arange(0.0, 16 * 3600 + 1, 3600.0)))[
-        "steady_reason"] == "the velocities of the last quarter of the run are not finite"
+    assert (
+        metrics.steadiness(_drifting(lambda s: float("nan"), np.arange(0.0, 16 * 3600 + 1, 3600.0)))[
+            "steady_reason"
+        ]
+        == "the velocities of the last quarter of the run are not finite"
+    )
     t = np.arange(0.0, 16 * 3600 + 1, 3600.0)
     decided = metrics.steadiness(_drifting(lambda s: 0.1, t))
     assert decided["steady"] is True and decided["steady_reason"] is None

@@ -1,7 +1,6 @@
 """Interruptions, resumes, corrupt files: no work lost, nothing partial served (issue 8)."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -71,7 +70,9 @@ def test_resume_with_other_numerics_is_refused(tmp_path):
     _wait_for(out / "checkpoint.npz", proc)
     proc.send_signal(signal.SIGTERM)
     proc.wait(timeout=60)
-    bad = _run(["run", "straight_coast", "--method", "sph", "--set", "sph.C=0.02", "--quiet", "--resume", str(out)])
+    bad = _run(
+        ["run", "straight_coast", "--method", "sph", "--set", "sph.C=0.02", "--quiet", "--resume", str(out)]
+    )
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert "another scene, method or numerics" in bad.stderr
     assert (out / "checkpoint.npz").exists()
@@ -112,11 +113,15 @@ def test_out_folder_with_foreign_files_is_refused(tmp_path):
 
 
 def test_bad_cli_arguments_exit_2_without_traceback(tmp_path):
-    for args in (["run", "straight_coast", "--method", "fem"], ["run", "straight_coast"],
-                 ["run", "straight_coast", "--method", "sph", "--checkpoint-every", "-1"],
-                 ["run", "straight_coast", "--method", "sph", "--resume", str(tmp_path / "none")],
-                 ["sweep", "straight_coast", "--method", "sph", "--grid", "sph.C"],
-                 ["figures", "--only", "fig99"], ["nonsense"]):
+    for args in (
+        ["run", "straight_coast", "--method", "fem"],
+        ["run", "straight_coast"],
+        ["run", "straight_coast", "--method", "sph", "--checkpoint-every", "-1"],
+        ["run", "straight_coast", "--method", "sph", "--resume", str(tmp_path / "none")],
+        ["sweep", "straight_coast", "--method", "sph", "--grid", "sph.C"],
+        ["figures", "--only", "fig99"],
+        ["nonsense"],
+    ):
         proc = _run(args)
         assert proc.returncode == 2, (args, proc.stderr)
         assert "Traceback" not in proc.stderr
@@ -125,8 +130,19 @@ def test_bad_cli_arguments_exit_2_without_traceback(tmp_path):
 def test_rerun_is_identical_bit_for_bit(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     for out in (a, b):
-        proc = _run(["run", "corner_coast", "--method", "sph", "--set", "time.t_end=21600", "--quiet",
-                     "--out", str(out)])
+        proc = _run(
+            [
+                "run",
+                "corner_coast",
+                "--method",
+                "sph",
+                "--set",
+                "time.t_end=21600",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
         assert proc.returncode == 0, proc.stderr
     sa, sb = np.load(a / "snapshots.npz"), np.load(b / "snapshots.npz")
     for k in sa.files:

@@ -9,8 +9,22 @@ import pytest
 
 @pytest.mark.slow
 def test_dem_straight_coast_ends_steady():
-    proc = subprocess.run([sys.executable, "-m", "comparisons.cli", "run", "straight_coast", "--method", "dem",
-                           "--json", "--quiet"], capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "comparisons.cli",
+            "run",
+            "straight_coast",
+            "--method",
+            "dem",
+            "--json",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     s = json.loads(proc.stdout)
     assert s["t_end_s"] == 12 * 86400.0

@@ -69,8 +69,19 @@ def _wait(condition, timeout: float, proc=None, what: str = ""):
 
 def test_sweep_workers_die_with_a_killed_parent_and_a_rerun_completes(tmp_path):
     cache_dir, table = tmp_path / "cache", tmp_path / "sweep.csv"
-    args = ["sweep", *TWO_FLOES, "--grid", KILL_CASES, "--jobs", "2", "--cache", str(cache_dir),
-            "--out", str(table), "--quiet"]
+    args = [
+        "sweep",
+        *TWO_FLOES,
+        "--grid",
+        KILL_CASES,
+        "--jobs",
+        "2",
+        "--cache",
+        str(cache_dir),
+        "--out",
+        str(table),
+        "--quiet",
+    ]
     proc = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     workers: list[int] = []
 
@@ -81,7 +92,7 @@ def test_sweep_workers_die_with_a_killed_parent_and_a_rerun_completes(tmp_path):
     _wait(mid_sweep, 60, proc, "two workers and a finished case")
     done = {p: p.stat() for p in _entries(cache_dir)}
     assert len(done) < 6
-    children = _children(proc.pid)      # the workers and multiprocessing's resource tracker
+    children = _children(proc.pid)  # the workers and multiprocessing's resource tracker
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=10)
     t0 = time.time()
@@ -92,7 +103,7 @@ def test_sweep_workers_die_with_a_killed_parent_and_a_rerun_completes(tmp_path):
     for path in _entries(cache_dir):
         cache.load_run(path)
     # What a killed writer leaves beside an entry is removed when that entry is computed.
-    overrides = ["time.output_interval=20000", "time.t_end=120500"]   # the last case
+    overrides = ["time.output_interval=20000", "time.t_end=120500"]  # the last case
     last = cache.entry_dir(cache_dir, scenes.load("two_floes", overrides), "pymunk", overrides)
     debris = last.parent / f".{last.name}.tmp-1"
     if not last.exists():
@@ -104,7 +115,7 @@ def test_sweep_workers_die_with_a_killed_parent_and_a_rerun_completes(tmp_path):
         rows = list(csv.DictReader(fh))
     assert len(rows) == 6 and {r["status"] for r in rows} == {"ok"}
     assert len(_entries(cache_dir)) == 6
-    for path, stat in done.items():      # finished before the kill: read, not computed again
+    for path, stat in done.items():  # finished before the kill: read, not computed again
         assert path.stat().st_ino == stat.st_ino and path.stat().st_mtime_ns == stat.st_mtime_ns
     assert not debris.exists()
     assert not list(cache_dir.rglob(".*.tmp-*"))
@@ -113,14 +124,18 @@ def test_sweep_workers_die_with_a_killed_parent_and_a_rerun_completes(tmp_path):
 def test_a_worker_without_the_parent_death_signal_polls_its_parent(tmp_path):
     """The fallback where ``prctl`` is not there: a thread that ends the worker once its parent
     is gone."""
-    worker = ("import sys, time; from comparisons.sweep import die_with_parent; "
-              "print(die_with_parent(int(sys.argv[1]), prctl=False), flush=True); time.sleep(60)")
-    parent = ("import os, subprocess, sys, time; "
-              f"p = subprocess.Popen([sys.executable, '-c', {worker!r}, str(os.getpid())]); "
-              "print(p.pid, flush=True); time.sleep(60)")
+    worker = (
+        "import sys, time; from comparisons.sweep import die_with_parent; "
+        "print(die_with_parent(int(sys.argv[1]), prctl=False), flush=True); time.sleep(60)"
+    )
+    parent = (
+        "import os, subprocess, sys, time; "
+        f"p = subprocess.Popen([sys.executable, '-c', {worker!r}, str(os.getpid())]); "
+        "print(p.pid, flush=True); time.sleep(60)"
+    )
     proc = subprocess.Popen([sys.executable, "-c", parent], stdout=subprocess.PIPE, text=True)
     child = int(proc.stdout.readline())
-    assert proc.stdout.readline().strip() == "watchdog"     # the worker's, through the same pipe
+    assert proc.stdout.readline().strip() == "watchdog"  # the worker's, through the same pipe
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=10)
     t0 = time.time()
@@ -147,9 +162,14 @@ def test_two_concurrent_runs_of_one_case_compute_it_once(tmp_path):
     scene = scenes.load("two_floes", overrides)
     entry = cache.entry_dir(tmp_path, scene, "pymunk", overrides)
     lock = entry.parent / f".{entry.name}.lock"
-    first = subprocess.Popen(CLI + ["sweep", "two_floes", "--method", "pymunk", "--jobs", "1", "--cache",
-                                    str(tmp_path), "--quiet"] + [a for o in overrides for a in ("--set", o)],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = subprocess.Popen(
+        CLI
+        + ["sweep", "two_floes", "--method", "pymunk", "--jobs", "1", "--cache", str(tmp_path), "--quiet"]
+        + [a for o in overrides for a in ("--set", o)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
     def first_holds_the_lock():
         if not lock.exists():
@@ -173,7 +193,7 @@ def test_two_concurrent_runs_of_one_case_compute_it_once(tmp_path):
     _, summary = cache.load_run(entry)
     assert summary == second.summary and summary["status"] == "ok"
     (row,) = csv.DictReader(out.splitlines())
-    assert float(row["wall_time_s"]) == summary["wall_time_s"]     # the first computed it
+    assert float(row["wall_time_s"]) == summary["wall_time_s"]  # the first computed it
     assert [p.name for p in _entries(tmp_path)] == [entry.name]
 
 

@@ -39,8 +39,12 @@ def test_every_scene_runs(name, method):
 @pytest.mark.parametrize("method", ["dem", "pymunk"])
 def test_command_line_json_and_out(tmp_path, method):
     out = tmp_path / "run"
-    proc = subprocess.run([EXE, "run", "two_floes", "--method", method, "--json", "--quiet",
-                           "--out", str(out)], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [EXE, "run", "two_floes", "--method", method, "--json", "--quiet", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["status"] == "ok" and summary["method"] == method

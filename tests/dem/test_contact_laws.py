@@ -81,8 +81,8 @@ def test_stiffness_falls_from_KT0_to_zero_at_mu_N():
     T, _ = drive(ds, np.full_like(ds, N))
     k = np.diff(np.concatenate([[0.0], T])) / ds
     assert k[0] == pytest.approx(KT0)
-    assert np.all(np.diff(k) <= 1e-9)           # softening
-    assert T[-1] == pytest.approx(MU * N)        # full slip at the Coulomb limit
+    assert np.all(np.diff(k) <= 1e-9)  # softening
+    assert T[-1] == pytest.approx(MU * N)  # full slip at the Coulomb limit
     # Mindlin-Deresiewicz law on the way: K_T = KT0 (1 - T/(mu N))^gamma.
     mid = 50
     assert k[mid] == pytest.approx(KT0 * (1 - T[mid - 1] / (MU * N)) ** GAMMA, rel=1e-12)
@@ -102,7 +102,8 @@ def test_turning_point_memory_on_reversal():
     assert k_after == pytest.approx(KT0) and k_after > k_before
     # The unloading branch: K_T = KT0 (1 - (T* - T)/(mu N + T*))^gamma.
     assert (T_dn[0] - T_dn[1]) / 0.05 == pytest.approx(
-        KT0 * (1 - (T1 - T_dn[0]) / (MU * N + T1)) ** GAMMA, rel=1e-12)
+        KT0 * (1 - (T1 - T_dn[0]) / (MU * N + T1)) ** GAMMA, rel=1e-12
+    )
     # Far enough back it slips at the opposite Coulomb limit.
     T_full, _ = drive(np.full(20000, -0.05), np.full(20000, N), T=T1, Ts=0.0, d=1)
     assert T_full[-1] == pytest.approx(-MU * N)

@@ -9,20 +9,46 @@ from dem.rigid import PymunkSimulation
 
 # What comparisons.budget's own estimates returned for the shipped scenes before they moved here.
 BEFORE = {
-    ("corner_coast", "dem"): {"count": 824, "what": "floes", "bytes": 1771600.0, "steps": 61701.0,
-                              "seconds": 19.05690344, "lengths": {"ice.floe_diameter": (4000.0, 10000.0)}},
-    ("corner_coast", "pymunk"): {"count": 824, "what": "bodies", "bytes": 3048800.0, "steps": 82080.0,
-                                 "seconds": 179.144192, "lengths": {"ice.floe_diameter": (4000.0, 10000.0)},
-                                 "recorded": 824},
-    ("straight_coast", "dem"): {"count": 246, "what": "floes", "bytes": 1127100.0, "steps": 77938.0,
-                                "seconds": 6.92755188, "lengths": {"ice.floe_diameter": (4000.0, 10000.0)}},
-    ("straight_coast", "pymunk"): {"count": 1230, "what": "bodies", "bytes": 4551000.0, "steps": 7200.0,
-                                   "seconds": 24.0096, "lengths": {"ice.floe_diameter": (4000.0, 10000.0)},
-                                   "recorded": 246},
+    ("corner_coast", "dem"): {
+        "count": 824,
+        "what": "floes",
+        "bytes": 1771600.0,
+        "steps": 61701.0,
+        "seconds": 19.05690344,
+        "lengths": {"ice.floe_diameter": (4000.0, 10000.0)},
+    },
+    ("corner_coast", "pymunk"): {
+        "count": 824,
+        "what": "bodies",
+        "bytes": 3048800.0,
+        "steps": 82080.0,
+        "seconds": 179.144192,
+        "lengths": {"ice.floe_diameter": (4000.0, 10000.0)},
+        "recorded": 824,
+    },
+    ("straight_coast", "dem"): {
+        "count": 246,
+        "what": "floes",
+        "bytes": 1127100.0,
+        "steps": 77938.0,
+        "seconds": 6.92755188,
+        "lengths": {"ice.floe_diameter": (4000.0, 10000.0)},
+    },
+    ("straight_coast", "pymunk"): {
+        "count": 1230,
+        "what": "bodies",
+        "bytes": 4551000.0,
+        "steps": 7200.0,
+        "seconds": 24.0096,
+        "lengths": {"ice.floe_diameter": (4000.0, 10000.0)},
+        "recorded": 246,
+    },
 }
 CLASSES = {"dem": dem.Simulation, "pymunk": PymunkSimulation}
-OVERRIDES = {"dem": [{}, {"dt": 5.0, "coast_particle_spacing": 400.0}, {"coast_particle_diameter": 1500.0}],
-             "pymunk": [{}, {"dt": 2.0, "periodic_copies": 3}]}
+OVERRIDES = {
+    "dem": [{}, {"dt": 5.0, "coast_particle_spacing": 400.0}, {"coast_particle_diameter": 1500.0}],
+    "pymunk": [{}, {"dt": 2.0, "periodic_copies": 3}],
+}
 
 
 @pytest.mark.parametrize("name", ["corner_coast", "straight_coast"])

@@ -18,17 +18,23 @@ def test_the_external_force_is_the_sum_of_the_terms_the_scene_needs(make_lone_fl
     u, v, w, r = 0.1, -0.05, 2e-4, 3000.0
     area = math.pi * r * r
     m = scene.physics.rho * scene.physics.h_ice * area
-    terms = [forcing.wind_drag_force(area, fc.tau_ax, fc.tau_ay),
-             forcing.water_drag_force(u, v, area, fc.C_w, fc.cos_b, fc.sin_b),
-             forcing.coriolis_force(u, v, m, fc.f)]
+    terms = [
+        forcing.wind_drag_force(area, fc.tau_ax, fc.tau_ay),
+        forcing.water_drag_force(u, v, area, fc.C_w, fc.cos_b, fc.sin_b),
+        forcing.coriolis_force(u, v, m, fc.f),
+    ]
     fx, fy, tq = forcing.add_external(u, v, w, r, m, area, fc, 1.0, 2.0, 3.0)
     assert fx == pytest.approx(1.0 + sum(t[0] for t in terms), rel=1e-14)
     assert fy == pytest.approx(2.0 + sum(t[1] for t in terms), rel=1e-14)
     assert tq == 3.0 + forcing.water_drag_torque(w, r, fc.C_w, fc.cos_b)
     # The formulas of Eqs. 2-5 (erratum 6), written out here.
     ph = scene.physics
-    assert terms[1] == pytest.approx((area * ph.C_w * (v * math.sin(ph.beta) - u * math.cos(ph.beta)),
-                                      -area * ph.C_w * (v * math.cos(ph.beta) + u * math.sin(ph.beta))))
+    assert terms[1] == pytest.approx(
+        (
+            area * ph.C_w * (v * math.sin(ph.beta) - u * math.cos(ph.beta)),
+            -area * ph.C_w * (v * math.cos(ph.beta) + u * math.sin(ph.beta)),
+        )
+    )
     assert terms[2] == pytest.approx((m * ph.f * v, -m * ph.f * u))
     # A term the scene does not need adds nothing: no wind, no water, no rotation.
     calm = forcing.scene_forcing(make_lone_floe({"wind.speed": 0.0, "physics.C_w": 0.0, "physics.f": 0.0}))
@@ -47,11 +53,16 @@ def test_lone_floe_reaches_the_analytic_free_drift(make_lone_floe):
     # The steady balance of Eqs. 4-5 without stress, solved as a 2x2 linear system.
     ph, wind = scene.physics, scene.wind
     a, b = ph.alpha, ph.beta
-    tau = ph.C_a * np.array([wind.U * math.cos(a) - wind.V * math.sin(a),
-                             wind.U * math.sin(a) + wind.V * math.cos(a)])
+    tau = ph.C_a * np.array(
+        [wind.U * math.cos(a) - wind.V * math.sin(a), wind.U * math.sin(a) + wind.V * math.cos(a)]
+    )
     rho_h_f = ph.rho * ph.h_ice * ph.f
-    A = np.array([[-ph.C_w * math.cos(b), rho_h_f + ph.C_w * math.sin(b)],
-                  [-(rho_h_f + ph.C_w * math.sin(b)), -ph.C_w * math.cos(b)]])
+    A = np.array(
+        [
+            [-ph.C_w * math.cos(b), rho_h_f + ph.C_w * math.sin(b)],
+            [-(rho_h_f + ph.C_w * math.sin(b)), -ph.C_w * math.cos(b)],
+        ]
+    )
     u, v = np.linalg.solve(A, -tau)
     assert (u, v) == pytest.approx(analytic.free_drift_velocity(ph, wind), rel=1e-12)
     err = math.hypot(f["u"][0] - u, f["v"][0] - v) / math.hypot(u, v)
@@ -62,6 +73,7 @@ def test_lone_floe_reaches_the_analytic_free_drift(make_lone_floe):
 
 def test_a_floe_pack_in_free_drift_moves_as_one():
     import scenes
+
     scene = scenes.load("free_drift", {"time.t_end": 2 * 86400.0})
     sim = dem.Simulation(scene, {})
     assert sim.advance(scene.time.t_end, 10**7)

@@ -22,8 +22,14 @@ def test_a_stale_digest_flushes_every_dem_kernel(monkeypatch):
         jit.refresh_stale_caches(dem.__name__)
     finally:
         stamp.write_text(digest)
-    for fn in (kernels.advance, contacts.compute_forces, contacts.normal_force, forcing.add_external,
-               neighbours.neighbour_lists, packing.separate):
+    for fn in (
+        kernels.advance,
+        contacts.compute_forces,
+        contacts.normal_force,
+        forcing.add_external,
+        neighbours.neighbour_lists,
+        packing.separate,
+    ):
         assert any(c is fn._cache for c in flushed), fn
     flushed.clear()
     jit.refresh_stale_caches(dem.__name__)  # up to date: nothing flushed

@@ -98,6 +98,6 @@ def test_moving_floes_by_hand_is_seen_without_refresh(two_floes):
     sim = dem.Simulation(two_floes, {})
     assert sim.n_used.sum() == 0
     x = sim.kin[0]
-    x[1] = x[0] + 6000.0 - 50.0   # 50 m overlap (radii 3 km)
+    x[1] = x[0] + 6000.0 - 50.0  # 50 m overlap (radii 3 km)
     sim.advance(sim.t + sim.dt, 1)
     assert sim.n_used[0] == 1 and sim.partner[0, 0] == 1

@@ -12,17 +12,43 @@ import scenes
 from dem.numerics import DEMNumerics, PymunkNumerics
 
 BAD_DEM = [
-    ("K1", -1.0), ("K1", 0.0), ("K1", "stiff"), ("K1", True), ("e", 0.0), ("e", 1.5),
-    ("mu", -0.1), ("KT0_over_K1", -1.0), ("gamma_t", -0.5), ("dt", "fast"), ("dt", 0.0),
-    ("dt", -5.0), ("dt_fraction", 0.5), ("dt_fraction", 0.0), ("max_fill", 0.95),
-    ("max_fill", 0.0), ("coast_particle_diameter", -1.0), ("coast_particle_spacing", 1e9),
-    ("max_speed", 0.0), ("max_contacts", 2), ("max_contacts", 8.0), ("threads", -1),
+    ("K1", -1.0),
+    ("K1", 0.0),
+    ("K1", "stiff"),
+    ("K1", True),
+    ("e", 0.0),
+    ("e", 1.5),
+    ("mu", -0.1),
+    ("KT0_over_K1", -1.0),
+    ("gamma_t", -0.5),
+    ("dt", "fast"),
+    ("dt", 0.0),
+    ("dt", -5.0),
+    ("dt_fraction", 0.5),
+    ("dt_fraction", 0.0),
+    ("max_fill", 0.95),
+    ("max_fill", 0.0),
+    ("coast_particle_diameter", -1.0),
+    ("coast_particle_spacing", 1e9),
+    ("max_speed", 0.0),
+    ("max_contacts", 2),
+    ("max_contacts", 8.0),
+    ("threads", -1),
     ("stiffness", 1.0),
 ]
 BAD_PYMUNK = [
-    ("dt", 0.0), ("dt", "auto"), ("iterations", 0), ("collision_slop", "big"),
-    ("collision_slop", -1.0), ("periodic_copies", 4), ("periodic_copies", 1), ("e", 1.2),
-    ("mu", 0.0), ("max_fill", 0.9), ("arc_segment_deg", 0.0), ("damping", 0.9),
+    ("dt", 0.0),
+    ("dt", "auto"),
+    ("iterations", 0),
+    ("collision_slop", "big"),
+    ("collision_slop", -1.0),
+    ("periodic_copies", 4),
+    ("periodic_copies", 1),
+    ("e", 1.2),
+    ("mu", 0.0),
+    ("max_fill", 0.9),
+    ("arc_segment_deg", 0.0),
+    ("damping", 0.9),
 ]
 
 
@@ -63,7 +89,11 @@ def test_params_are_json_and_resolved(two_floes):
 
 def test_cli_refuses_a_bad_value_with_one_message():
     exe = Path(sys.executable).with_name("broken-ice")
-    proc = subprocess.run([str(exe), "run", "two_floes", "--method", "dem", "--set", "dem.K1=-1"],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [str(exe), "run", "two_floes", "--method", "dem", "--set", "dem.K1=-1"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
     assert "dem.K1" in proc.stderr and "Traceback" not in proc.stderr

@@ -71,9 +71,15 @@ def kinetic_energy(sim):
 
 def oblique(mu, e=1.0):
     """A grazing collision: 0.1 m/s closing, 0.6 m/s sliding past, level at contact."""
-    scene = scenes.load("two_floes", {"ice.floes": [
-        {"x": -3100.0, "y": -600.0, "diameter": 6000.0, "u": 0.05, "v": 0.3},
-        {"x": 3100.0, "y": 600.0, "diameter": 6000.0, "u": -0.05, "v": -0.3}]})
+    scene = scenes.load(
+        "two_floes",
+        {
+            "ice.floes": [
+                {"x": -3100.0, "y": -600.0, "diameter": 6000.0, "u": 0.05, "v": 0.3},
+                {"x": 3100.0, "y": 600.0, "diameter": 6000.0, "u": -0.05, "v": -0.3},
+            ]
+        },
+    )
     sim = dem.Simulation(scene, {"mu": mu, "e": e})
     E0 = kinetic_energy(sim)
     assert sim.advance(scene.time.t_end, 10**6)
@@ -83,21 +89,23 @@ def oblique(mu, e=1.0):
 
 def test_a_sliding_contact_dissipates_energy():
     sim, E0, E1 = oblique(mu=0.0)
-    assert E1 == pytest.approx(E0, rel=1e-3)   # elastic, frictionless: energy kept
+    assert E1 == pytest.approx(E0, rel=1e-3)  # elastic, frictionless: energy kept
     assert np.all(sim.kin[4] == 0.0)
     sim, E0, E1 = oblique(mu=0.3)
-    assert E1 < 0.97 * E0                      # friction took energy
-    assert np.all(np.abs(sim.kin[4]) > 0)      # and spun the floes
+    assert E1 < 0.97 * E0  # friction took energy
+    assert np.all(np.abs(sim.kin[4]) > 0)  # and spun the floes
     w = sim.kin[4]
-    assert w[0] == pytest.approx(w[1])         # equal torques r T on both
+    assert w[0] == pytest.approx(w[1])  # equal torques r T on both
 
 
 def test_pair_forces_conserve_momentum():
     """The straight-coast strip without its coast and forcing: a periodic granular gas."""
     data, _ = scenes.read_table("straight_coast")
     data.pop("coast")
-    data = scenes.apply_overrides(data, {"physics.C_a": 0.0, "physics.C_w": 0.0, "physics.f": 0.0,
-                                         "wind.speed": 0.0, "time.t_end": 20000.0})
+    data = scenes.apply_overrides(
+        data,
+        {"physics.C_a": 0.0, "physics.C_w": 0.0, "physics.f": 0.0, "wind.speed": 0.0, "time.t_end": 20000.0},
+    )
     scene = scenes.Scene.from_dict(data)
     sim = dem.Simulation(scene, {})
     rng = np.random.default_rng(0)

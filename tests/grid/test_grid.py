@@ -47,8 +47,8 @@ def test_free_drift_is_exact():
 def test_straight_coast_against_eqs_41_and_39(straight):
     result, s = straight
     assert s["status"] == "ok"
-    assert s["v_rel_error_late"] < 0.01          # within 1 % of Eq. 41 at dx = 7 km
-    assert s["p_slope_rel_error"] < 0.03         # and dP/dx within 3 % of Eq. 39
+    assert s["v_rel_error_late"] < 0.01  # within 1 % of Eq. 41 at dx = 7 km
+    assert s["p_slope_rel_error"] < 0.03  # and dP/dx within 3 % of Eq. 39
     assert s["last_change_max_m_per_s"] <= 1e-5  # every step taken converged to grid.tol
     assert abs(s["mass_rel_change"]) < 1e-13
 
@@ -65,9 +65,9 @@ def test_corner_mass_conserved_and_no_ice_on_land(corner):
     assert s["status"] == "ok", s["reason"]
     mass = result.fields["mass"].sum(axis=1)
     assert np.all(np.abs(mass / mass[0] - 1) < 1e-12)
-    sim = grid.Simulation(result.scene)   # the same lattice: its land cells are not output
+    sim = grid.Simulation(result.scene)  # the same lattice: its land cells are not output
     dist = result.scene.coast.geometry.signed_distance(result.fields["x"][0], result.fields["y"][0])
-    assert np.all(dist > 0)                # every output cell is sea
+    assert np.all(dist > 0)  # every output cell is sea
     assert sim.n == result.n
     assert s["min_coast_gap_seen_m"] > 0
     assert np.all(result.fields["rho"] >= 0)
@@ -84,7 +84,7 @@ def test_a_step_that_does_not_converge_is_halved_and_every_step_taken_converged(
     assert s["status"] == "ok"
     assert s["halvings_unconverged"] > 0 and s["halvings"] >= s["halvings_unconverged"]
     assert s["iterations_halved_attempts"] > 0
-    assert s["last_change_max_m_per_s"] <= 1e-5        # grid.tol: no step was taken unconverged
+    assert s["last_change_max_m_per_s"] <= 1e-5  # grid.tol: no step was taken unconverged
     assert s["iterations_max"] <= 60
     assert s["dt_min_s"] < 3600.0 and s["dt_max_s"] == 3600.0
 
@@ -105,9 +105,16 @@ MIRROR_NUMERICS = {"tol": 1e-11, "max_iter": 400}
 @functools.lru_cache(maxsize=1)
 def _mirror_run():
     """No Coriolis, no turning angles, wind towards a coast to the north, 12 h."""
-    sets = ["physics.f=0.0", "physics.alpha_deg=0.0", "physics.beta_deg=0.0", "wind.zeta_deg=90.0",
-            "coast.points=[[-100000.0, 28000.0], [130000.0, 28000.0]]", "coast.land=\"left\"",
-            "time.t_end=43200.0", "ice.region={kind=\"rectangle\", x=[0.0, 28000.0], y=[0.0, 21000.0]}"]
+    sets = [
+        "physics.f=0.0",
+        "physics.alpha_deg=0.0",
+        "physics.beta_deg=0.0",
+        "wind.zeta_deg=90.0",
+        "coast.points=[[-100000.0, 28000.0], [130000.0, 28000.0]]",
+        'coast.land="left"',
+        "time.t_end=43200.0",
+        'ice.region={kind="rectangle", x=[0.0, 28000.0], y=[0.0, 21000.0]}',
+    ]
     data, label = scenes.read_table("free_drift")
     scene = scenes.Scene.from_dict(scenes.apply_overrides(data, sets), source=label)
     return scene, runner.execute(scene, "grid", MIRROR_NUMERICS)
@@ -123,7 +130,7 @@ def _assert_mirrored(scene, result, k_out):
         m = key[(round(2 * mid - a), round(b))]
         assert abs(rho[k] - rho[m]) <= 1e-7 * rho.max()
         if min(rho[k], rho[m]) < 1e-6 * scene.rho_pack:
-            continue   # the upwind tail of open water: round-off decides where it is exactly zero
+            continue  # the upwind tail of open water: round-off decides where it is exactly zero
         assert abs(u[k] + u[m]) <= 1e-6 * scale
         assert abs(v[k] - v[m]) <= 1e-6 * scale
 
@@ -134,20 +141,24 @@ def test_mirror_symmetry():
     coast from about 5 h)."""
     scene, result = _mirror_run()
     assert result.status == "ok"
-    assert result.fields["rho"][-1].max() > scene.rho_pack          # compressed against the coast: stress acts
+    assert result.fields["rho"][-1].max() > scene.rho_pack  # compressed against the coast: stress acts
     t = np.asarray(result.t)
     for k_out in np.nonzero(t <= 41400.0 + 1e-6)[0]:
         _assert_mirrored(scene, result, k_out)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "a face is solved only when a cell beside it holds more than CONC_MIN rho_0 (grid/kernels.py), so round-off "
-    "decides when the open-water cells flanking the field switch on: round-off lateral velocities (1e-10 m/s) "
-    "leave 1e-9 to 1e-7 kg m^-2 in them, different on the two sides, which cross 9.1e-8 at different steps; when "
-    "the pack spreads into those cells (11.5 to 12 h) their intake differs by 5 %, v by 3 % of its largest value. "
-    "Removing the mass below the threshold after each step (1.6e-10 of the total here) keeps the run symmetric to "
-    "1.3e-7 at every output (docs/grid.md, 'Mirror symmetry'); not done yet, as it changes every grid run. Not "
-    "strict: where round-off falls, and so whether this run shows it, depends on the machine's floating point"))
+@pytest.mark.xfail(
+    strict=False,
+    reason=(
+        "a face is solved only when a cell beside it holds more than CONC_MIN rho_0 (grid/kernels.py), so round-off "
+        "decides when the open-water cells flanking the field switch on: round-off lateral velocities (1e-10 m/s) "
+        "leave 1e-9 to 1e-7 kg m^-2 in them, different on the two sides, which cross 9.1e-8 at different steps; when "
+        "the pack spreads into those cells (11.5 to 12 h) their intake differs by 5 %, v by 3 % of its largest value. "
+        "Removing the mass below the threshold after each step (1.6e-10 of the total here) keeps the run symmetric to "
+        "1.3e-7 at every output (docs/grid.md, 'Mirror symmetry'); not done yet, as it changes every grid run. Not "
+        "strict: where round-off falls, and so whether this run shows it, depends on the machine's floating point"
+    ),
+)
 def test_mirror_symmetry_at_12_h():
     scene, result = _mirror_run()
     _assert_mirrored(scene, result, -1)
@@ -160,6 +171,7 @@ def test_mirror_symmetry_at_12_h_once_the_mass_below_the_threshold_is_removed():
     from types import SimpleNamespace
 
     from grid.kernels import CONC_MIN
+
     scene, _ = _mirror_run()
     sim = grid.Simulation(scene, MIRROR_NUMERICS)
     lim = CONC_MIN * sim.num.rho_0
@@ -182,8 +194,8 @@ def test_checkpoint_resumes_bit_for_bit():
     a = grid.Simulation(scene)
     a.advance(21600.0, 10**6)
     b = grid.Simulation(scene)
-    b.advance(21600.0, a.steps // 2)   # stopped after a number of steps: a's path, halvings and all
-    assert 0 < b.t < 21600.0 and b.ist[3] > 0   # the step controller's state is part of the checkpoint
+    b.advance(21600.0, a.steps // 2)  # stopped after a number of steps: a's path, halvings and all
+    assert 0 < b.t < 21600.0 and b.ist[3] > 0  # the step controller's state is part of the checkpoint
     saved = {k: np.copy(v) for k, v in b.state().items()}
     c = grid.Simulation(scene)
     c.restore(saved)
@@ -195,13 +207,20 @@ def test_checkpoint_resumes_bit_for_bit():
 
 
 def test_same_bits_on_one_and_two_threads(tmp_path):
-    code = ("import sys, numpy as np, scenes, grid;"
-            "s = grid.Simulation(scenes.load('corner_coast', sys.argv[2:]));"
-            "s.advance(21600.0, 10**6); f = s.fields();"
-            "np.savez(sys.argv[1], **f)")
+    code = (
+        "import sys, numpy as np, scenes, grid;"
+        "s = grid.Simulation(scenes.load('corner_coast', sys.argv[2:]));"
+        "s.advance(21600.0, 10**6); f = s.fields();"
+        "np.savez(sys.argv[1], **f)"
+    )
     outs = []
     for k in (1, 2):
-        env = {**os.environ, "NUMBA_NUM_THREADS": str(k), "OPENBLAS_NUM_THREADS": str(k), "OMP_NUM_THREADS": str(k)}
+        env = {
+            **os.environ,
+            "NUMBA_NUM_THREADS": str(k),
+            "OPENBLAS_NUM_THREADS": str(k),
+            "OMP_NUM_THREADS": str(k),
+        }
         path = tmp_path / f"t{k}.npz"
         subprocess.run([sys.executable, "-c", code, str(path)] + CORNER_COARSE, env=env, check=True)
         outs.append(np.load(path))
@@ -209,15 +228,18 @@ def test_same_bits_on_one_and_two_threads(tmp_path):
         assert np.array_equal(outs[0][key], outs[1][key]), key
 
 
-@pytest.mark.parametrize("key,value,field", [
-    ("grid.dx", -1.0, "grid.dx"),
-    ("grid.advection", "\"lax\"", "grid.advection"),
-    ("grid.coast_bc", "\"free\"", "grid.coast_bc"),
-    ("grid.margin", 1000.0, "grid.margin"),
-    ("grid.box", "[0.0, 142000.0, 0.0, 300000.0]", "grid.box"),
-    ("grid.dt_max", 0.0, "grid.dt_max"),
-    ("grid.unknown", 1.0, "grid.unknown"),
-])
+@pytest.mark.parametrize(
+    "key,value,field",
+    [
+        ("grid.dx", -1.0, "grid.dx"),
+        ("grid.advection", '"lax"', "grid.advection"),
+        ("grid.coast_bc", '"free"', "grid.coast_bc"),
+        ("grid.margin", 1000.0, "grid.margin"),
+        ("grid.box", "[0.0, 142000.0, 0.0, 300000.0]", "grid.box"),
+        ("grid.dt_max", 0.0, "grid.dt_max"),
+        ("grid.unknown", 1.0, "grid.unknown"),
+    ],
+)
 def test_bad_input_is_refused_naming_the_field(key, value, field):
     scene = scenes.load("corner_coast", [f"{key}={value}"])
     with pytest.raises(scenes.SceneError) as err:
@@ -231,26 +253,35 @@ def test_period_must_be_whole_cells():
     assert err.value.field == "grid.dx"
 
 
-@pytest.mark.parametrize("sets,why", [
-    (["grid.max_speed=0.01"], "grid.max_speed"),
-    (["grid.gamma=1.0"], "rho_max"),
-    # one iteration cannot converge a step from rest even at dt_max / 2^10: halved, then stopped
-    (["grid.max_iter=1"], "did not converge: largest velocity change"),
-])
+@pytest.mark.parametrize(
+    "sets,why",
+    [
+        (["grid.max_speed=0.01"], "grid.max_speed"),
+        (["grid.gamma=1.0"], "rho_max"),
+        # one iteration cannot converge a step from rest even at dt_max / 2^10: halved, then stopped
+        (["grid.max_iter=1"], "did not converge: largest velocity change"),
+    ],
+)
 def test_blow_ups_are_caught_with_step_time_and_reason(sets, why):
     result, s = run("corner_coast", CORNER_COARSE + ["time.t_end=86400.0"] + sets)
     assert s["status"] == "unstable"
     assert why in s["reason"]
     assert s["reason"].startswith("step ") and " t = " in s["reason"] and "dt = " in s["reason"]
-    assert len(result.t) >= 1   # the outputs up to the failure are kept
+    assert len(result.t) >= 1  # the outputs up to the failure are kept
 
 
 def test_limited_advection_keeps_a_translating_edge_sharper_than_upwind():
     widths = {}
     for scheme in ("upwind", "mc"):
-        result, s = run("free_drift", ["time.t_end=43200.0", "time.output_interval=21600.0",
-                                       "ice.region={kind=\"rectangle\", x=[0.0, 70000.0], y=[0.0, 70000.0]}"],
-                        {"advection": scheme})
+        result, s = run(
+            "free_drift",
+            [
+                "time.t_end=43200.0",
+                "time.output_interval=21600.0",
+                'ice.region={kind="rectangle", x=[0.0, 70000.0], y=[0.0, 70000.0]}',
+            ],
+            {"advection": scheme},
+        )
         assert s["status"] == "ok"
         assert abs(s["mass_rel_change"]) < 1e-13
         assert np.all(result.fields["rho"] >= 0)
@@ -262,11 +293,17 @@ def test_limited_advection_keeps_a_translating_edge_sharper_than_upwind():
 def test_the_estimate_bounds_what_a_run_allocates():
     # grid.numerics.estimate is what comparisons.budget checks before a grid run is built
     from comparisons import budget
+
     scene = scenes.load("straight_coast")
     demand = budget.estimate(scene, "grid")
     sim = grid.Simulation(scene)
     assert demand.what == "cells" and sim.n <= demand.count == sim.mesh.nx * sim.mesh.ny
-    arrays = [a for v in vars(sim).values() for a in (v if isinstance(v, tuple) else (v,)) if isinstance(a, np.ndarray)]
+    arrays = [
+        a
+        for v in vars(sim).values()
+        for a in (v if isinstance(v, tuple) else (v,))
+        if isinstance(a, np.ndarray)
+    ]
     arrays += [a for a in vars(sim.work).values() if isinstance(a, np.ndarray)]
     assert sum(a.nbytes for a in arrays) <= demand.bytes
     assert demand.steps == math.ceil(scene.time.t_end / 3600.0) and demand.lengths == {"grid.dx": 7000.0}
@@ -280,7 +317,10 @@ def test_initial_ice_is_the_pack_density_over_the_region():
     full = sim.rho[sim.rho > 0]
     assert np.isclose(np.median(full), scene.rho_pack)
     area = scene.ice.area()
-    assert abs(sim.rho.sum() * sim.mesh.dx ** 2 + sim.dropped - scene.rho_pack * area) < 1e-9 * scene.rho_pack * area
+    assert (
+        abs(sim.rho.sum() * sim.mesh.dx**2 + sim.dropped - scene.rho_pack * area)
+        < 1e-9 * scene.rho_pack * area
+    )
 
 
 def test_the_auto_box_follows_a_channel_downwind_to_its_end():
@@ -290,18 +330,20 @@ def test_the_auto_box_follows_a_channel_downwind_to_its_end():
     strait's wind blows south down its channel, whose coasts end at y = -150 km; the box stops
     short of their northern ends (upwind) and of the single corner coast's 1000 km."""
     from grid.numerics import GridNumerics
+
     strait = scenes.load("strait", {"grid.dx": 10000.0})
     num = GridNumerics.from_scene(strait)
-    u, v = scenes.free_drift_velocity(strait.physics, strait.wind,
-                                      mass_per_area=strait.rho_pack * strait.physics.h_ice)
+    u, v = scenes.free_drift_velocity(
+        strait.physics, strait.wind, mass_per_area=strait.rho_pack * strait.physics.h_ice
+    )
     assert v < 0 and abs(v) > abs(u)
     x0, x1, y0, y1 = strait.ice.bounds()
-    assert num.y0 <= -150e3 < num.y0 + num.dx                      # the channel's end, to a cell
-    assert num.y0 + num.ny * num.dx < 400e3                         # not the coasts' north end
-    assert num.y0 + num.ny * num.dx >= y1 + num.margin              # the free-drift margin upwind
+    assert num.y0 <= -150e3 < num.y0 + num.dx  # the channel's end, to a cell
+    assert num.y0 + num.ny * num.dx < 400e3  # not the coasts' north end
+    assert num.y0 + num.ny * num.dx >= y1 + num.margin  # the free-drift margin upwind
     assert num.x0 <= x0 - num.margin and num.x0 + num.nx * num.dx >= x1 + num.margin
     fixed = GridNumerics.from_scene(strait, {**strait.numerics("grid"), "margin": num.margin})
-    assert fixed.y0 > -150e3 + 2 * num.dx                           # a margin given is kept as given
+    assert fixed.y0 > -150e3 + 2 * num.dx  # a margin given is kept as given
     corner = scenes.load("corner_coast")
     cnum = GridNumerics.from_scene(corner)
-    assert cnum.y0 + cnum.ny * cnum.dx < corner.ice.bounds()[3] + cnum.margin + cnum.dx   # not to y = 1000 km
+    assert cnum.y0 + cnum.ny * cnum.dx < corner.ice.bounds()[3] + cnum.margin + cnum.dx  # not to y = 1000 km

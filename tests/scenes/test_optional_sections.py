@@ -41,7 +41,7 @@ def test_a_wind_needs_its_speed_and_unless_calm_its_direction():
 def test_a_scene_without_physics_runs_with_the_papers_constants_and_says_which():
     s = scenes.Scene.from_dict(_without("straight_coast", "physics"))
     assert s.physics == scenes.PhysicalParams()
-    assert s.physics == scenes.load("straight_coast").physics   # the shipped scene gives the paper's values
+    assert s.physics == scenes.load("straight_coast").physics  # the shipped scene gives the paper's values
     (note,) = s.notes
     assert note.startswith("warning: the scene has no [physics] section")
     for key in PHYSICS_LIMITS:
@@ -62,7 +62,7 @@ def test_a_scene_without_a_coast_drifts_in_open_water_and_says_so():
     s = scenes.Scene.from_dict(_without("straight_coast", "coast", "domain"))
     assert s.coast is None and s.coasts == ()
     assert s.notes == ("note: the scene has no coast ([coast] or [[coasts]]): the ice drifts in open water",)
-    assert scenes.load("free_drift").notes == s.notes   # shipped without a coast on purpose
+    assert scenes.load("free_drift").notes == s.notes  # shipped without a coast on purpose
 
 
 def test_the_quiet_defaults_leave_no_note():
@@ -99,8 +99,12 @@ def test_the_command_line_says_the_notes(tmp_path):
         for k, v in data[section].items():
             lines.append(f"{k} = {_toml(v)}")
     path.write_text("\n".join(lines) + "\n")
-    proc = subprocess.run([sys.executable, "-m", "comparisons.cli", "analytic", str(path), "--json"],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "comparisons.cli", "analytic", str(path), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "broken-ice: warning: the scene has no [physics] section" in proc.stderr
     assert "rho = 910 kg m^-3" in proc.stderr

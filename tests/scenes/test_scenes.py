@@ -23,8 +23,16 @@ def test_shipped_scene_names():
 def test_straight_coast_is_the_papers():
     s = scenes.load("straight_coast")
     p = s.physics
-    assert (p.rho, p.f, p.C_w, p.C_a, p.h_ice, p.alpha_deg, p.beta_deg, p.sin_phi) == \
-        (910.0, 1.44e-4, 0.652, 0.0126, 1.0, 22.5, 22.5, 0.3)
+    assert (p.rho, p.f, p.C_w, p.C_a, p.h_ice, p.alpha_deg, p.beta_deg, p.sin_phi) == (
+        910.0,
+        1.44e-4,
+        0.652,
+        0.0126,
+        1.0,
+        22.5,
+        22.5,
+        0.3,
+    )
     assert (s.wind.speed, s.wind.zeta_deg) == (9.3, 45.0)
     sites = s.particle_sites()
     assert sites.shape == (256, 2)
@@ -107,9 +115,11 @@ def test_boxes_are_read_validated_and_kept_in_the_scene_key():
     assert bool(jammed.contains(120e3, 200e3)) and not bool(jammed.contains(135e3, 200e3))
     assert '"boxes"' in s.physical_key()
     data, _ = scenes.read_table("corner_coast")
-    for bad, field in (({"name": "b", "x": [1.0, 0.0], "y": [0.0, 1.0]}, "boxes[0].x"),
-                       ({"name": "b", "x": [0.0], "y": [0.0, 1.0]}, "boxes[0].x"),
-                       ({"name": "b", "x": [0.0, 1.0], "y": [0.0, 1.0], "z": 1}, "boxes[0]")):
+    for bad, field in (
+        ({"name": "b", "x": [1.0, 0.0], "y": [0.0, 1.0]}, "boxes[0].x"),
+        ({"name": "b", "x": [0.0], "y": [0.0, 1.0]}, "boxes[0].x"),
+        ({"name": "b", "x": [0.0, 1.0], "y": [0.0, 1.0], "z": 1}, "boxes[0]"),
+    ):
         with pytest.raises(scenes.SceneError) as err:
             scenes.Scene.from_dict({**data, "boxes": [bad]})
         assert field in str(err.value)
@@ -120,8 +130,10 @@ def test_a_method_can_have_its_own_end_time():
     assert s.time.t_end == 72000.0 and dict(s.time.t_end_by_method) == {"dem": 1036800.0}
     assert s.for_method("dem").time.t_end == 1036800.0 and s.for_method("sph").time.t_end == 72000.0
     # The view a method runs has no other method's end, so SPH's key ignores the DEM's end time.
-    assert s.for_method("sph").physical_key() == scenes.load("straight_coast", ["time.t_end_dem=5e5"]).for_method(
-        "sph").physical_key()
+    assert (
+        s.for_method("sph").physical_key()
+        == scenes.load("straight_coast", ["time.t_end_dem=5e5"]).for_method("sph").physical_key()
+    )
     # An override of time.t_end ends every method there, unless a method's end is overridden too.
     short = scenes.load("straight_coast", ["time.t_end=3600"])
     assert short.for_method("dem").time.t_end == 3600.0
@@ -135,19 +147,19 @@ def test_a_method_can_have_its_own_end_time():
 
 def test_strait_is_a_basin_feeding_a_channel_with_a_gate_across_its_mouth():
     s = scenes.load("strait")
-    assert (s.wind.speed, s.wind.zeta_deg, s.physics.h_ice) == (5.3, -90.0, 1.0)   # Marquis et al. (2024)
+    assert (s.wind.speed, s.wind.zeta_deg, s.physics.h_ice) == (5.3, -90.0, 1.0)  # Marquis et al. (2024)
     sites = s.particle_sites()
-    assert 500 < len(sites) < 1500 and s.n_on_land > 0        # the funnel's land corners are clipped
+    assert 500 < len(sites) < 1500 and s.n_on_land > 0  # the funnel's land corners are clipped
     g = s.coast.geometry
     # the channel is 40 km wide: water between x = 55 and 95 km, land beyond, below its mouth
     d = g.signed_distance(np.array([54e3, 56e3, 75e3, 94e3, 96e3]), np.full(5, 50e3))
     assert d[0] < 0 and d[4] < 0 and np.all(d[1:4] > 0)
     assert d[2] == pytest.approx(20e3)
     (gate,) = s.gates
-    assert gate.normal == pytest.approx((0.0, -1.0))         # positive down the channel
+    assert gate.normal == pytest.approx((0.0, -1.0))  # positive down the channel
     ends = g.signed_distance(np.array([gate.a[0], gate.b[0]]), np.array([gate.a[1], gate.b[1]]))
-    assert np.all(ends < -3 * s.ice.spacing)                   # from land to land, beyond the kernel's reach
-    assert np.all(sites[:, 1] > gate.a[1])                     # the ice starts upstream of the gate
+    assert np.all(ends < -3 * s.ice.spacing)  # from land to land, beyond the kernel's reach
+    assert np.all(sites[:, 1] > gate.a[1])  # the ice starts upstream of the gate
 
 
 def test_a_table_of_an_array_is_overridden_by_its_index():
@@ -157,11 +169,15 @@ def test_a_table_of_an_array_is_overridden_by_its_index():
     s = scenes.load("strait", ["coasts.0.points=" + str(west), "gates.0.b=[45000.0, 90000.0]"])
     assert s.coasts[0].points[2] == (65e3, 100e3) and s.gates[0].b == (45e3, 90e3)
     assert s.coasts[1].points == scenes.load("strait").coasts[1].points
-    for bad in ("coasts.2.points=[[0.0, 0.0], [1.0, 1.0]]", "coasts.points=[[0.0, 0.0], [1.0, 1.0]]",
-                "gates.0=1", "probes.x.y=1"):
+    for bad in (
+        "coasts.2.points=[[0.0, 0.0], [1.0, 1.0]]",
+        "coasts.points=[[0.0, 0.0], [1.0, 1.0]]",
+        "gates.0=1",
+        "probes.x.y=1",
+    ):
         with pytest.raises(scenes.SceneError, match="by its index") as err:
             scenes.load("strait", [bad])
         assert err.value.field == bad.split("=")[0]
-    with pytest.raises(scenes.SceneError) as err:   # a crossing coast is refused as in the file
+    with pytest.raises(scenes.SceneError) as err:  # a crossing coast is refused as in the file
         scenes.load("strait", ["coasts.0.points=[[0.0, 400000.0], [200000.0, 100000.0]]"])
     assert err.value.field.startswith("coasts[")

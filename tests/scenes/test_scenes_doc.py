@@ -38,6 +38,7 @@ def _put(*path):
         for p in path:
             node = node.setdefault(p, {}) if isinstance(p, str) else node[p]
         node[BOGUS] = 1
+
     return change
 
 
@@ -90,7 +91,7 @@ def test_every_method_key_is_in_the_doc(method):
         sections.check(scene, method)
     allowed = _allowed(err.value)
     assert allowed == sorted(sections.keys(method))
-    section = text[text.index(f"- `[{method}]`"):]
+    section = text[text.index(f"- `[{method}]`") :]
     section = section[: section.index("\n- ") if "\n- " in section else None]
     missing = [k for k in allowed if f"`{k}`" not in section]
     assert not missing, f"docs/scenes.md's [{method}] entry does not name: {missing}"

@@ -11,11 +11,23 @@ from hypothesis import strategies as st
 import scenes
 
 BAD = [
-    ("physics.rho", -1.0), ("physics.rho", 0.0), ("physics.h_ice", 0.0), ("physics.h_ice", -2.0),
-    ("ice.spacing", 0.0), ("ice.spacing", -7000.0), ("time.t_end", 0.0), ("time.t_end", -1.0),
-    ("ice.concentration", 0.0), ("ice.concentration", 1.5), ("physics.C_w", math.nan),
-    ("wind.speed", math.inf), ("physics.sin_phi", 1.0), ("physics.rho", True),
-    ("physics.rho", "heavy"), ("physics.rhoo", 900.0), ("time.output_interval", 1e12),
+    ("physics.rho", -1.0),
+    ("physics.rho", 0.0),
+    ("physics.h_ice", 0.0),
+    ("physics.h_ice", -2.0),
+    ("ice.spacing", 0.0),
+    ("ice.spacing", -7000.0),
+    ("time.t_end", 0.0),
+    ("time.t_end", -1.0),
+    ("ice.concentration", 0.0),
+    ("ice.concentration", 1.5),
+    ("physics.C_w", math.nan),
+    ("wind.speed", math.inf),
+    ("physics.sin_phi", 1.0),
+    ("physics.rho", True),
+    ("physics.rho", "heavy"),
+    ("physics.rhoo", 900.0),
+    ("time.output_interval", 1e12),
 ]
 
 
@@ -39,11 +51,15 @@ def test_self_crossing_coast_is_refused():
 
 
 def test_ice_region_over_land_is_clipped_and_refused_when_all_on_land():
-    s = scenes.load("straight_coast", {"ice.region": {"kind": "rectangle", "x": [50e3, 150e3], "y": [0.0, 112e3]}})
+    s = scenes.load(
+        "straight_coast", {"ice.region": {"kind": "rectangle", "x": [50e3, 150e3], "y": [0.0, 112e3]}}
+    )
     x = s.particle_sites()[:, 0]
     assert x.max() <= 112e3 - 3500.0 and s.n_on_land > 0 and s.n_dropped >= s.n_on_land
     with pytest.raises(scenes.SceneError, match="lies on land") as err:
-        scenes.load("straight_coast", {"ice.region": {"kind": "rectangle", "x": [120e3, 150e3], "y": [0.0, 112e3]}})
+        scenes.load(
+            "straight_coast", {"ice.region": {"kind": "rectangle", "x": [120e3, 150e3], "y": [0.0, 112e3]}}
+        )
     assert err.value.field == "ice.region"
 
 
@@ -72,14 +88,35 @@ def test_malformed_override_is_refused():
 
 # -- property-based: any malformed value in any physical field --------------------------------
 
-FIELDS = ["physics.rho", "physics.f", "physics.C_a", "physics.C_w", "physics.h_ice",
-          "physics.alpha_deg", "physics.beta_deg", "physics.sin_phi", "wind.speed", "wind.zeta_deg",
-          "ice.spacing", "ice.concentration", "ice.seed", "time.t_end", "time.output_interval",
-          "coast.corner_radius", "coast.mu", "coast.corners", "coast.land", "domain.periodic_y"]
+FIELDS = [
+    "physics.rho",
+    "physics.f",
+    "physics.C_a",
+    "physics.C_w",
+    "physics.h_ice",
+    "physics.alpha_deg",
+    "physics.beta_deg",
+    "physics.sin_phi",
+    "wind.speed",
+    "wind.zeta_deg",
+    "ice.spacing",
+    "ice.concentration",
+    "ice.seed",
+    "time.t_end",
+    "time.output_interval",
+    "coast.corner_radius",
+    "coast.mu",
+    "coast.corners",
+    "coast.land",
+    "domain.periodic_y",
+]
 
 junk = st.one_of(
-    st.text(max_size=8), st.booleans(), st.none().map(lambda _: {"nested": 1}),
-    st.lists(st.integers(), max_size=3), st.sampled_from([math.nan, math.inf, -math.inf]),
+    st.text(max_size=8),
+    st.booleans(),
+    st.none().map(lambda _: {"nested": 1}),
+    st.lists(st.integers(), max_size=3),
+    st.sampled_from([math.nan, math.inf, -math.inf]),
 )
 
 
@@ -95,8 +132,10 @@ def test_any_malformed_value_names_its_field(field, value):
 
 
 @settings(max_examples=100, deadline=None)
-@given(field=st.sampled_from(["physics.rho", "physics.h_ice", "ice.spacing", "time.t_end"]),
-       value=st.floats(max_value=0.0, allow_nan=False))
+@given(
+    field=st.sampled_from(["physics.rho", "physics.h_ice", "ice.spacing", "time.t_end"]),
+    value=st.floats(max_value=0.0, allow_nan=False),
+)
 def test_non_positive_sizes_always_refused(field, value):
     with pytest.raises(scenes.SceneError) as err:
         scenes.load("straight_coast", {field: value})
@@ -104,8 +143,10 @@ def test_non_positive_sizes_always_refused(field, value):
 
 
 @settings(max_examples=60, deadline=None)
-@given(key=st.text(alphabet="abcdefghij._", min_size=1, max_size=12),
-       value=st.text(alphabet="0123456789.e-[]x", max_size=6))
+@given(
+    key=st.text(alphabet="abcdefghij._", min_size=1, max_size=12),
+    value=st.text(alphabet="0123456789.e-[]x", max_size=6),
+)
 def test_random_overrides_never_raise_anything_else(key, value):
     try:
         scenes.load("straight_coast", [f"{key}={value}"])
@@ -122,12 +163,15 @@ def test_random_scene_files_are_refused_cleanly(tmp_path_factory, text):
         scenes.load(str(path))
 
 
-@pytest.mark.parametrize("args", [
-    ["analytic", "straight_coast", "--set", "physics.rho=-1"],
-    ["analytic", "no_such_scene"],
-    ["analytic", "straight_coast", "--set", "ice.concentration=2"],
-    ["run", "straight_coast", "--method", "sph", "--set", "sph.C=-1"],
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["analytic", "straight_coast", "--set", "physics.rho=-1"],
+        ["analytic", "no_such_scene"],
+        ["analytic", "straight_coast", "--set", "ice.concentration=2"],
+        ["run", "straight_coast", "--method", "sph", "--set", "sph.C=-1"],
+    ],
+)
 def test_cli_refuses_bad_input_with_status_2_and_no_traceback(args):
     proc = subprocess.run([sys.executable, "-m", "comparisons.cli", *args], capture_output=True, text=True)
     assert proc.returncode == 2
@@ -141,10 +185,12 @@ def test_errors_survive_pickling():
 
     from comparisons import cache, runner
 
-    for err in (scenes.SceneError("physics.rho", -1.0, "must be > 0", source="a.toml"),
-                scenes.ResourceError("run.max_hours", 30.0, "the run needs about 40 h"),
-                runner.CheckpointError("x/checkpoint.npz", "checkpoint", "is corrupt"),
-                cache.CacheError("x", "cache entry", "is corrupt")):
+    for err in (
+        scenes.SceneError("physics.rho", -1.0, "must be > 0", source="a.toml"),
+        scenes.ResourceError("run.max_hours", 30.0, "the run needs about 40 h"),
+        runner.CheckpointError("x/checkpoint.npz", "checkpoint", "is corrupt"),
+        cache.CacheError("x", "cache entry", "is corrupt"),
+    ):
         back = pickle.loads(pickle.dumps(err))
         assert type(back) is type(err) and str(back) == str(err)
         assert (back.field, back.value, back.allowed) == (err.field, err.value, err.allowed)

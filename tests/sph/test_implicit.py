@@ -32,27 +32,107 @@ class _Step:
     def __init__(self, sim, dt):
         self.s, self.dt = sim, dt
         v = sim.vec
-        (self.un, self.vn, self.ru, self.rv, self.du, self.dv, self.zu, self.zv, self.wu, self.wv, self.sxx,
-         self.syy, self.txy, self.up, self.vp) = (v[k] for k in range(I.N_VEC))
+        (
+            self.un,
+            self.vn,
+            self.ru,
+            self.rv,
+            self.du,
+            self.dv,
+            self.zu,
+            self.zv,
+            self.wu,
+            self.wv,
+            self.sxx,
+            self.syy,
+            self.txy,
+            self.up,
+            self.vp,
+        ) = (v[k] for k in range(I.N_VEC))
         op.kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, sim.nl_g)
         I.start_step(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, self.un, self.vn, self.up, self.vp)
 
     def residual(self, u, v):
         """The step's residual at w = (u, v) (which becomes the linearisation point)."""
         s = self.s
-        I.evaluate_residual(s.x, s.y, u, v, self.up, self.vp, self.un, self.vn, s.rho, s.vol, s.nl_start, s.nl,
-                            s.nl_img, s.nl_g, s.prm, s.segs, s.arcs, self.dt, s.co, self.sxx, self.syy, self.txy,
-                            self.ru, self.rv, s.red)
+        I.evaluate_residual(
+            s.x,
+            s.y,
+            u,
+            v,
+            self.up,
+            self.vp,
+            self.un,
+            self.vn,
+            s.rho,
+            s.vol,
+            s.nl_start,
+            s.nl,
+            s.nl_img,
+            s.nl_g,
+            s.prm,
+            s.segs,
+            s.arcs,
+            self.dt,
+            s.co,
+            self.sxx,
+            self.syy,
+            self.txy,
+            self.ru,
+            self.rv,
+            s.red,
+        )
         return self.ru.copy(), self.rv.copy()
 
     def operator(self, zu, zv):
         """``A z`` at the last linearisation point."""
         s = self.s
         zu, zv = np.ascontiguousarray(zu), np.ascontiguousarray(zv)
-        op.gradient_pass(s.x, s.y, zu, zv, zu, zv, s.rho, s.vol, s.nl_start, s.nl, s.nl_img, s.nl_g, s.prm, s.segs,
-                         s.arcs, self.dt, False, s.co, self.sxx, self.syy, self.txy)
-        op.divergence_pass(s.x, s.y, zu, zv, zu, zv, s.nl_start, s.nl, s.nl_img, s.nl_g, s.prm, self.dt, False, s.co,
-                           self.sxx, self.syy, self.txy, self.wu, self.wv, s.red)
+        op.gradient_pass(
+            s.x,
+            s.y,
+            zu,
+            zv,
+            zu,
+            zv,
+            s.rho,
+            s.vol,
+            s.nl_start,
+            s.nl,
+            s.nl_img,
+            s.nl_g,
+            s.prm,
+            s.segs,
+            s.arcs,
+            self.dt,
+            False,
+            s.co,
+            self.sxx,
+            self.syy,
+            self.txy,
+        )
+        op.divergence_pass(
+            s.x,
+            s.y,
+            zu,
+            zv,
+            zu,
+            zv,
+            s.nl_start,
+            s.nl,
+            s.nl_img,
+            s.nl_g,
+            s.prm,
+            self.dt,
+            False,
+            s.co,
+            self.sxx,
+            self.syy,
+            self.txy,
+            self.wu,
+            self.wv,
+            s.red,
+        )
         return self.wu.copy(), self.wv.copy()
 
 
@@ -75,10 +155,10 @@ def test_the_linearisation_is_the_derivative_of_the_residual():
     zu, zv = rng.normal(size=sim.n), rng.normal(size=sim.n)
     az = st.operator(zu, zv)
     errors = []
-    for eps in (1e-6, 1e-7):   # m/s: far below the flow's scales, above round-off
+    for eps in (1e-6, 1e-7):  # m/s: far below the flow's scales, above round-off
         r1 = st.residual(w[0] + eps * zu, w[1] + eps * zv)
-        st.residual(*w)   # back to the linearisation point
-        fd = np.concatenate([(r0[0] - r1[0]) / eps, (r0[1] - r1[1]) / eps])   # R(w) - R(w + eps z) = eps A z
+        st.residual(*w)  # back to the linearisation point
+        fd = np.concatenate([(r0[0] - r1[0]) / eps, (r0[1] - r1[1]) / eps])  # R(w) - R(w + eps z) = eps A z
         errors.append(np.linalg.norm(fd - np.concatenate(az)) / np.linalg.norm(fd))
     # First order in eps away from kinks; the plastic/capped switch of a few particles may sit
     # inside the perturbation, so ask for agreement to 1e-3 at the smaller eps.
@@ -103,6 +183,7 @@ def test_the_preconditioner_inverts_the_operators_diagonal_blocks():
 
 def test_free_drift_is_the_analytic_balance_at_any_step():
     import analytic
+
     scene = scenes.load("free_drift", ["sph.stress=implicit", "sph.C=5"])
     result = runner.execute(scene, "sph")
     s = metrics.summarize(result)
@@ -118,11 +199,19 @@ def _wall_scene(normal, tangential):
     """One particle pressed against a north-south wall at x = 112 km by a constant wind of
     ``normal`` and ``tangential`` m s^-2 per unit mass (drag and wind unturned, no Coriolis)."""
     rho, h, speed = 910.0, 1.0, 9.3
-    tau = rho * h * np.hypot(normal, tangential)          # N m^-2 the wind must exert (Eq. 2: C_a V_a)
+    tau = rho * h * np.hypot(normal, tangential)  # N m^-2 the wind must exert (Eq. 2: C_a V_a)
     zeta = np.degrees(np.arctan2(tangential, normal))
     data = {
-        "physics": {"rho": rho, "f": 0.0, "C_a": tau / speed, "C_w": 0.652, "h_ice": h, "alpha_deg": 0.0,
-                    "beta_deg": 0.0, "sin_phi": 0.3},
+        "physics": {
+            "rho": rho,
+            "f": 0.0,
+            "C_a": tau / speed,
+            "C_w": 0.652,
+            "h_ice": h,
+            "alpha_deg": 0.0,
+            "beta_deg": 0.0,
+            "sin_phi": 0.3,
+        },
         "wind": {"speed": speed, "zeta_deg": float(zeta)},
         "coast": {"points": [[112e3, -500e3], [112e3, 500e3]], "mu": 0.3},
         "ice": {"spacing": 7000.0, "floes": [{"x": 112e3 - 3500.0, "y": 0.0, "diameter": 7000.0}]},
@@ -144,7 +233,7 @@ def test_a_particle_pushed_along_a_wall_sticks_or_slides_as_coulomb_says(ratio):
     assert sim.status == "ok", sim.reason
     k = 0.652 / 910.0
     expect = max(0.0, (tangential - 0.3 * normal) / k)
-    assert abs(sim.u[0]) < 1e-6   # the wall holds it (normal force balanced, the spring at rest)
+    assert abs(sim.u[0]) < 1e-6  # the wall holds it (normal force balanced, the spring at rest)
     assert abs(sim.v[0] - expect) < 1e-6 + 1e-4 * expect, (sim.v[0], expect)
 
 
@@ -173,13 +262,16 @@ def test_bit_identical_on_one_and_two_threads(monkeypatch):
 
     def run(threads):
         scene = _patch(side=30)
-        sim = sph.Simulation(scene, {**scene.numerics("sph"), "threads": threads, "stress": "implicit", "dt": 300.0})
+        sim = sph.Simulation(
+            scene, {**scene.numerics("sph"), "threads": threads, "stress": "implicit", "dt": 300.0}
+        )
         _shake(sim)
         sim.u *= 0.1
         sim.v *= 0.1
         sim.advance(1200.0, 10**6)
         assert sim.status == "ok", sim.reason
         return sim
+
     a, b = run(1), run(2)
     assert b.loop_threads == 2
     for k in ("x", "y", "u", "v", "rho", "p"):
@@ -195,8 +287,17 @@ def test_a_solve_that_does_not_converge_stops_the_run_with_its_residual():
     assert "did not converge" in sim.reason and "residual" in sim.reason and "m/s" in sim.reason
 
 
-@pytest.mark.parametrize("key,value", [("stress", "semi"), ("implicit_tol", 0.0), ("implicit_max_iter", 0),
-                                       ("krylov_dim", 0), ("krylov_rtol", 1.0), ("implicit_solver", "broyden")])
+@pytest.mark.parametrize(
+    "key,value",
+    [
+        ("stress", "semi"),
+        ("implicit_tol", 0.0),
+        ("implicit_max_iter", 0),
+        ("krylov_dim", 0),
+        ("krylov_rtol", 1.0),
+        ("implicit_solver", "broyden"),
+    ],
+)
 def test_bad_implicit_numerics_are_refused_naming_the_field(key, value):
     with pytest.raises(scenes.SceneError) as err:
         sph.Simulation(scenes.load("straight_coast"), {"stress": "implicit", key: value})

@@ -46,7 +46,7 @@ def test_hint_sets_the_attribute_and_changes_nothing_else():
     out_p, ir_p, _ = _compiled(_plain)
     assert '"prefer-vector-width"="512"' in ir_h
     assert '"prefer-vector-width"="512"' not in ir_p
-    np.testing.assert_allclose(out_h, out_p, rtol=1e-13)   # only the summation order may differ
+    np.testing.assert_allclose(out_h, out_p, rtol=1e-13)  # only the summation order may differ
     np.testing.assert_allclose(out_h, np.sum(np.linspace(0.0, 1.0, 1000) ** 2), rtol=1e-13)
 
 
@@ -78,6 +78,8 @@ def test_the_pair_loops_carry_the_hint(tmp_path):
     # numba's inspect_* show the code only of functions compiled in the process, so this
     # compiles the kernels into an empty cache in a subprocess.
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
-    proc = subprocess.run([sys.executable, "-c", _PAIR_LOOPS], env=env, capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-c", _PAIR_LOOPS], env=env, capture_output=True, text=True, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip().endswith("ok")

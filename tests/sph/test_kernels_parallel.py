@@ -13,9 +13,16 @@ from tests.sph.helpers import scene_from
 def _patch(side=70):
     """A disordered, compressed, periodic patch of side**2 particles (above the parallel threshold)."""
     L = side * 7000.0
-    return scene_from("free_drift", {"ice.region": {"kind": "rectangle", "x": [0.0, L], "y": [0.0, L]},
-                                     "domain.periodic_y": L, "sph.dt": 20.0, "time.t_end": 3600.0,
-                                     "time.output_interval": 600.0})
+    return scene_from(
+        "free_drift",
+        {
+            "ice.region": {"kind": "rectangle", "x": [0.0, L], "y": [0.0, L]},
+            "domain.periodic_y": L,
+            "sph.dt": 20.0,
+            "time.t_end": 3600.0,
+            "time.output_interval": 600.0,
+        },
+    )
 
 
 def _shake(sim, seed=0):

@@ -9,7 +9,7 @@ import sph
 from comparisons.baselines import sph_numpy
 from sph import rheology
 from sph.solver import disordered
-from tests.sph.helpers import QUIET, lone_particle, scene_from
+from tests.sph.helpers import lone_particle, scene_from
 
 
 def _disordered(scene, seed=0, jitter=0.15, speed=0.05):
@@ -31,8 +31,15 @@ def test_compiled_passes_equal_the_numpy_formulas(name):
 
 def test_pair_forces_conserve_momentum():
     """No wind, drag, Coriolis or walls: the symmetric stress divergence sums to zero."""
-    scene = scene_from("free_drift", {"physics.f": 0.0, "physics.C_a": 0.0, "physics.C_w": 0.0,
-                                      "ice.region": {"kind": "rectangle", "x": [0.0, 70e3], "y": [0.0, 70e3]}})
+    scene = scene_from(
+        "free_drift",
+        {
+            "physics.f": 0.0,
+            "physics.C_a": 0.0,
+            "physics.C_w": 0.0,
+            "ice.region": {"kind": "rectangle", "x": [0.0, 70e3], "y": [0.0, 70e3]},
+        },
+    )
     sim = _disordered(scene, jitter=0.3, speed=0.1)
     total = np.array([sim.ax.sum(), sim.ay.sum()])
     scale = np.abs(sim.ax).sum() + np.abs(sim.ay).sum()
@@ -41,9 +48,16 @@ def test_pair_forces_conserve_momentum():
 
 
 def test_momentum_conserved_over_many_steps():
-    scene = scene_from("free_drift", {"physics.f": 0.0, "physics.C_a": 0.0, "physics.C_w": 0.0,
-                                      "ice.region": {"kind": "rectangle", "x": [0.0, 70e3], "y": [0.0, 70e3]},
-                                      "sph.dt": 5.0})
+    scene = scene_from(
+        "free_drift",
+        {
+            "physics.f": 0.0,
+            "physics.C_a": 0.0,
+            "physics.C_w": 0.0,
+            "ice.region": {"kind": "rectangle", "x": [0.0, 70e3], "y": [0.0, 70e3]},
+            "sph.dt": 5.0,
+        },
+    )
     sim = _disordered(scene, jitter=0.2, speed=0.05)
     p0 = np.array([sim.u.sum(), sim.v.sum()])
     sim.advance(2000.0, 10_000)
@@ -55,6 +69,7 @@ def test_momentum_conserved_over_many_steps():
 def test_uniformly_moving_patch_stays_uniform():
     """At the free-drift velocity nothing but the uniform balance acts: no spurious stress."""
     import analytic
+
     scene = scene_from("free_drift")
     u, v = analytic.free_drift_velocity(scene.physics, scene.wind)
     scene = scene_from("free_drift", {"ice.velocity": [u, v], "time.t_end": 7200.0})
@@ -111,8 +126,8 @@ def test_lone_particle_against_a_straight_wall_gets_eqs_25_26():
     sim, ax, ay = _wall_accel(scene)
     m = sim.num.mass * scene.physics.h_ice
     fn = beta * (d / 2 - gap)
-    assert ax == pytest.approx(-fn / m, rel=1e-12)              # pushed west, into the water
-    assert ay == pytest.approx(-mu * fn / m, rel=1e-12)         # friction against the motion
+    assert ax == pytest.approx(-fn / m, rel=1e-12)  # pushed west, into the water
+    assert ay == pytest.approx(-mu * fn / m, rel=1e-12)  # friction against the motion
     # Beyond Delta/2 nothing acts.
     scene = lone_particle(112e3 - 3600.0, 0.0, 0.0, 0.05, [[112e3, -50e3], [112e3, 50e3]])
     assert _wall_accel(scene)[1:] == (0.0, 0.0)

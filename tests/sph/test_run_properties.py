@@ -54,9 +54,22 @@ def test_advance_lands_exactly_on_the_target():
     assert sim.advance(1000.0, 10**9) and sim.t == 1000.0
 
 
-@pytest.mark.parametrize("key,value", [("C", -1), ("C", "big"), ("dt", "sometimes"), ("dt", 0), ("eta_max", 0),
-                                       ("gamma", float("nan")), ("rho_max_over_rho0", 1.0), ("cutoff", 1.0),
-                                       ("threads", -1), ("wall_friction", "sticky"), ("nonsense", 1)])
+@pytest.mark.parametrize(
+    "key,value",
+    [
+        ("C", -1),
+        ("C", "big"),
+        ("dt", "sometimes"),
+        ("dt", 0),
+        ("eta_max", 0),
+        ("gamma", float("nan")),
+        ("rho_max_over_rho0", 1.0),
+        ("cutoff", 1.0),
+        ("threads", -1),
+        ("wall_friction", "sticky"),
+        ("nonsense", 1),
+    ],
+)
 def test_bad_numerics_are_refused_naming_the_field(key, value):
     with pytest.raises(scenes.SceneError) as err:
         sph.Simulation(scenes.load("straight_coast"), {key: value})
@@ -111,8 +124,9 @@ def test_freshly_compiled_and_cached_kernels_give_the_same_bits(tmp_path):
     # into that cache, for the rest of the suite to load. Where the cache is warm, that process
     # loaded kernels, and one compiling into an empty folder takes its place.
     def run(env):
-        proc = subprocess.run([sys.executable, "-c", _FINGERPRINT], env=env, capture_output=True, text=True,
-                              timeout=900)
+        proc = subprocess.run(
+            [sys.executable, "-c", _FINGERPRINT], env=env, capture_output=True, text=True, timeout=900
+        )
         assert proc.returncode == 0, proc.stderr[-2000:]
         return json.loads(proc.stdout.strip().splitlines()[-1])
 
@@ -122,6 +136,6 @@ def test_freshly_compiled_and_cached_kernels_give_the_same_bits(tmp_path):
         env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba")
         fresh = run(env)
     cached = run(env)
-    assert fresh["hits"] == 0 and fresh["misses"] > 0, fresh     # compiled, nothing loaded
+    assert fresh["hits"] == 0 and fresh["misses"] > 0, fresh  # compiled, nothing loaded
     assert cached["misses"] == 0 and cached["hits"] > 0, cached  # loaded, nothing compiled
     assert fresh["prints"] == cached["prints"] and len(fresh["prints"]) == 2

@@ -71,9 +71,25 @@ def test_auto_step_reaches_the_C_0005_profile_in_five_times_fewer_steps():
 
 def test_unstable_run_stops_with_reason_and_keeps_outputs(tmp_path):
     out = tmp_path / "c2"
-    proc = subprocess.run([sys.executable, "-m", "comparisons.cli", "run", "straight_coast", "--method", "sph",
-                           "--set", "sph.C=2", "--json", "--quiet", "--out", str(out)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "comparisons.cli",
+            "run",
+            "straight_coast",
+            "--method",
+            "sph",
+            "--set",
+            "sph.C=2",
+            "--json",
+            "--quiet",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 3, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["status"] == "unstable"
@@ -86,14 +102,46 @@ def test_unstable_run_stops_with_reason_and_keeps_outputs(tmp_path):
 
 def test_output_files_hold_the_contract(tmp_path):
     out = tmp_path / "short"
-    proc = subprocess.run([sys.executable, "-m", "comparisons.cli", "run", "straight_coast", "--method", "sph",
-                           "--set", "time.t_end=7200", "--json", "--quiet", "--out", str(out)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "comparisons.cli",
+            "run",
+            "straight_coast",
+            "--method",
+            "sph",
+            "--set",
+            "time.t_end=7200",
+            "--json",
+            "--quiet",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
-    for key in ("status", "reason", "steps", "dt_s", "wall_time_s", "t_end_s", "v_mean", "v_analytic",
-                "v_rel_error", "v_dispersion", "p_wall", "p_wall_analytic", "p_slope", "p_slope_analytic",
-                "p_slope_rel_error", "p_rel_error", "rho_max_ratio"):
+    for key in (
+        "status",
+        "reason",
+        "steps",
+        "dt_s",
+        "wall_time_s",
+        "t_end_s",
+        "v_mean",
+        "v_analytic",
+        "v_rel_error",
+        "v_dispersion",
+        "p_wall",
+        "p_wall_analytic",
+        "p_slope",
+        "p_slope_analytic",
+        "p_slope_rel_error",
+        "p_rel_error",
+        "rho_max_ratio",
+    ):
         assert key in summary, key
     assert json.loads((out / "summary.json").read_text()) == summary
     params = json.loads((out / "params.json").read_text())
@@ -103,8 +151,9 @@ def test_output_files_hold_the_contract(tmp_path):
     for k in ("x", "y", "u", "v", "rho", "p"):
         assert snaps[k].shape == (3, 256)
     # Column j is the same particle: at t = 0 the lattice in the scene's order.
-    assert np.array_equal(np.column_stack([snaps["x"][0], snaps["y"][0]]),
-                          scenes.load("straight_coast").particle_sites())
+    assert np.array_equal(
+        np.column_stack([snaps["x"][0], snaps["y"][0]]), scenes.load("straight_coast").particle_sites()
+    )
     # The summary can be recomputed from the files alone.
     v_last = snaps["v"][-1]
     x_last = snaps["x"][-1]
