@@ -32,7 +32,7 @@ MAX_HALVINGS = 10
 #: until then, so a stiff spell is not retried at the step that failed every time
 GROW_BELOW = 1.0 / 3.0
 
-D_RHO, D_SPEED, D_ITER_MAX, D_CHANGE, D_DT_MIN, D_DT_MAX, D_GAP, D_UNKNOWNS = range(8)
+D_RHO, D_SPEED, D_ITER_MAX, D_CHANGE, D_DT_MIN, D_DT_MAX, D_GAP, D_UNKNOWNS, D_REMOVED = range(9)
 #: ist: steps, iterations of the steps taken, iterations of the attempts halved, halvings (all
 #: reasons), halvings because the nonlinear solve did not converge
 I_STEPS, I_ITER, I_ITER_LOST, I_HALVINGS, I_UNCONVERGED = range(5)
@@ -75,7 +75,7 @@ class Simulation:
         self.eta = np.zeros_like(self.rho)
         self.st = np.array([0.0, 0.0, num.dt_max])  # t, last dt, the step controller's next step
         self.ist = np.zeros(5, dtype=np.int64)  # see I_STEPS ...
-        self.diag = np.array([float(self.rho.max()), 0.0, 0.0, 0.0, np.inf, 0.0, np.inf, 0.0])
+        self.diag = np.array([float(self.rho.max()), 0.0, 0.0, 0.0, np.inf, 0.0, np.inf, 0.0, 0.0])
         self.mass0 = float(self.rho.sum())
         self.status, self.reason = "ok", ""
         self.work = implicit.Work(m)
@@ -183,6 +183,13 @@ class Simulation:
         self.u, self._u_new = self._u_new, self.u
         self.v, self._v_new = self._v_new, self.v
         self.eta[:] = self.work.eta
+        # Mass below the threshold that makes a face an unknown is round-off, carried into open
+        # water by round-off velocities; left there it crosses the threshold at a step that
+        # round-off decides, differently on the two sides of a symmetric field, which then
+        # solve different faces (docs/grid.md, "Mirror symmetry"). It is removed, and counted.
+        below = self.rho <= CONC_MIN * num.rho_0
+        self.diag[D_REMOVED] += float(self.rho[below].sum())
+        self.rho[below] = 0.0
         self.st[0] = t_target if landing else t + dt
         self.st[1] = dt
         self.ist[I_STEPS] += 1
@@ -334,6 +341,10 @@ class Simulation:
             "last_change_max_m_per_s": float(d[D_CHANGE]),
             "unknowns_max": int(d[D_UNKNOWNS]),
             "mass_kg": mass * self.scene.physics.h_ice * self.mesh.dx**2,
-            "mass_rel_change": (mass - self.mass0) / self.mass0 if self.mass0 else 0.0,
+            # what the transport conserves: the mass now and the round-off mass removed below the
+            # face threshold (see _step), which is reported apart, against the initial mass
+            "mass_rel_change": (mass + float(d[D_REMOVED]) - self.mass0) / self.mass0 if self.mass0 else 0.0,
+            "mass_removed_kg": float(d[D_REMOVED]) * self.scene.physics.h_ice * self.mesh.dx**2,
+            "mass_removed_rel": float(d[D_REMOVED]) / self.mass0 if self.mass0 else 0.0,
             "threads": 1,
         }

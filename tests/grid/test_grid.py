@@ -64,7 +64,11 @@ def test_corner_mass_conserved_and_no_ice_on_land(corner):
     result, s = corner
     assert s["status"] == "ok", s["reason"]
     mass = result.fields["mass"].sum(axis=1)
-    assert np.all(np.abs(mass / mass[0] - 1) < 1e-12)
+    # the outputs' mass changes by the round-off removed below the face threshold only (reported,
+    # and itself a round-off share: below 1e-10), and the transport conserves the rest to 1e-13
+    assert 0.0 <= s["mass_removed_rel"] < 1e-10
+    assert np.all(np.abs(mass / mass[0] - 1) < 1e-12 + s["mass_removed_rel"])
+    assert abs(s["mass_rel_change"]) < 1e-13
     sim = grid.Simulation(result.scene)  # the same lattice: its land cells are not output
     dist = result.scene.coast.geometry.signed_distance(result.fields["x"][0], result.fields["y"][0])
     assert np.all(dist > 0)  # every output cell is sea
@@ -137,56 +141,16 @@ def _assert_mirrored(scene, result, k_out):
 
 def test_mirror_symmetry():
     """The flow must be mirror-symmetric about the ice field's vertical midline (see _mirror_run),
-    at every output of the first 11.5 h (23 half-hourly outputs, the pack compressed against the
-    coast from about 5 h)."""
+    at every output of the 12 h (25 half-hourly outputs, the pack compressed against the coast from
+    about 5 h and spreading into the open water beside it at 11.5-12 h). Round-off mass below the
+    face threshold, which used to break the symmetry in the last step, is removed after every step
+    (grid/solver.py ``_step``), and the removed mass is a round-off share of the total."""
     scene, result = _mirror_run()
     assert result.status == "ok"
     assert result.fields["rho"][-1].max() > scene.rho_pack  # compressed against the coast: stress acts
-    t = np.asarray(result.t)
-    for k_out in np.nonzero(t <= 41400.0 + 1e-6)[0]:
+    for k_out in range(len(result.t)):
         _assert_mirrored(scene, result, k_out)
-
-
-@pytest.mark.xfail(
-    strict=False,
-    reason=(
-        "a face is solved only when a cell beside it holds more than CONC_MIN rho_0 (grid/kernels.py), so round-off "
-        "decides when the open-water cells flanking the field switch on: round-off lateral velocities (1e-10 m/s) "
-        "leave 1e-9 to 1e-7 kg m^-2 in them, different on the two sides, which cross 9.1e-8 at different steps; when "
-        "the pack spreads into those cells (11.5 to 12 h) their intake differs by 5 %, v by 3 % of its largest value. "
-        "Removing the mass below the threshold after each step (1.6e-10 of the total here) keeps the run symmetric to "
-        "1.3e-7 at every output (docs/grid.md, 'Mirror symmetry'); not done yet, as it changes every grid run. Not "
-        "strict: where round-off falls, and so whether this run shows it, depends on the machine's floating point"
-    ),
-)
-def test_mirror_symmetry_at_12_h():
-    scene, result = _mirror_run()
-    _assert_mirrored(scene, result, -1)
-
-
-def test_mirror_symmetry_at_12_h_once_the_mass_below_the_threshold_is_removed():
-    """The diagnosis of the known failure above: the same run, stepped one step at a time with the
-    density below the face-activation threshold set to zero after every step, is symmetric at every
-    output, the 12 h one included. It fails if the asymmetry has another cause."""
-    from types import SimpleNamespace
-
-    from grid.kernels import CONC_MIN
-
-    scene, _ = _mirror_run()
-    sim = grid.Simulation(scene, MIRROR_NUMERICS)
-    lim = CONC_MIN * sim.num.rho_0
-    outputs, removed = [sim.fields()], 0.0
-    for target in scene.time.output_times()[1:]:
-        while sim.t < target and sim.status == "ok":
-            sim.advance(target, 1)
-            cut = sim.rho <= lim
-            removed += float(sim.rho[cut].sum())
-            sim.rho[cut] = 0.0
-        outputs.append(sim.fields())
-    assert sim.status == "ok" and removed < 1e-9 * sim.mass0
-    fields = {k: np.stack([o[k] for o in outputs]) for k in ("x", "y", "u", "v", "rho")}
-    for k_out in range(len(outputs)):
-        _assert_mirrored(scene, SimpleNamespace(fields=fields), k_out)
+    assert 0.0 < result.diagnostics["mass_removed_rel"] < 1e-9
 
 
 def test_checkpoint_resumes_bit_for_bit():
