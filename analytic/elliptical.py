@@ -97,9 +97,7 @@ def regularised_deformation(delta, *, delta_min: float, regularisation: str = "m
         return delta + delta_min
     if regularisation == "tanh":
         with np.errstate(divide="ignore"):
-            return np.where(
-                delta > 0, delta_min / np.tanh(delta_min / np.where(delta > 0, delta, 1.0)), delta_min
-            )
+            return np.where(delta > 0, delta_min / np.tanh(delta_min / np.where(delta > 0, delta, 1.0)), delta_min)
     raise ValueError(f"regularisation = {regularisation!r}; allowed: {', '.join(REGULARISATIONS)}")
 
 

@@ -19,9 +19,7 @@ from scenes import PhysicalParams, Wind, wind_drag
 from scenes.drift import free_drift_velocity as _solve
 
 
-def free_drift_velocity(
-    physics: PhysicalParams, wind: Wind, *, concentration: float = 1.0
-) -> tuple[float, float]:
+def free_drift_velocity(physics: PhysicalParams, wind: Wind, *, concentration: float = 1.0) -> tuple[float, float]:
     """Steady free-drift velocity (u, v), m s^-1, of a pack of the given concentration: the 2 x 2
     balance above, solved once for every method by :func:`scenes.drift.free_drift_velocity`
     (mass per unit area ``rho concentration h_ice``)."""

@@ -108,9 +108,7 @@ def solve(
     """Eq. 41 and Eq. 39 together for an ice strip of the given width (m)."""
     v = along_coast_speed(physics, wind, concentration, coast_normal_deg)
     dpdx = pressure_gradient(physics, wind, v, concentration, coast_normal_deg)
-    return StraightCoastSolution(
-        v=v, dpdx=dpdx, width=width, p_wall=dpdx * width, applicable=bool(dpdx > 0 and v > 0)
-    )
+    return StraightCoastSolution(v=v, dpdx=dpdx, width=width, p_wall=dpdx * width, applicable=bool(dpdx > 0 and v > 0))
 
 
 def residuals(

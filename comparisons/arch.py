@@ -49,9 +49,7 @@ class Verdict:
         return {("arch_" + k if not k.startswith("t_") else k): v for k, v in asdict(self).items()}
 
 
-def detect(
-    t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION, window: float = DAY
-) -> Verdict:
+def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION, window: float = DAY) -> Verdict:
     """The verdict of a mass-flux series (kg s^-1) over the outputs ``t`` (s); see the module."""
     t = np.asarray(t, dtype=float)
     f = np.abs(np.asarray(mass_flux, dtype=float))
@@ -103,9 +101,7 @@ def detect(
             peak,
             thr,
         )
-    return Verdict(
-        "flow", f"|F| never stayed below {fraction:.0%} of the first-day peak for a whole day", peak, thr
-    )
+    return Verdict("flow", f"|F| never stayed below {fraction:.0%} of the first-day peak for a whole day", peak, thr)
 
 
 def position(result, gate, k: int = -1, flow_sign: float = 1.0) -> dict:

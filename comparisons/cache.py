@@ -246,9 +246,7 @@ def load_run(path: Path) -> tuple[runner.RunResult, dict]:
     try:
         scene = scenes.Scene.from_dict(params["scene"], source=str(path / "params.json"))
     except (scenes.SceneError, KeyError) as err:
-        raise CacheError(
-            str(path), "cache entry", f"holds an unreadable scene ({err}); re-run with --force"
-        ) from None
+        raise CacheError(str(path), "cache entry", f"holds an unreadable scene ({err}); re-run with --force") from None
     t = arrays.pop("t")
     area = arrays.pop("area")
     result = runner.RunResult(

@@ -18,9 +18,7 @@ def _cache_args(p) -> None:
         help="run cache folder (default: $BROKEN_ICE_CACHE or .broken-ice-cache)",
     )
     p.add_argument("--force", action="store_true", help="recompute runs even when the cache has them")
-    p.add_argument(
-        "--jobs", type=int, default=None, metavar="N", help="parallel worker processes (default: all cores)"
-    )
+    p.add_argument("--jobs", type=int, default=None, metavar="N", help="parallel worker processes (default: all cores)")
 
 
 def register(sub) -> None:
@@ -48,9 +46,7 @@ def register(sub) -> None:
         metavar="SECTION.KEY=VALUE",
         help="a fixed override applied to every case (repeatable)",
     )
-    p.add_argument(
-        "--out", type=Path, default=None, metavar="CSV", help="where to write the table (default: print it)"
-    )
+    p.add_argument("--out", type=Path, default=None, metavar="CSV", help="where to write the table (default: print it)")
     p.add_argument(
         "--scheduler",
         default=None,
@@ -74,9 +70,7 @@ def register(sub) -> None:
         metavar="DIR",
         help="folder for the PNG files and REPORT.md (default: figures)",
     )
-    p.add_argument(
-        "--only", action="append", default=[], metavar="NAME", help="draw only this figure (repeatable)"
-    )
+    p.add_argument("--only", action="append", default=[], metavar="NAME", help="draw only this figure (repeatable)")
     p.add_argument(
         "--quick",
         action="store_true",
@@ -205,9 +199,7 @@ def register_soak(sub) -> None:
         "Exit status 3 if any run is not bounded.",
     )
     p.add_argument("--days", type=float, default=30.0, help="simulated days (default 30)")
-    p.add_argument(
-        "--methods", default="sph,dem", help="comma-separated methods (default sph,dem; also pymunk, grid)"
-    )
+    p.add_argument("--methods", default="sph,dem", help="comma-separated methods (default sph,dem; also pymunk, grid)")
     p.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the checks as JSON")
     _cache_args(p)
     p.set_defaults(func=cmd_soak)

@@ -153,9 +153,7 @@ def field(result, k: int = -1):
     scene = result.scene
     x, y = result.fields["x"][k], result.fields["y"][k]
     ok = np.isfinite(x) & np.isfinite(y)
-    return coverage_grid(
-        x[ok], y[ok], result.area[ok], scene.ice.spacing, scene.domain.periodic_y, scene.domain.y0
-    )
+    return coverage_grid(x[ok], y[ok], result.area[ok], scene.ice.spacing, scene.domain.periodic_y, scene.domain.y0)
 
 
 def contour_points(gx, gy, c, level: float) -> list[np.ndarray]:
@@ -177,9 +175,7 @@ def _resample(lines: list[np.ndarray], step: float) -> np.ndarray:
     return np.vstack(out) if out else np.zeros((0, 2))
 
 
-def edge_width(
-    result, k: int = -1, lo: float = 0.1, hi: float = 0.9, coast_clearance: float | None = None
-) -> float:
+def edge_width(result, k: int = -1, lo: float = 0.1, hi: float = 0.9, coast_clearance: float | None = None) -> float:
     """Mean distance between the ``lo`` and ``hi`` contours of the edge field, m (NaN if either is
     missing): the symmetric mean over both lines, resampled every Delta/8, of each point's
     distance to the other line. Points closer to the coast than ``coast_clearance`` (default 2

@@ -101,9 +101,7 @@ def table(names: list[str] | None = None, log=print) -> dict[str, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m comparisons.fingerprint", description=__doc__.split("\n")[0]
-    )
+    parser = argparse.ArgumentParser(prog="python -m comparisons.fingerprint", description=__doc__.split("\n")[0])
     parser.add_argument("--json", help="write the table to this file")
     parser.add_argument("--compare", help="a table written before: list the cases whose bits changed")
     parser.add_argument("--only", action="append", help="one case (repeatable), e.g. corner_coast/grid")

@@ -252,6 +252,5 @@ def read_pvd(path: Path) -> list[tuple[float, int, Path]]:
     path = Path(path)
     root = ET.parse(path).getroot()
     return [
-        (float(d.get("timestep")), int(d.get("part", 0)), path.parent / d.get("file"))
-        for d in root.iter("DataSet")
+        (float(d.get("timestep")), int(d.get("part", 0)), path.parent / d.get("file")) for d in root.iter("DataSet")
     ]

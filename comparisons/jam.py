@@ -159,9 +159,7 @@ def speedups(runs, quick) -> dict:
         if missing_reference(runs, quick, eta):
             continue
         ref = reference(runs, quick, eta)
-        exp = [explicit_dt_case(quick, eta, dt) for dt in p["dt"]] + [
-            explicit_C_case(quick, eta, C) for C in p["C"]
-        ]
+        exp = [explicit_dt_case(quick, eta, dt) for dt in p["dt"]] + [explicit_C_case(quick, eta, C) for C in p["C"]]
         imp = [implicit_case(quick, eta, C) for C in p["implicit"]]
         exp, imp = [c for c in exp if c in runs], [c for c in imp if c in runs]
         ce, we = cheapest_within(runs, exp, ref)

@@ -486,9 +486,7 @@ def jammed_state(summary: dict, box: str = "jammed") -> dict:
     return {
         "probe_v_last_day": nan if last is None else float(last),
         "box_speed": float(b["speed_mean"]) if b.get("speed_mean") is not None else nan,
-        "moving_fraction": float(summary["moving_fraction"])
-        if summary.get("moving_fraction") is not None
-        else nan,
+        "moving_fraction": float(summary["moving_fraction"]) if summary.get("moving_fraction") is not None else nan,
     }
 
 
@@ -518,9 +516,7 @@ def probe_summary(result, last_s: float = 86400.0) -> dict:
             if covered.any() and np.isfinite(p[covered]).any()
             else None,
             "covered_fraction": float(np.mean(np.isfinite(data["u"]))),
-            "peak_speed": float(np.nanmax(np.hypot(data["u"], data["v"])))
-            if np.isfinite(data["u"]).any()
-            else None,
+            "peak_speed": float(np.nanmax(np.hypot(data["u"], data["v"]))) if np.isfinite(data["u"]).any() else None,
             # Day d is the mean over the outputs from d to d + 1 days (both ends included).
             "u_day_means": day_means(data["t"], data["u"]),
             "v_day_means": day_means(data["t"], data["v"]),

@@ -159,8 +159,7 @@ def write_probes_csv(path: Path, series: dict) -> None:
         for name, data in series.items():
             for i in range(len(data["t"])):
                 w.writerow(
-                    [repr(float(data["t"][i])), name]
-                    + [repr(float(data[k][i])) for k in ("u", "v", "p", "coverage")]
+                    [repr(float(data["t"][i])), name] + [repr(float(data[k][i])) for k in ("u", "v", "p", "coverage")]
                 )
 
 

@@ -30,11 +30,7 @@ def particle_masses(result) -> np.ndarray:
     the achieved packing for floes, so that ``c A = pi r^2``); used by ``metrics.energy`` and ``gates``."""
     scene = result.scene
     floes = "r" in result.fields
-    c = (
-        float(result.diagnostics.get("concentration", scene.ice.concentration))
-        if floes
-        else scene.ice.concentration
-    )
+    c = float(result.diagnostics.get("concentration", scene.ice.concentration)) if floes else scene.ice.concentration
     return scene.physics.rho * c * scene.physics.h_ice * np.asarray(result.area, dtype=float)
 
 

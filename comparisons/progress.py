@@ -100,9 +100,7 @@ class Progress:
             return
         self.last, self.last_pct = now, pct
         self.stream.write(
-            ("\r" if self.redraw else "")
-            + self.line(now, t, t_end, steps, pct)
-            + ("" if self.redraw else "\n")
+            ("\r" if self.redraw else "") + self.line(now, t, t_end, steps, pct) + ("" if self.redraw else "\n")
         )
         self.stream.flush()
         self.drawn = True
@@ -133,11 +131,7 @@ def compile_note(method: str, numerics: dict | None = None) -> str | None:
     """``"compiling kernels (first run of this method in this environment, about N s)"`` when
     ``method``'s numba cache is cold for a run with ``numerics`` (module docstring), else None."""
     numerics = numerics or {}
-    parts = [
-        (module, s)
-        for (m, k, v), (module, s) in COLD_PARTS.items()
-        if m == method and str(numerics.get(k)) == v
-    ]
+    parts = [(module, s) for (m, k, v), (module, s) in COLD_PARTS.items() if m == method and str(numerics.get(k)) == v]
     if kernels_cold(method):
         seconds = COMPILE_S.get(method, 0.0) + sum(s for _, s in parts)
     else:

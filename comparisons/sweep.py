@@ -101,9 +101,7 @@ class SweepError(scenes.SceneError):
         super().__init__("cases", labels, allowed)
 
 
-def _compute(
-    case: Case, cache_dir: str, force: bool, threads: int, progress: bool = False
-) -> tuple[Case, str, dict]:
+def _compute(case: Case, cache_dir: str, force: bool, threads: int, progress: bool = False) -> tuple[Case, str, dict]:
     """Worker: one case through the cache. Returns the case, its folder and its summary.
 
     With ``progress``, a case running longer than a few seconds writes progress lines of its own
@@ -173,9 +171,7 @@ def run_cases(
     cache_dir = cache.default_dir() if cache_dir is None else Path(cache_dir)
     demands, cap = validate(cases)
     bar = _Bar(len(cases), enabled=progress)
-    out: dict[Case, tuple[Path, dict]] = (
-        {} if force else cached_cases(cases, cache_dir)
-    )  # read cheaply, in order
+    out: dict[Case, tuple[Path, dict]] = {} if force else cached_cases(cases, cache_dir)  # read cheaply, in order
     for case in out:
         bar.tick(case, out[case][1], cached=True)
     todo = [case for case in cases if case not in out]
@@ -201,9 +197,7 @@ def run_cases(
             initializer=die_with_parent,
             initargs=(os.getpid(),),
         ) as pool:
-            futures = {
-                pool.submit(_compute, case, str(cache_dir), force, threads, progress): case for case in todo
-            }
+            futures = {pool.submit(_compute, case, str(cache_dir), force, threads, progress): case for case in todo}
             for fut in as_completed(futures):
                 try:
                     c, path, summary = fut.result()
@@ -273,9 +267,7 @@ def _run_dask(cases, address, cache_dir, force, bar):
     out = {}
     with Client(address) as client:
         threads = 1
-        futures = [
-            client.submit(_compute, case, str(cache_dir), force, threads, pure=False) for case in cases
-        ]
+        futures = [client.submit(_compute, case, str(cache_dir), force, threads, pure=False) for case in cases]
         for fut in dask_completed(futures):
             c, path, summary = fut.result()
             out[c] = (Path(path), summary)

@@ -435,7 +435,5 @@ def compute_forces(
 
     # External forces.
     for i in range(n):
-        fx[i], fy[i], tq[i] = add_external(
-            u[i], v[i], w[i], r[i], m[i], area[i], forcing, fx[i], fy[i], tq[i]
-        )
+        fx[i], fy[i], tq[i] = add_external(u[i], v[i], w[i], r[i], m[i], area[i], forcing, fx[i], fy[i], tq[i])
     return code, bad_i, bad_j

@@ -297,8 +297,7 @@ def periodic_coast_piece(
             raise SceneError(
                 "coast.points",
                 [list(map(float, p)) for p in geometry.segments[:, :2]],
-                f"a periodic scene needs a coast crossing y = {level:g} m exactly once "
-                f"(it crosses {len(idx)} times)",
+                f"a periodic scene needs a coast crossing y = {level:g} m exactly once (it crosses {len(idx)} times)",
             )
         k = idx[0]
         w = (level - fine[k, 1]) / (fine[k + 1, 1] - fine[k, 1])
@@ -314,9 +313,7 @@ def periodic_coast_piece(
     return np.column_stack([px, py]), np.column_stack([nx / nn, ny / nn])
 
 
-def coast_particles(
-    scene: Scene, diameter: float, spacing: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def coast_particles(scene: Scene, diameter: float, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Fixed particles along the coast (Fig. 10b): centres (x, y) and radii, m.
 
     The centres sit ``diameter / 2`` on the land side of points ``spacing`` apart along the

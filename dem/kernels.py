@@ -25,31 +25,8 @@ REACHED, MAX_STEPS, TOO_FAST, NON_FINITE = range(4)
 
 
 @njit(**JIT)
-def advance(
-    kin,
-    load,
-    props,
-    partner,
-    n_used,
-    direction,
-    hist,
-    seen,
-    coast,
-    cgrid,
-    nbr,
-    ref,
-    law,
-    forcing,
-    period,
-    y0,
-    skin,
-    max_speed,
-    maxima,
-    t,
-    t_target,
-    dt,
-    max_steps,
-):
+def advance(kin, load, props, partner, n_used, direction, hist, seen, coast, cgrid, nbr, ref,
+            law, forcing, period, y0, skin, max_speed, maxima, t, t_target, dt, max_steps):
     """Advance by velocity-Verlet steps until ``t == t_target`` or ``max_steps`` were taken.
 
     A step is: half kick with the stored forces, drift, :func:`compute_forces`, half kick.
@@ -103,23 +80,8 @@ def advance(
             xr[:] = x
             yr[:] = y
             builds += 1
-        code, bi, bj = compute_forces(
-            kin,
-            load,
-            props,
-            partner,
-            n_used,
-            direction,
-            hist,
-            seen,
-            coast,
-            nbr,
-            law,
-            forcing,
-            period,
-            maxima,
-            h,
-        )
+        code, bi, bj = compute_forces(kin, load, props, partner, n_used, direction, hist, seen,
+                                      coast, nbr, law, forcing, period, maxima, h)
         for i in range(n):
             u[i] += 0.5 * h * fx[i] / m[i]
             v[i] += 0.5 * h * fy[i] / m[i]
@@ -141,7 +103,6 @@ def advance(
 
 
 # -- overlap statistics of the rigid-body baseline ----------------------------------------
-
 
 @njit(**JIT)
 def coast_overlaps(x, y, r, segments, maxima):
@@ -185,3 +146,4 @@ def coast_overlaps(x, y, r, segments, maxima):
         if gap < 0.0 and crossed < 0:
             crossed = i
     return crossed
+

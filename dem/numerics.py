@@ -215,9 +215,7 @@ class DEMNumerics:
             max_fill=max_fill,
             coast_particle_diameter=d_c,
             coast_particle_spacing=s_c,
-            max_speed=number(
-                table.get("max_speed", 5.0), "dem.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"
-            ),
+            max_speed=number(table.get("max_speed", 5.0), "dem.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"),
             max_contacts=integer(table.get("max_contacts", 32), "dem.max_contacts", lo=4, hi=256),
             threads=integer(table.get("threads", 0), "dem.threads", lo=0, hi=1024),
         )
@@ -279,9 +277,7 @@ class PymunkNumerics:
             slop_mode, slop_m = "fixed", number(slop, "pymunk.collision_slop", lo=0, hi=1e5, unit="m")
         copies = integer(table.get("periodic_copies", 5), "pymunk.periodic_copies", lo=3, hi=21)
         if copies % 2 == 0:
-            raise SceneError(
-                "pymunk.periodic_copies", copies, "must be odd (3, 5, 7, ...) so a middle copy exists"
-            )
+            raise SceneError("pymunk.periodic_copies", copies, "must be odd (3, 5, 7, ...) so a middle copy exists")
         return cls(
             dt=number(table.get("dt", 10.0), "pymunk.dt", lo=0, lo_open=True, hi=1e5, unit="s"),
             iterations=integer(table.get("iterations", 20), "pymunk.iterations", lo=1, hi=1000),

@@ -18,9 +18,7 @@ from .neighbours import candidate_pairs, separation
 
 
 @njit(**JIT)
-def separate(
-    x, y, r, scale, margin, omega, period, y0, sweeps, px, py, open_edge, segments, arcs, vertices, tol
-):
+def separate(x, y, r, scale, margin, omega, period, y0, sweeps, px, py, open_edge, segments, arcs, vertices, tol):
     """Push overlapping disks apart in place and keep them in the region and off the coast.
 
     Each sweep moves every overlapping pair apart along the line of centres (Gauss-Seidel,

@@ -73,16 +73,15 @@ class Simulation(FloeRun):
         self.concentration = field.concentration
         self.area_rep = area / self.concentration
 
-        cx, cy, cr = floe_mod.coast_particles(scene, num.coast_particle_diameter, num.coast_particle_spacing)
+        cx, cy, cr = floe_mod.coast_particles(scene, num.coast_particle_diameter,
+                                              num.coast_particle_spacing)
         self.coast = (cx, cy, cr)
         if self.period:
             reach = 2 * float(r.max()) + (2 * float(cr.max()) if len(cr) else 0.0)
             if reach >= self.period / 2:
-                raise SceneError(
-                    "domain.periodic_y",
-                    self.period,
-                    f"must exceed twice the largest contact distance ({2 * reach:g} m) for the minimum image",
-                )
+                raise SceneError("domain.periodic_y", self.period,
+                                 f"must exceed twice the largest contact distance ({2 * reach:g} m) "
+                                 "for the minimum image")
         # Verlet-list skin: lists of partners within contact distance plus the skin, rebuilt
         # once a floe has moved 0.45 skin (:func:`dem.neighbours.neighbour_lists`).
         self.skin = SKIN_OVER_MIN_RADIUS * float(r.min())
@@ -121,20 +120,14 @@ class Simulation(FloeRun):
         self.refresh_forces()
 
         self.params = num.to_dict()
-        self.params.update(
-            {
-                "dt_s": self.dt,
-                "contact_period_s": self.contact_period,
-                "dt_over_contact_period": self.dt / self.contact_period,
-                "n_floes": n,
-                "n_floes_target": field.n_target,
-                "concentration": self.concentration,
-                "target_concentration": field.target_concentration,
-                "n_coast_particles": int(len(cx)),
-                "seed": scene.ice.seed,
-                "mu_coast": mu_coast,
-            }
-        )
+        self.params.update({
+            "dt_s": self.dt, "contact_period_s": self.contact_period,
+            "dt_over_contact_period": self.dt / self.contact_period,
+            "n_floes": n, "n_floes_target": field.n_target, "concentration": self.concentration,
+            "target_concentration": field.target_concentration,
+            "n_coast_particles": int(len(cx)), "seed": scene.ice.seed,
+            "mu_coast": mu_coast,
+        })
 
     # -- the interface ---------------------------------------------------------------------
     @property
@@ -152,30 +145,10 @@ class Simulation(FloeRun):
             return self.t == t_target
         self._set_threads()
         code, i, j, taken, t, self.nbr, builds = kernels.advance(
-            self.kin,
-            self.load,
-            self.props,
-            self.partner,
-            self.n_used,
-            self.direction,
-            self.hist,
-            self.seen,
-            self.coast,
-            self.cgrid,
-            self.nbr,
-            self.ref,
-            self.law,
-            self.forcing,
-            self.period,
-            self.y0,
-            self.skin,
-            self.num.max_speed,
-            self.maxima,
-            float(self.t),
-            float(t_target),
-            float(self.dt),
-            int(max_steps),
-        )
+            self.kin, self.load, self.props, self.partner, self.n_used, self.direction, self.hist,
+            self.seen, self.coast, self.cgrid, self.nbr, self.ref, self.law, self.forcing,
+            self.period, self.y0, self.skin, self.num.max_speed, self.maxima, float(self.t),
+            float(t_target), float(self.dt), int(max_steps))
         self.list_builds += int(builds)
         self.steps += int(taken)
         self.t = float(t)
@@ -201,11 +174,9 @@ class Simulation(FloeRun):
         i = int(np.argmin(gap))
         if gap[i] >= 0.0:
             return True
-        return self._unstable(
-            f"floe {i} at ({x[i]:.6g}, {y[i]:.6g}) m crossed the coast: its "
-            f"centre is {-gap[i]:.4g} m on the land side (detected at this output; "
-            f"the floe passed beyond the reach of the coast particles)"
-        )
+        return self._unstable(f"floe {i} at ({x[i]:.6g}, {y[i]:.6g}) m crossed the coast: its "
+                              f"centre is {-gap[i]:.4g} m on the land side (detected at this output; "
+                              f"the floe passed beyond the reach of the coast particles)")
 
     def fields(self) -> dict[str, np.ndarray]:
         """Per-floe arrays in the initial order (SI units); ``p`` and ``area`` as in the
@@ -213,16 +184,9 @@ class Simulation(FloeRun):
         x, y, u, v, w = self.kin
         r = self.props[0]
         pn = self.load[3]
-        return {
-            "x": x.copy(),
-            "y": y.copy(),
-            "u": u.copy(),
-            "v": v.copy(),
-            "r": r.copy(),
-            "omega": w.copy(),
-            "p": pn / (2.0 * self.scene.physics.h_ice * self.area_rep),
-            "area": self.area_rep.copy(),
-        }
+        return {"x": x.copy(), "y": y.copy(), "u": u.copy(), "v": v.copy(), "r": r.copy(),
+                "omega": w.copy(), "p": pn / (2.0 * self.scene.physics.h_ice * self.area_rep),
+                "area": self.area_rep.copy()}
 
     _KIN = ("x", "y", "u", "v", "omega")
     _LOAD = ("fx", "fy", "torque", "rN_sum")
@@ -234,23 +198,15 @@ class Simulation(FloeRun):
         out = {name: a.copy() for name, a in zip(self._KIN, self.kin)}
         out.update({name: a.copy() for name, a in zip(self._LOAD, self.load)})
         out.update({name: a.copy() for name, a in zip(self._HIST, self.hist)})
-        out.update(
-            {
-                "partner": self.partner.copy(),
-                "n_used": self.n_used.copy(),
-                "direction": self.direction.copy(),
-                **self._clock_state(),
-            }
-        )
+        out.update({"partner": self.partner.copy(), "n_used": self.n_used.copy(),
+                    "direction": self.direction.copy(), **self._clock_state()})
         return out
 
     def restore(self, state: dict) -> None:
         """Continue from :meth:`state`; raises ValueError if it belongs to another setup."""
         self._check_dt(state)
-        for name, a in zip(
-            self._KIN + self._LOAD + self._HIST + ("partner", "n_used", "direction"),
-            self.kin + self.load + self.hist + (self.partner, self.n_used, self.direction),
-        ):
+        for name, a in zip(self._KIN + self._LOAD + self._HIST + ("partner", "n_used", "direction"),
+                           self.kin + self.load + self.hist + (self.partner, self.n_used, self.direction)):
             copy_into(a, state[name], name)
         self._restore_clock(state)
         # The lists only bound the search (forces do not depend on them): rebuilt here.
@@ -265,14 +221,9 @@ class Simulation(FloeRun):
             "max_overlap_ratio": ratio,
             "max_floe_overlap_ratio": float(mx[contacts.MAX_FLOE_OVERLAP]),
             "max_coast_overlap_ratio": float(mx[contacts.MAX_COAST_OVERLAP]),
-            "n_floes": self.n,
-            "dt_s": self.dt,
-            "contact_period_s": self.contact_period,
-            "concentration": self.concentration,
-            "n_coast_particles": int(len(self.coast[0])),
-            "K1": self.num.K1,
-            "K2": self.num.K2,
-            "max_speed_seen": float(mx[contacts.MAX_SPEED]),
+            "n_floes": self.n, "dt_s": self.dt, "contact_period_s": self.contact_period,
+            "concentration": self.concentration, "n_coast_particles": int(len(self.coast[0])),
+            "K1": self.num.K1, "K2": self.num.K2, "max_speed_seen": float(mx[contacts.MAX_SPEED]),
             "max_contacts_per_floe": int(mx[contacts.MAX_CONTACTS]),
             **now,
         }
@@ -282,8 +233,7 @@ class Simulation(FloeRun):
                 f"K1 = {self.num.K1:.3g} N/m the floes overlap by more than a soft-contact model "
                 "allows. The paper's K1 = 2.5e5 N/m may be per metre of thickness or for smaller "
                 "floes; a stiffer dem.K1 (10x, 100x) reduces the overlap "
-                "(docs/physics.md#the-discrete-floes-section-5)."
-            )
+                "(docs/physics.md#the-discrete-floes-section-5).")
         return out
 
     def contact_stats(self) -> dict:
@@ -299,17 +249,11 @@ class Simulation(FloeRun):
         ratio = (r[i] + r[j] - np.hypot(dx, dy)) / np.minimum(r[i], r[j])
         coast = self.partner >= self.n
         T, N = self.hist[1][coast], self.hist[3][coast]
-        return {
-            "n_contacts": int(len(i)),
-            "n_coast_contacts": int(coast.sum()),
-            "mean_overlap_ratio_now": float(ratio.mean()) if len(ratio) else 0.0,
-            # Friction mobilised at the coast: 1 when every coast contact slides.
-            "coast_friction_ratio_now": (
-                float(np.abs(T).sum() / (self.law.mu_coast * N.sum()))
-                if N.sum() > 0 and self.law.mu_coast > 0
-                else None
-            ),
-        }
+        return {"n_contacts": int(len(i)), "n_coast_contacts": int(coast.sum()),
+                "mean_overlap_ratio_now": float(ratio.mean()) if len(ratio) else 0.0,
+                # Friction mobilised at the coast: 1 when every coast contact slides.
+                "coast_friction_ratio_now": (float(np.abs(T).sum() / (self.law.mu_coast * N.sum()))
+                                             if N.sum() > 0 and self.law.mu_coast > 0 else None)}
 
     def refresh_forces(self) -> None:
         """Recompute the stored forces at the current state without moving (no slip).
@@ -318,31 +262,16 @@ class Simulation(FloeRun):
         first half kick uses forces consistent with them. Rebuilds the neighbour lists.
         """
         self._build_lists()
-        code, i, j = contacts.compute_forces(
-            self.kin,
-            self.load,
-            self.props,
-            self.partner,
-            self.n_used,
-            self.direction,
-            self.hist,
-            self.seen,
-            self.coast,
-            self.nbr,
-            self.law,
-            self.forcing,
-            self.period,
-            self.maxima,
-            0.0,
-        )
+        code, i, j = contacts.compute_forces(self.kin, self.load, self.props, self.partner, self.n_used,
+                                      self.direction, self.hist, self.seen, self.coast, self.nbr,
+                                      self.law, self.forcing, self.period, self.maxima, 0.0)
         if code != 0:
             self._fail(code, i, j)
 
     def _build_lists(self) -> None:
         x, y = self.kin[0], self.kin[1]
-        self.nbr = neighbours.neighbour_lists(
-            x, y, self.props[0], self.coast, self.cgrid, self.period, self.y0, self.skin
-        )
+        self.nbr = neighbours.neighbour_lists(x, y, self.props[0], self.coast, self.cgrid, self.period,
+                                     self.y0, self.skin)
         self.ref[0][:] = x
         self.ref[1][:] = y
         self.list_builds += 1
@@ -357,10 +286,8 @@ class Simulation(FloeRun):
         if code == kernels.TOO_FAST:
             u, v, w = self.kin[2][i], self.kin[3][i], self.kin[4][i]
             rim = abs(w) * self.props[0][i]
-            what = (
-                f"floe {i} moves at {math.hypot(u, v):.3g} m/s (rim {rim:.3g} m/s), "
-                f"faster than dem.max_speed = {self.num.max_speed:g} m/s"
-            )
+            what = (f"floe {i} moves at {math.hypot(u, v):.3g} m/s (rim {rim:.3g} m/s), "
+                    f"faster than dem.max_speed = {self.num.max_speed:g} m/s")
         elif code == kernels.NON_FINITE:
             what = f"floe {i} has a non-finite position or velocity"
         elif code == contacts.CROSSED_COAST:
@@ -368,7 +295,7 @@ class Simulation(FloeRun):
         elif code == contacts.INTERPENETRATION:
             what = f"floes {i} and {j} overlap by more than the smaller radius"
         elif code == contacts.SLOTS_FULL:
-            what = f"floe {i} has more than dem.max_contacts = {self.num.max_contacts} contacts"
+            what = (f"floe {i} has more than dem.max_contacts = {self.num.max_contacts} contacts")
         else:
             what = f"kernel code {code}"
         self._unstable(what)

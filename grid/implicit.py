@@ -56,7 +56,7 @@ STALL = 15
 class StepReport:
     iterations: int
     converged: bool
-    last_change: float  # largest face velocity change of the last iteration, m/s
+    last_change: float   # largest face velocity change of the last iteration, m/s
     n_unknowns: int
     ok: bool = True
     reason: str = ""
@@ -75,7 +75,7 @@ class Work:
         self.rv = np.zeros((nx, nyv))
         self.uk = np.zeros((nx + 1, ny))
         self.vk = np.zeros((nx, nyv))
-        self.up = np.zeros((nx + 1, ny))  # the velocities the pressure is linearised about
+        self.up = np.zeros((nx + 1, ny))   # the velocities the pressure is linearised about
         self.vp = np.zeros((nx, nyv))
         self.rho_k = np.zeros((nx, ny))
         self.p = np.zeros((nx, ny))
@@ -111,66 +111,13 @@ class _System:
             kernels.continuity(self.rho_n, m.sea, wk.ru, wk.rv, wk.uk, wk.vk, dt, prm, wk.rho_k)
             wk.up[:] = wk.uk
             wk.vp[:] = wk.vk
-        momentum.linearise(
-            wk.rho_k,
-            m.sea,
-            wk.uk,
-            wk.vk,
-            wk.uid,
-            wk.vid,
-            m.ctype,
-            m.cnx,
-            m.cny,
-            prm,
-            wk.p,
-            wk.slope,
-            wk.d,
-            wk.eta,
-            wk.exy,
-            wk.exy_ok,
-        )
-        momentum.corner_coefficients(
-            wk.rho_k,
-            m.sea,
-            wk.uk,
-            wk.vk,
-            wk.uid,
-            wk.vid,
-            m.ctype,
-            m.cnx,
-            m.cny,
-            prm,
-            wk.p,
-            wk.d,
-            wk.eta,
-            wk.exy,
-            wk.exy_ok,
-            wk.kz,
-        )
+        momentum.linearise(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny, prm,
+                           wk.p, wk.slope, wk.d, wk.eta, wk.exy, wk.exy_ok)
+        momentum.corner_coefficients(wk.rho_k, m.sea, wk.uk, wk.vk, wk.uid, wk.vid, m.ctype, m.cnx, m.cny,
+                                     prm, wk.p, wk.d, wk.eta, wk.exy, wk.exy_ok, wk.kz)
         rows, cols, vals, b, diag = momentum.assemble(
-            self.rho_n,
-            wk.rho_k,
-            m.sea,
-            wk.ru,
-            wk.rv,
-            self.u_n,
-            self.v_n,
-            wk.up,
-            wk.vp,
-            wk.uid,
-            wk.vid,
-            m.ctype,
-            m.cnx,
-            m.cny,
-            prm,
-            dt,
-            self.n,
-            wk.p,
-            wk.slope,
-            wk.d,
-            wk.eta,
-            wk.kz,
-        )
+            self.rho_n, wk.rho_k, m.sea, wk.ru, wk.rv, self.u_n, self.v_n, wk.up, wk.vp, wk.uid, wk.vid,
+            m.ctype, m.cnx, m.cny, prm, dt, self.n, wk.p, wk.slope, wk.d, wk.eta, wk.kz)
         return sp.csc_matrix((vals, (rows, cols)), shape=(self.n, self.n)), b, diag
 
     factorisations = 0
@@ -183,17 +130,15 @@ class _System:
         the same iterates (docs/grid.md, "The implicit step")."""
         self.factorisations += 1
         try:
-            return splu(
-                a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1, options={"SymmetricMode": True}
-            ).solve(b)
-        except RuntimeError:  # a zero pivot the diagonal-preferring order met: full partial pivoting
+            return splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1,
+                        options={"SymmetricMode": True}).solve(b)
+        except RuntimeError:   # a zero pivot the diagonal-preferring order met: full partial pivoting
             self.fallbacks += 1
             return splu(a, permc_spec="COLAMD").solve(b)
 
 
-def solve_step(
-    mesh, prm, work: Work, rho_n, u_n, v_n, dt: float, tol: float, max_iter: int, u_out, v_out, depth: int = 3
-) -> StepReport:
+def solve_step(mesh, prm, work: Work, rho_n, u_n, v_n, dt: float, tol: float, max_iter: int,
+               u_out, v_out, depth: int = 3) -> StepReport:
     """The velocities of one step into ``u_out, v_out`` (see the module docstring).
 
     The Picard map ``x -> G(x)`` (linearise about x, solve) is accelerated by Anderson mixing
@@ -217,13 +162,11 @@ def solve_step(
         try:
             a, b, _ = system.linearise(x, pressure_at_start=it == 0)
             g = system.solve(a, b)
-        except RuntimeError as err:  # an exactly singular matrix
+        except RuntimeError as err:   # an exactly singular matrix
             return StepReport(it, False, change, n, ok=False, reason=f"the linear solve failed ({err})")
         it += 1
         if not np.all(np.isfinite(g)):
-            return StepReport(
-                it, False, change, n, ok=False, reason="the linear solve gave non-finite velocities"
-            )
+            return StepReport(it, False, change, n, ok=False, reason="the linear solve gave non-finite velocities")
         f = g - x
         grew = change < np.inf and float(np.max(np.abs(f))) > change
         change = float(np.max(np.abs(f)))
@@ -232,7 +175,7 @@ def solve_step(
         if change <= tol:
             x = g
             break
-        if grew:  # mixing made things worse: forget the history, take the plain Picard step
+        if grew:       # mixing made things worse: forget the history, take the plain Picard step
             xs, fs = [], []
             restarts += 1
         xs.append(x)

@@ -140,9 +140,7 @@ def initial_ice(scene: Scene, mesh: Mesh, rho_0: float) -> tuple[np.ndarray, np.
     if ice.floes:
         frac = np.zeros((nx, ny))
         for f in ice.floes:
-            got = _sampled_fraction(
-                mesh, lambda px, py, f=f: (px - f.x) ** 2 + (py - f.y) ** 2 <= f.diameter**2 / 4
-            )
+            got = _sampled_fraction(mesh, lambda px, py, f=f: (px - f.x) ** 2 + (py - f.y) ** 2 <= f.diameter**2 / 4)
             uc = np.where(got > 0, f.u, uc)
             vc = np.where(got > 0, f.v, vc)
             frac += got

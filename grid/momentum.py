@@ -32,7 +32,6 @@ SLOPE_CAP = 0.9
 
 # -- strain rates, viscosities, coast coefficients about the iterate -------------------------------
 
-
 @kernel
 def linearise(rho_k, sea, u, v, uid, vid, ctype, cnx, cny, prm, p, slope, d, eta, exy, exy_ok):
     """Pressure, its slope, ``d = exx - eyy`` and eta (Eq. 8) on cells, and the shear strain rate
@@ -135,16 +134,12 @@ def corner_coefficients(rho_k, sea, u, v, uid, vid, ctype, cnx, cny, prm, p, d, 
                 vt = walls.tangential_velocity(i, cj, nx_, ny_, u, v, prm)
                 c1i, c1j, c2i, c2j, di, dj = walls.sea_cells(i, cj, nx_, ny_, prm)
                 if prm.coulomb:
-                    s = 0.5 * (
-                        walls.normal_stress(rho_k, sea, p, eta, d, c1i, c1j, di, dj, nx_, prm)
-                        + walls.normal_stress(rho_k, sea, p, eta, d, c2i, c2j, di, dj, nx_, prm)
-                    )
+                    s = 0.5 * (walls.normal_stress(rho_k, sea, p, eta, d, c1i, c1j, di, dj, nx_, prm)
+                               + walls.normal_stress(rho_k, sea, p, eta, d, c2i, c2j, di, dj, nx_, prm))
                     kz[i, cj] = walls.coulomb_coefficient(s, vt, prm.mu, kmax)
                 else:
-                    pw = 0.5 * (
-                        walls.extrapolate(p, sea, rho_k, c1i, c1j, di, dj, prm)
-                        + walls.extrapolate(p, sea, rho_k, c2i, c2j, di, dj, prm)
-                    )
+                    pw = 0.5 * (walls.extrapolate(p, sea, rho_k, c1i, c1j, di, dj, prm)
+                                + walls.extrapolate(p, sea, rho_k, c2i, c2j, di, dj, prm))
                     dw = 0.5 * (d[c1i, c1j] + d[c2i, c2j])
                     e = 2.0 * vt / dx
                     eta_w = rheology.viscosity(max(pw, 0.0), dw, e * e, prm.sin_phi, prm.eta_max)
@@ -153,11 +148,9 @@ def corner_coefficients(rho_k, sea, u, v, uid, vid, ctype, cnx, cny, prm, p, d, 
 
 # -- the linear system: each row a sum of named terms ------------------------------------------------
 
-
 @kernel
-def assemble(
-    rho_n, rho_k, sea, ru, rv, u_n, v_n, uk, vk, uid, vid, ctype, cnx, cny, prm, dt, n, p, slope, d, eta, kz
-):
+def assemble(rho_n, rho_k, sea, ru, rv, u_n, v_n, uk, vk, uid, vid, ctype, cnx, cny, prm, dt, n,
+             p, slope, d, eta, kz):
     """The linear system of one iteration, rows scaled by their diagonal.
 
     Returns ``(rows, cols, vals, b, diag)`` (COO, duplicates summed by the caller's conversion).
@@ -199,82 +192,21 @@ def assemble(
                 tau = prm.tau_ax if kind == 0 else prm.tau_ay
                 drag, turning = forcing.water_drag(a, prm.cw_cos, prm.cw_sin)
                 # inertia + water drag on the face's own velocity = inertia of w_n + wind ...
-                nnz = _own_face_term(
-                    r, _inertia(m, dt), drag, w_n, forcing.wind(a, tau), rows, cols, vals, nnz, diag, b
-                )
+                nnz = _own_face_term(r, _inertia(m, dt), drag, w_n, forcing.wind(a, tau),
+                                     rows, cols, vals, nnz, diag, b)
                 # ... + Coriolis and the water drag's turning, on the cross faces ...
-                nnz = _cross_face_term(
-                    kind,
-                    i,
-                    j,
-                    r,
-                    forcing.coriolis(m, prm.f) + turning,
-                    uid,
-                    vid,
-                    ru,
-                    rv,
-                    prm,
-                    rows,
-                    cols,
-                    vals,
-                    nnz,
-                )
+                nnz = _cross_face_term(kind, i, j, r, forcing.coriolis(m, prm.f) + turning, uid, vid, ru, rv,
+                                       prm, rows, cols, vals, nnz)
                 # ... + the normal stress of the two cells ...
-                nnz = _normal_stress_term(
-                    kind,
-                    r,
-                    c1i,
-                    c1j,
-                    -g,
-                    uid,
-                    vid,
-                    ru,
-                    rv,
-                    uk,
-                    vk,
-                    p,
-                    slope,
-                    eta,
-                    dt,
-                    prm,
-                    rows,
-                    cols,
-                    vals,
-                    nnz,
-                    diag,
-                    b,
-                )
-                nnz = _normal_stress_term(
-                    kind,
-                    r,
-                    c2i,
-                    c2j,
-                    g,
-                    uid,
-                    vid,
-                    ru,
-                    rv,
-                    uk,
-                    vk,
-                    p,
-                    slope,
-                    eta,
-                    dt,
-                    prm,
-                    rows,
-                    cols,
-                    vals,
-                    nnz,
-                    diag,
-                    b,
-                )
+                nnz = _normal_stress_term(kind, r, c1i, c1j, -g, uid, vid, ru, rv, uk, vk, p, slope, eta, dt,
+                                          prm, rows, cols, vals, nnz, diag, b)
+                nnz = _normal_stress_term(kind, r, c2i, c2j, g, uid, vid, ru, rv, uk, vk, p, slope, eta, dt,
+                                          prm, rows, cols, vals, nnz, diag, b)
                 # ... + the shear stress of the two corners.
-                nnz = _shear_stress_term(
-                    r, z1i, z1j, -g, kz, ctype, cnx, cny, uid, vid, prm, rows, cols, vals, nnz, diag
-                )
-                nnz = _shear_stress_term(
-                    r, z2i, z2j, g, kz, ctype, cnx, cny, uid, vid, prm, rows, cols, vals, nnz, diag
-                )
+                nnz = _shear_stress_term(r, z1i, z1j, -g, kz, ctype, cnx, cny, uid, vid, prm,
+                                         rows, cols, vals, nnz, diag)
+                nnz = _shear_stress_term(r, z2i, z2j, g, kz, ctype, cnx, cny, uid, vid, prm,
+                                         rows, cols, vals, nnz, diag)
     for q in range(nnz):
         vals[q] /= diag[rows[q]]
     for r in range(n):
@@ -333,9 +265,8 @@ def _cross_face_term(kind, i, j, r, cor, uid, vid, ru, rv, prm, rows, cols, vals
 
 
 @inline
-def _normal_stress_term(
-    kind, r, ci, cj, sgn, uid, vid, ru, rv, uk, vk, p, slope, eta, dt, prm, rows, cols, vals, nnz, diag, b
-):
+def _normal_stress_term(kind, r, ci, cj, sgn, uid, vid, ru, rv, uk, vk, p, slope, eta, dt, prm,
+                        rows, cols, vals, nnz, diag, b):
     """``sgn sigma_nn`` of cell (ci, cj) in row r: sgn ``-h/dx`` for the cell behind the face,
     ``+h/dx`` for the one ahead; sigma_nn (Pa) is Eq. 7's ``sigma_xx = P - eta d`` (u rows) or
     ``sigma_yy = P + eta d`` (v rows), ``d = exx - eyy`` from the cell's four faces, eta from the
@@ -346,7 +277,7 @@ def _normal_stress_term(
     dx = prm.dx
     lam_scale = -slope[ci, cj] * dt / dx
     e = eta[ci, cj] / dx
-    dsign = -1.0 if kind == 0 else 1.0  # sigma_xx = P - eta d, sigma_yy = P + eta d
+    dsign = -1.0 if kind == 0 else 1.0   # sigma_xx = P - eta d, sigma_yy = P + eta d
     q0 = p[ci, cj]
     for fk, fi, fj, out, ds in _cell_faces(ci, cj, prm):
         if fk == 0:
@@ -385,12 +316,10 @@ def _shear_stress_term(r, zi, zj, sgn, kz, ctype, cnx, cny, uid, vid, prm, rows,
             diag[r] += coef
         return nnz
     jb = wrap_j(zj - 1, prm)
-    for c, s in (
-        (uid[zi, zj] if zj < uid.shape[1] else -1, 1.0),
-        (uid[zi, jb] if zj > 0 or prm.periodic else -1, -1.0),
-        (vid[zi, zj] if zi < prm.nx else -1, 1.0),
-        (vid[zi - 1, zj] if zi > 0 else -1, -1.0),
-    ):
+    for c, s in ((uid[zi, zj] if zj < uid.shape[1] else -1, 1.0),
+                 (uid[zi, jb] if zj > 0 or prm.periodic else -1, -1.0),
+                 (vid[zi, zj] if zi < prm.nx else -1, 1.0),
+                 (vid[zi - 1, zj] if zi > 0 else -1, -1.0)):
         if c < 0:
             continue
         coef = -sgn * k * s
@@ -413,12 +342,8 @@ def _cell_faces(ci, cj, prm):
     """(kind, i, j, outflow sign, d-sign) of the four faces of cell (ci, cj): kind 0 u, 1 v;
     outflow +1 east/north; ``d = exx - eyy`` takes +u_E - u_W - v_N + v_S (over dx)."""
     jn = wrap_j(cj + 1, prm)
-    return (
-        (0, ci + 1, cj, 1.0, 1.0),
-        (0, ci, cj, -1.0, -1.0),
-        (1, ci, jn, 1.0, -1.0),
-        (1, ci, cj, -1.0, 1.0),
-    )
+    return ((0, ci + 1, cj, 1.0, 1.0), (0, ci, cj, -1.0, -1.0), (1, ci, jn, 1.0, -1.0),
+            (1, ci, cj, -1.0, 1.0))
 
 
 @inline

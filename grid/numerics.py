@@ -191,9 +191,7 @@ class GridNumerics:
             ),
             gamma=number(table.get("gamma", 8.0e4), "grid.gamma", lo=0, lo_open=True, hi=1e12, unit="Pa"),
             rho_0=rho_0,
-            rho_max=number(
-                table.get("rho_max_over_rho0", 1.1), "grid.rho_max_over_rho0", lo=1.0, lo_open=True, hi=10.0
-            )
+            rho_max=number(table.get("rho_max_over_rho0", 1.1), "grid.rho_max_over_rho0", lo=1.0, lo_open=True, hi=10.0)
             * rho_0,
             advection=choice(table.get("advection", "mc"), "grid.advection", ADVECTION),
             coast_bc=choice(table.get("coast_bc", "coulomb"), "grid.coast_bc", COAST_BC),
@@ -207,9 +205,7 @@ class GridNumerics:
             ny=ny,
             periodic=periodic,
             free_drift_speed=speed,
-            max_speed=number(
-                table.get("max_speed", 5.0), "grid.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"
-            ),
+            max_speed=number(table.get("max_speed", 5.0), "grid.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"),
             threads=integer(table.get("threads", 0), "grid.threads", lo=0, hi=1024),
         )
 

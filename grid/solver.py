@@ -237,9 +237,7 @@ class Simulation:
         return float(self.mesh.dist[has].min()) if has.any() else math.inf
 
     def _check(self, dt: float, rho_hi: float, speed: float) -> None:
-        if not (
-            np.all(np.isfinite(self.u)) and np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.rho))
-        ):
+        if not (np.all(np.isfinite(self.u)) and np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.rho))):
             return self._fail(dt, "a non-finite velocity or density")
         if rho_hi >= self.num.rho_max:
             i, j = np.unravel_index(np.argmax(self.rho), self.rho.shape)
@@ -249,9 +247,7 @@ class Simulation:
                 f"rho = {rho_hi:.6g} >= {self.num.rho_max:.6g} kg m^-3)",
             )
         if speed > self.num.max_speed:
-            return self._fail(
-                dt, f"a speed above grid.max_speed ({speed:.4g} m/s > {self.num.max_speed:g} m/s)"
-            )
+            return self._fail(dt, f"a speed above grid.max_speed ({speed:.4g} m/s > {self.num.max_speed:g} m/s)")
         if np.any(self.rho[self.mesh.sea == 0] != 0.0):
             return self._fail(dt, "ice on a land cell")
         k = EDGE_CELLS
@@ -268,8 +264,7 @@ class Simulation:
             i, j = np.argwhere(edge)[0]
             return self._fail(
                 dt,
-                f"ice reached the edge of the domain box at {self._where(i, j)}; "
-                "enlarge grid.margin or grid.box",
+                f"ice reached the edge of the domain box at {self._where(i, j)}; enlarge grid.margin or grid.box",
             )
 
     def _where(self, i, j) -> str:
@@ -278,9 +273,7 @@ class Simulation:
 
     def _fail(self, dt: float, why: str) -> None:
         self.status = "unstable"
-        self.reason = (
-            f"step {self.steps}, t = {self.t:.6g} s ({self.t / 3600:.3g} h), dt = {dt:.4g} s: " + why
-        )
+        self.reason = f"step {self.steps}, t = {self.t:.6g} s ({self.t / 3600:.3g} h), dt = {dt:.4g} s: " + why
 
     def fields(self) -> dict:
         m = self.mesh

@@ -81,25 +81,20 @@ class Coast:
     _geometry: CoastGeometry = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
-    def from_mapping(
-        cls, table: Mapping, *, default_radius: float, default_mu: float, path: str = "coast"
-    ) -> Coast:
+    def from_mapping(cls, table: Mapping, *, default_radius: float, default_mu: float, path: str = "coast") -> Coast:
         check_keys(table, {"points", "land", "corners", "corner_radius", "mu", "closed"}, path)
         if "points" not in table:
             raise SceneError(f"{path}.points", None, "is required: a list of [x, y] vertices (m)")
         pts = table["points"]
         closed = table.get("closed", False)
         if not isinstance(closed, bool):
-            raise SceneError(
-                f"{path}.closed", closed, "must be true (the last point joins the first) or false"
-            )
+            raise SceneError(f"{path}.closed", closed, "must be true (the last point joins the first) or false")
         least = 3 if closed else 2
         if not isinstance(pts, list) or len(pts) < least:
             raise SceneError(
                 f"{path}.points",
                 pts,
-                f"must be a list of at least {least} [x, y] points (m)"
-                + (" for a closed coast" if closed else ""),
+                f"must be a list of at least {least} [x, y] points (m)" + (" for a closed coast" if closed else ""),
             )
         points = tuple(point(p, f"{path}.points[{i}]") for i, p in enumerate(pts))
         if closed and points[0] == points[-1]:
@@ -205,9 +200,7 @@ class CoastGeometry:
     @cached_property
     def length(self) -> float:
         """Total length of the walls, m."""
-        seg = np.hypot(
-            self.segments[:, 2] - self.segments[:, 0], self.segments[:, 3] - self.segments[:, 1]
-        ).sum()
+        seg = np.hypot(self.segments[:, 2] - self.segments[:, 0], self.segments[:, 3] - self.segments[:, 1]).sum()
         return float(seg + (self.arcs[:, 2] * self.arcs[:, 4]).sum())
 
     def signed_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -266,8 +259,7 @@ class CoastGeometry:
         segment's start (not repeated at the end)."""
         if self.pieces:
             raise ValueError(
-                "a geometry of several coasts has no single order: sample each coast "
-                "(CoastSet.coasts) or use lines()"
+                "a geometry of several coasts has no single order: sample each coast (CoastSet.coasts) or use lines()"
             )
         ns = len(self.segments)
         arc_at = {k % ns if self.closed else k: j for j, (k, _) in enumerate(self.arc_order)}
@@ -357,9 +349,7 @@ def build_geometry(coast: Coast, path: str = "coast") -> CoastGeometry:
         s = 1.0 if inner_is_land else -1.0
         if coast.corners == "rounded":
             tangent = R * math.tan(abs(turn) / 2)
-            if tangent > 0.5 * lengths[a] + 1e-9 * lengths[a] or (
-                tangent > 0.5 * lengths[b] + 1e-9 * lengths[b]
-            ):
+            if tangent > 0.5 * lengths[a] + 1e-9 * lengths[a] or (tangent > 0.5 * lengths[b] + 1e-9 * lengths[b]):
                 raise SceneError(
                     f"{path}.corner_radius",
                     R,
@@ -422,9 +412,7 @@ def _check_simple(pts: np.ndarray, path: str, closed: bool = False) -> None:
 def _segments_intersect(a, b, c, d) -> bool:
     def orient(p, q, r):
         v = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-        return (
-            0 if abs(v) < 1e-12 * max(1.0, abs(q[0] - p[0]) + abs(q[1] - p[1])) ** 2 else (1 if v > 0 else -1)
-        )
+        return 0 if abs(v) < 1e-12 * max(1.0, abs(q[0] - p[0]) + abs(q[1] - p[1])) ** 2 else (1 if v > 0 else -1)
 
     def on(p, q, r):
         return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
@@ -433,10 +421,7 @@ def _segments_intersect(a, b, c, d) -> bool:
     if o1 != o2 and o3 != o4:
         return True
     return (
-        (o1 == 0 and on(a, b, c))
-        or (o2 == 0 and on(a, b, d))
-        or (o3 == 0 and on(c, d, a))
-        or (o4 == 0 and on(c, d, b))
+        (o1 == 0 and on(a, b, c)) or (o2 == 0 and on(a, b, d)) or (o3 == 0 and on(c, d, a)) or (o4 == 0 and on(c, d, b))
     )
 
 

@@ -64,9 +64,7 @@ def check_keys(table: Mapping, allowed: Mapping | set | list, path: str) -> None
     for key in table:
         if key not in allowed:
             names = ", ".join(sorted(allowed)) or "(none)"
-            raise SceneError(
-                f"{path}.{key}" if path else key, table[key], f"unknown key; allowed here: {names}"
-            )
+            raise SceneError(f"{path}.{key}" if path else key, table[key], f"unknown key; allowed here: {names}")
 
 
 def number(

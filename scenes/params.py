@@ -133,9 +133,7 @@ class Wind:
         calm, ``zeta_deg`` too; a scene never blows the paper's gale unasked."""
         check_keys(table, set(WIND_LIMITS), path)
         if "speed" not in table:
-            raise SceneError(
-                f"{path}.speed", None, "is required: the wind speed |V_a| (m s^-1); 0.0 for calm air"
-            )
+            raise SceneError(f"{path}.speed", None, "is required: the wind speed |V_a| (m s^-1); 0.0 for calm air")
         calm = number(table["speed"], f"{path}.speed", **WIND_LIMITS["speed"]) == 0.0
         if "zeta_deg" not in table and not calm:
             raise SceneError(

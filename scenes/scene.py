@@ -52,9 +52,7 @@ from .params import PHYSICS_LIMITS, PhysicalParams, Wind
 
 #: arrays of tables, not tables
 ARRAY_SECTIONS = ("probes", "boxes", "gates", "coasts")
-SECTIONS = (
-    ("scene", "physics", "wind", "domain", "coast", "ice", "time", "run") + ARRAY_SECTIONS + METHOD_SECTIONS
-)
+SECTIONS = ("scene", "physics", "wind", "domain", "coast", "ice", "time", "run") + ARRAY_SECTIONS + METHOD_SECTIONS
 #: Peak memory (B) and time (s) per lattice site of building and checking the lattice: measured
 #: with scenes.load of the straight coast at ice.spacing = 35 m (1.0e7 sites: 98 B, 0.75 us).
 LATTICE_BYTES_PER_SITE = 100.0
@@ -116,9 +114,7 @@ class TimeSpec:
             raise SceneError(f"{path}.t_end", None, "is required: the simulated time (s)")
         t_end = number(table["t_end"], f"{path}.t_end", lo=0, lo_open=True, hi=1e9, unit="s")
         by_method = tuple(
-            (own[k], number(table[k], f"{path}.{k}", lo=0, lo_open=True, hi=1e9, unit="s"))
-            for k in own
-            if k in table
+            (own[k], number(table[k], f"{path}.{k}", lo=0, lo_open=True, hi=1e9, unit="s")) for k in own if k in table
         )
         interval = number(
             table.get("output_interval", t_end),
@@ -461,18 +457,11 @@ def _physics_note(table) -> tuple[str, ...]:
         return ()
     paper = PhysicalParams()
     values = ", ".join(
-        f"{k} = {getattr(paper, k):g}"
-        + (f" {PHYSICS_LIMITS[k]['unit']}" if "unit" in PHYSICS_LIMITS[k] else "")
+        f"{k} = {getattr(paper, k):g}" + (f" {PHYSICS_LIMITS[k]['unit']}" if "unit" in PHYSICS_LIMITS[k] else "")
         for k in keys
     )
-    what = (
-        "the scene has no [physics] section"
-        if table is None
-        else "[physics] does not give " + ", ".join(keys)
-    )
-    return (
-        f"warning: {what}: it runs with the paper's values (Gutfraind & Savage 1997, Section 2): {values}",
-    )
+    what = "the scene has no [physics] section" if table is None else "[physics] does not give " + ", ".join(keys)
+    return (f"warning: {what}: it runs with the paper's values (Gutfraind & Savage 1997, Section 2): {values}",)
 
 
 def _named_tables(items, section: str, noun: str, shape: str, keys: set[str], build) -> tuple:
@@ -499,9 +488,7 @@ def _probe(item, path: str, name: str) -> Probe:
     for key in ("x", "y"):
         if key not in item:
             raise SceneError(f"{path}.{key}", None, "is required (m)")
-    return Probe(
-        name=name, x=number(item["x"], f"{path}.x", unit="m"), y=number(item["y"], f"{path}.y", unit="m")
-    )
+    return Probe(name=name, x=number(item["x"], f"{path}.x", unit="m"), y=number(item["y"], f"{path}.y", unit="m"))
 
 
 def _box(item, path: str, name: str) -> Box:
@@ -547,16 +534,13 @@ def _coasts(items, spacing: float, sin_phi: float) -> CoastSet:
     for i, item in enumerate(items):
         if not isinstance(item, Mapping):
             raise SceneError(f"coasts[{i}]", item, "must be a table like [coast]: points, land, closed, ...")
-        coasts.append(
-            Coast.from_mapping(item, default_radius=spacing, default_mu=sin_phi, path=f"coasts[{i}]")
-        )
+        coasts.append(Coast.from_mapping(item, default_radius=spacing, default_mu=sin_phi, path=f"coasts[{i}]"))
     for i, c in enumerate(coasts[1:], 1):
         if c.mu != coasts[0].mu:
             raise SceneError(
                 f"coasts[{i}].mu",
                 c.mu,
-                f"must equal coasts[0].mu = {coasts[0].mu:g}: "
-                "the methods' walls have one friction coefficient",
+                f"must equal coasts[0].mu = {coasts[0].mu:g}: the methods' walls have one friction coefficient",
             )
     check_apart(coasts)
     return CoastSet(tuple(coasts))
@@ -567,9 +551,7 @@ def _coasts(items, spacing: float, sin_phi: float) -> CoastSet:
 
 def available() -> list[str]:
     """Names of the scene files shipped with the package."""
-    return sorted(
-        p.name[:-5] for p in resources.files("scenes").joinpath("data").iterdir() if p.name.endswith(".toml")
-    )
+    return sorted(p.name[:-5] for p in resources.files("scenes").joinpath("data").iterdir() if p.name.endswith(".toml"))
 
 
 def read_table(name_or_path: str | Path) -> tuple[dict, str]:
@@ -619,9 +601,7 @@ def apply_overrides(data: dict, overrides: Mapping[str, Any] | Iterable[str] | N
     out = copy.deepcopy(data)
     if not overrides:
         return out
-    items = list(
-        overrides.items() if isinstance(overrides, Mapping) else (parse_override(o) for o in overrides)
-    )
+    items = list(overrides.items() if isinstance(overrides, Mapping) else (parse_override(o) for o in overrides))
     keys = {k for k, _ in items}
     if "time.t_end" in keys and isinstance(out.get("time"), dict):
         # An end time given for the run ends every method there (TimeSpec.t_end_by_method).
@@ -664,9 +644,7 @@ def apply_overrides(data: dict, overrides: Mapping[str, Any] | Iterable[str] | N
     return out
 
 
-def load(
-    name_or_path: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None, precheck=None
-) -> Scene:
+def load(name_or_path: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None, precheck=None) -> Scene:
     """Read, override and validate a scene.
 
     Parameters

@@ -18,7 +18,6 @@ from .jit import serial
 # of the two pair passes of each iteration, and as parallel loops each would be another compiled
 # kernel (compilation time) for no measurable gain.
 
-
 @serial
 def _precondition(co, su, sv, du, dv):
     """``(du, dv) = M^-1 (su, sv)`` with the stored inverse diagonal blocks."""
@@ -75,36 +74,8 @@ def _combine(kb, m, yv, su, sv):
 
 
 @serial
-def gmres(
-    x,
-    y,
-    rho,
-    vol,
-    nl_start,
-    nl,
-    nl_img,
-    nl_g,
-    prm,
-    segs,
-    arcs,
-    dt,
-    co,
-    ru,
-    rv,
-    du,
-    dv,
-    zu,
-    zv,
-    wu,
-    wv,
-    sxx,
-    syy,
-    txy,
-    kb,
-    hs,
-    red,
-    rtol,
-):
+def gmres(x, y, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, ru, rv, du, dv, zu, zv, wu, wv,
+          sxx, syy, txy, kb, hs, red, rtol):
     """Solve ``A_k d = R`` (R in ru, rv) for d (into du, dv) from d = 0 by right-preconditioned
     GMRES, at most ``kb.shape[0] - 1`` iterations, until the residual has fallen by ``rtol``.
     Classical Gram-Schmidt with one re-orthogonalisation (two passes over memory).
@@ -114,7 +85,7 @@ def gmres(
     iterations taken.
     """
     m = kb.shape[0] - 1
-    beta = math.sqrt(_subtract(kb, -1, hs[0], ru, rv))  # j = -1: nothing subtracted, R.R
+    beta = math.sqrt(_subtract(kb, -1, hs[0], ru, rv))   # j = -1: nothing subtracted, R.R
     if beta == 0.0:
         for i in range(du.shape[0]):
             du[i] = 0.0
@@ -132,32 +103,10 @@ def gmres(
     h2 = np.zeros(m + 1)
     for j in range(m):
         _precondition(co, kb[j, 0], kb[j, 1], zu, zv)
-        gradient_pass(
-            x,
-            y,
-            zu,
-            zv,
-            zu,
-            zv,
-            rho,
-            vol,
-            nl_start,
-            nl,
-            nl_img,
-            nl_g,
-            prm,
-            segs,
-            arcs,
-            dt,
-            False,
-            co,
-            sxx,
-            syy,
-            txy,
-        )
-        divergence_pass(
-            x, y, zu, zv, zu, zv, nl_start, nl, nl_img, nl_g, prm, dt, False, co, sxx, syy, txy, wu, wv, red
-        )
+        gradient_pass(x, y, zu, zv, zu, zv, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, False, co,
+                      sxx, syy, txy)
+        divergence_pass(x, y, zu, zv, zu, zv, nl_start, nl, nl_img, nl_g, prm, dt, False, co, sxx, syy, txy,
+                        wu, wv, red)
         for b in range(j + 1):
             h[b] = 0.0
         ww = 0.0

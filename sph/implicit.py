@@ -103,7 +103,6 @@ MAX_HALVINGS = 8
 
 # -- one step ------------------------------------------------------------------------------------
 
-
 @serial
 def _copy(u, v, cu, cv):
     """``(cu, cv) = (u, v)``."""
@@ -130,48 +129,19 @@ def start_step(rho, mass, vol, u, v, un, vn, up, vp):
 
 
 @serial
-def evaluate_residual(
-    x,
-    y,
-    u,
-    v,
-    up,
-    vp,
-    un,
-    vn,
-    rho,
-    vol,
-    nl_start,
-    nl,
-    nl_img,
-    nl_g,
-    prm,
-    segs,
-    arcs,
-    dt,
-    co,
-    sxx,
-    syy,
-    txy,
-    ru,
-    rv,
-    red,
-):
+def evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, sxx, syy,
+              txy, ru, rv, red):
     """The residual R at the iterate (u, v), which becomes the linearisation point (``co``);
     ``(up, vp)`` the previous iterate. Returns ``(max |R|, sum R.R)``."""
-    gradient_pass(
-        x, y, u, v, up, vp, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, True, co, sxx, syy, txy
-    )
-    divergence_pass(
-        x, y, u, v, un, vn, nl_start, nl, nl_img, nl_g, prm, dt, True, co, sxx, syy, txy, ru, rv, red
-    )
+    gradient_pass(x, y, u, v, up, vp, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, True, co, sxx, syy,
+                  txy)
+    divergence_pass(x, y, u, v, un, vn, nl_start, nl, nl_img, nl_g, prm, dt, True, co, sxx, syy, txy, ru, rv, red)
     return chunk_max(red, 0), chunk_sum(red, 1)
 
 
 @serial
-def implicit_step(
-    x, y, u, v, ax, ay, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, vec, kb, hs, red, out
-):
+def implicit_step(x, y, u, v, ax, ay, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, vec, kb, hs,
+                  red, out):
     """One implicit step at the current positions: ``(u, v)`` from v_n to v_{n+1} in place, and
     ``co[RHOK]``, ``co[PK]``, ``co[ETA]`` the density, pressure and viscosity it ends with.
 
@@ -184,47 +154,14 @@ def implicit_step(
     """
     un, vn, ru, rv, du, dv = vec[V_UN], vec[V_VN], vec[V_RU], vec[V_RV], vec[V_DU], vec[V_DV]
     up, vp = vec[V_UP], vec[V_VP]
-    zu, zv, wu, wv, sxx, syy, txy = (
-        vec[V_ZU],
-        vec[V_ZV],
-        vec[V_WU],
-        vec[V_WV],
-        vec[V_SXX],
-        vec[V_SYY],
-        vec[V_TXY],
-    )
+    zu, zv, wu, wv, sxx, syy, txy = vec[V_ZU], vec[V_ZV], vec[V_WU], vec[V_WV], vec[V_SXX], vec[V_SYY], vec[V_TXY]
     kernel_gradients(x, y, nl_start, nl, nl_img, prm, nl_g)
     start_step(rho, prm.mass, vol, u, v, un, vn, up, vp)
     _add_scaled(u, v, ax, ay, dt)
     krylov = 0
     it = 0
-    res, ss = evaluate_residual(
-        x,
-        y,
-        u,
-        v,
-        up,
-        vp,
-        un,
-        vn,
-        rho,
-        vol,
-        nl_start,
-        nl,
-        nl_img,
-        nl_g,
-        prm,
-        segs,
-        arcs,
-        dt,
-        co,
-        sxx,
-        syy,
-        txy,
-        ru,
-        rv,
-        red,
-    )
+    res, ss = evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt,
+                                co, sxx, syy, txy, ru, rv, red)
     forcing = prm.krylov_rtol
     ss_last = ss
     while res > prm.implicit_tol and it < prm.implicit_max_iter:
@@ -236,99 +173,21 @@ def implicit_step(
             forcing = min(prm.krylov_rtol, max(ew, safe if safe > 0.1 else 0.0, 0.5 * prm.implicit_tol / res))
         ss_last = ss
         diagonal_blocks(x, y, vol, nl_start, nl, nl_img, nl_g, prm, dt, co)
-        krylov += gmres(
-            x,
-            y,
-            rho,
-            vol,
-            nl_start,
-            nl,
-            nl_img,
-            nl_g,
-            prm,
-            segs,
-            arcs,
-            dt,
-            co,
-            ru,
-            rv,
-            du,
-            dv,
-            zu,
-            zv,
-            wu,
-            wv,
-            sxx,
-            syy,
-            txy,
-            kb,
-            hs,
-            red,
-            forcing,
-        )
+        krylov += gmres(x, y, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, ru, rv, du, dv,
+                        zu, zv, wu, wv, sxx, syy, txy, kb, hs, red, forcing)
         # Backtracking on |R|^2: halve the correction until the residual falls (Armijo), at most
         # MAX_HALVINGS times. The last evaluation is the next linearisation point.
         lam = 1.0
         _copy(u, v, up, vp)
         _add_scaled(u, v, du, dv, lam)
-        res_new, ss_new = evaluate_residual(
-            x,
-            y,
-            u,
-            v,
-            up,
-            vp,
-            un,
-            vn,
-            rho,
-            vol,
-            nl_start,
-            nl,
-            nl_img,
-            nl_g,
-            prm,
-            segs,
-            arcs,
-            dt,
-            co,
-            sxx,
-            syy,
-            txy,
-            ru,
-            rv,
-            red,
-        )
+        res_new, ss_new = evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs,
+                                            arcs, dt, co, sxx, syy, txy, ru, rv, red)
         halvings = 0
         while not ss_new <= (1.0 - 1e-4 * lam) ** 2 * ss and halvings < MAX_HALVINGS:
             lam *= 0.5
             _add_scaled(u, v, du, dv, -lam)
-            res_new, ss_new = evaluate_residual(
-                x,
-                y,
-                u,
-                v,
-                up,
-                vp,
-                un,
-                vn,
-                rho,
-                vol,
-                nl_start,
-                nl,
-                nl_img,
-                nl_g,
-                prm,
-                segs,
-                arcs,
-                dt,
-                co,
-                sxx,
-                syy,
-                txy,
-                ru,
-                rv,
-                red,
-            )
+            res_new, ss_new = evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, nl_start, nl, nl_img, nl_g, prm,
+                                                segs, arcs, dt, co, sxx, syy, txy, ru, rv, red)
             halvings += 1
         res = res_new
         ss = ss_new
@@ -340,7 +199,6 @@ def implicit_step(
 
 
 # -- the time loop -------------------------------------------------------------------------------
-
 
 @serial
 def _displacement(x, y, x_ref, y_ref):
@@ -382,13 +240,8 @@ def _finish(x, y, u, v, rho, p, eta, ax, ay, drho, co, un, vn, segs, arcs, verts
             x[i] += dt * ui
             y[i] += dt * vi
             speed = math.sqrt(ui * ui + vi * vi)
-            finite = (
-                math.isfinite(speed)
-                and math.isfinite(x[i])
-                and math.isfinite(y[i])
-                and math.isfinite(rk)
-                and rk > 0.0
-            )
+            finite = (math.isfinite(speed) and math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(rk)
+                      and rk > 0.0)
             code, gap = particle_code(finite, rk, speed, x[i], y[i], prm, segs, arcs, verts)
             gap_lo = min(gap_lo, gap)
             flags[i] = code
@@ -412,50 +265,9 @@ N_IDIAG = 6
 
 
 @serial
-def advance(
-    st,
-    ist,
-    x,
-    y,
-    u,
-    v,
-    ax,
-    ay,
-    rho,
-    drho,
-    order,
-    x_ref,
-    y_ref,
-    pcell,
-    cell_start,
-    keys,
-    perm,
-    scratch_f,
-    scratch_i,
-    grid_f,
-    grid_i,
-    nl_start,
-    nl,
-    nl_img,
-    nl_g,
-    vol,
-    p,
-    eta,
-    flags,
-    diag,
-    idiag,
-    segs,
-    arcs,
-    verts,
-    prm,
-    co,
-    vec,
-    kb,
-    hs,
-    red,
-    t_target,
-    max_steps,
-):
+def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
+            scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, vol, p, eta, flags, diag, idiag,
+            segs, arcs, verts, prm, co, vec, kb, hs, red, t_target, max_steps):
     """Take up to ``max_steps`` implicit steps towards ``t_target``, landing on it exactly.
 
     The state and its arrays are those of ``sph.kernels.advance`` (``diag`` the same running
@@ -473,60 +285,15 @@ def advance(
         dt, landing = landing_step(t, planned, t_target)
         if _displacement(x, y, x_ref, y_ref) > 0.25 * prm.skin * prm.skin:
             ok, cell_start, nl, nl_img, nl_g = resort_and_relist(
-                x,
-                y,
-                u,
-                v,
-                ax,
-                ay,
-                rho,
-                drho,
-                order,
-                x_ref,
-                y_ref,
-                pcell,
-                cell_start,
-                keys,
-                perm,
-                scratch_f,
-                scratch_i,
-                grid_f,
-                grid_i,
-                nl_start,
-                nl,
-                nl_img,
-                nl_g,
-                prm,
-            )
+                x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm, scratch_f,
+                scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, prm)
             if not ok:
                 return taken, CODE_GRID, 0, cell_start, nl, nl_img, nl_g
             permute(p, perm, scratch_f)
             permute(eta, perm, scratch_f)
             ist[1] += 1
-        converged = implicit_step(
-            x,
-            y,
-            u,
-            v,
-            ax,
-            ay,
-            rho,
-            vol,
-            nl_start,
-            nl,
-            nl_img,
-            nl_g,
-            prm,
-            segs,
-            arcs,
-            dt,
-            co,
-            vec,
-            kb,
-            hs,
-            red,
-            out,
-        )
+        converged = implicit_step(x, y, u, v, ax, ay, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, vec,
+                                  kb, hs, red, out)
         idiag[I_STEPS] += 1
         idiag[I_ITER_SUM] += out[O_ITER]
         idiag[I_ITER_MAX] = max(idiag[I_ITER_MAX], out[O_ITER])
@@ -537,28 +304,8 @@ def advance(
             red[0, 0] = out[O_RES]
             return taken, CODE_SOLVE, 0, cell_start, nl, nl_img, nl_g
         idiag[I_RES_MAX] = max(idiag[I_RES_MAX], out[O_RES])
-        _finish(
-            x,
-            y,
-            u,
-            v,
-            rho,
-            p,
-            eta,
-            ax,
-            ay,
-            drho,
-            co,
-            vec[V_UN],
-            vec[V_VN],
-            segs,
-            arcs,
-            verts,
-            prm,
-            dt,
-            flags,
-            red,
-        )
+        _finish(x, y, u, v, rho, p, eta, ax, ay, drho, co, vec[V_UN], vec[V_VN], segs, arcs, verts, prm, dt, flags,
+                red)
         n_bad, err_hi, fastest = close_step(red, diag, dt, landing)
         st[0] = t_target if landing else t + dt
         st[2] = dt

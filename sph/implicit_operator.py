@@ -30,30 +30,8 @@ from .smoothing import kernel_and_gradient_factor
 from .stepping import N_CHUNKS, chunk
 
 # Rows of the per-particle coefficient array ``co`` (set at each linearisation point).
-(
-    ETA,
-    EPERP,
-    EPAR,
-    DHX,
-    DHY,
-    KPD,
-    ZETA,
-    RINV2,
-    B11,
-    B12,
-    B21,
-    B22,
-    CU,
-    CV,
-    FU,
-    FV,
-    PK,
-    RHOK,
-    M11,
-    M12,
-    M21,
-    M22,
-) = range(22)
+(ETA, EPERP, EPAR, DHX, DHY, KPD, ZETA, RINV2, B11, B12, B21, B22, CU, CV, FU, FV, PK, RHOK,
+ M11, M12, M21, M22) = range(22)
 N_CO = 22
 
 #: Coulomb wall friction is regularised below this tangential speed, m/s: a particle that friction
@@ -68,7 +46,6 @@ RHO_SAFE = 0.99
 # -- the passes ---------------------------------------------------------------------------------
 # Arrays a pass writes are never views of arrays it reads (numba then marks them noalias and LLVM
 # vectorises the neighbour loops), so the per-particle vectors are separate 1D arrays.
-
 
 @parallel
 def kernel_gradients(x, y, nl_start, nl, nl_img, prm, nl_g):
@@ -155,8 +132,7 @@ def _local_terms(i, xi, yi, ui, vi, up, vp, rho_n, segs, arcs, prm, dt, newton, 
         cv += wy
     if prm.has_walls:
         wcx, wcy, m11, m12, m21, m22, fu, fv = walls.implicit_wall_terms(
-            xi, yi, ui, vi, up, vp, segs, arcs, prm.half_delta, prm.beta_over_m, mu, dt, V_FLOOR, newton
-        )
+            xi, yi, ui, vi, up, vp, segs, arcs, prm.half_delta, prm.beta_over_m, mu, dt, V_FLOOR, newton)
         cu += wcx
         cv += wcy
         b11 += m11
@@ -193,29 +169,8 @@ def _velocity_gradient(i, x, y, u, v, vol, nl_start, nl, nl_img, nl_g, period):
 
 
 @parallel
-def gradient_pass(
-    x,
-    y,
-    u,
-    v,
-    u_prev,
-    v_prev,
-    rho,
-    vol,
-    nl_start,
-    nl,
-    nl_img,
-    nl_g,
-    prm,
-    segs,
-    arcs,
-    dt,
-    linearise,
-    co,
-    sxx,
-    syy,
-    txy,
-):
+def gradient_pass(x, y, u, v, u_prev, v_prev, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, linearise,
+                  co, sxx, syy, txy):
     """Eq. 24's sums for the velocity field (u, v), then the stress over rho_n^2 into sxx, syy, txy.
 
     ``linearise = True`` (at an iterate w_k): the density the step would end with, its pressure
@@ -252,7 +207,7 @@ def gradient_pass(
                     # where the stress is zero too): the stress does not respond to w at all.
                     co[EPERP, i] = 0.0
                     co[EPAR, i] = 0.0
-                elif prm.newton and e < prm.eta_max:  # plastic branch: its tangent (see _linear_stress)
+                elif prm.newton and e < prm.eta_max:   # plastic branch: its tangent (see _linear_stress)
                     shear = math.sqrt((gxx - gyy) * (gxx - gyy) + 4.0 * exy * exy)
                     co[EPAR, i] = 0.0
                     co[DHX, i] = (gxx - gyy) / shear
@@ -262,22 +217,8 @@ def gradient_pass(
                 co[RINV2, i] = r2inv
                 co[PK, i] = pk
                 co[RHOK, i] = rho_k
-                cu, cv, b11, b12, b21, b22, fu, fv = _local_terms(
-                    i,
-                    x[i],
-                    y[i],
-                    u[i],
-                    v[i],
-                    u_prev[i],
-                    v_prev[i],
-                    rho_n,
-                    segs,
-                    arcs,
-                    prm,
-                    dt,
-                    prm.newton,
-                    prm.mu,
-                )
+                cu, cv, b11, b12, b21, b22, fu, fv = _local_terms(i, x[i], y[i], u[i], v[i], u_prev[i], v_prev[i], rho_n,
+                                                                  segs, arcs, prm, dt, prm.newton, prm.mu)
                 co[CU, i] = cu
                 co[CV, i] = cv
                 co[FU, i] = fu
@@ -287,18 +228,8 @@ def gradient_pass(
                 co[B21, i] = b21
                 co[B22, i] = b22
             else:
-                a_s, a_y, a_t = _linear_stress(
-                    co[EPERP, i],
-                    co[EPAR, i],
-                    co[DHX, i],
-                    co[DHY, i],
-                    co[KPD, i],
-                    co[ZETA, i],
-                    gxx,
-                    gxy,
-                    gyx,
-                    gyy,
-                )
+                a_s, a_y, a_t = _linear_stress(co[EPERP, i], co[EPAR, i], co[DHX, i], co[DHY, i], co[KPD, i],
+                                               co[ZETA, i], gxx, gxy, gyx, gyy)
                 r2inv = co[RINV2, i]
             sxx[i] = a_s * r2inv
             syy[i] = a_y * r2inv
@@ -306,9 +237,8 @@ def gradient_pass(
 
 
 @parallel
-def divergence_pass(
-    x, y, u, v, un, vn, nl_start, nl, nl_img, nl_g, prm, dt, residual, co, sxx, syy, txy, ou, ov, red
-):
+def divergence_pass(x, y, u, v, un, vn, nl_start, nl, nl_img, nl_g, prm, dt, residual, co, sxx, syy, txy,
+                    ou, ov, red):
     """The stress divergence ``-m sum_j (s_i + s_j) . grad_i W_ij`` (Eq. 21, symmetric form) of the
     stresses over rho^2 in sxx, syy, txy, closed by the local terms:
 
@@ -387,18 +317,11 @@ def diagonal_blocks(x, y, vol, nl_start, nl, nl_img, nl_g, prm, dt, co):
                 spx += gx
                 spy += gy
                 w = mass * vi * co[RINV2, j]
-                ep, ea, hx, hy, kp, z = (
-                    co[EPERP, j],
-                    co[EPAR, j],
-                    co[DHX, j],
-                    co[DHY, j],
-                    co[KPD, j],
-                    co[ZETA, j],
-                )
-                a_s, a_y, a_t = _linear_stress(ep, ea, hx, hy, kp, z, gx, gy, 0.0, 0.0)  # column x: e_x (x) g
+                ep, ea, hx, hy, kp, z = co[EPERP, j], co[EPAR, j], co[DHX, j], co[DHY, j], co[KPD, j], co[ZETA, j]
+                a_s, a_y, a_t = _linear_stress(ep, ea, hx, hy, kp, z, gx, gy, 0.0, 0.0)      # column x: e_x (x) g
                 d11 += w * (a_s * gx + a_t * gy)
                 d21 += w * (a_t * gx + a_y * gy)
-                a_s, a_y, a_t = _linear_stress(ep, ea, hx, hy, kp, z, 0.0, 0.0, gx, gy)  # column y: e_y (x) g
+                a_s, a_y, a_t = _linear_stress(ep, ea, hx, hy, kp, z, 0.0, 0.0, gx, gy)      # column y: e_y (x) g
                 d12 += w * (a_s * gx + a_t * gy)
                 d22 += w * (a_t * gx + a_y * gy)
             w = -mass * co[RINV2, i]

@@ -89,9 +89,7 @@ def refresh_stale_caches(package: str) -> None:
     for name, module in list(sys.modules.items()):
         if name == package or name.startswith(package + "."):
             dispatchers += [
-                v
-                for v in vars(module).values()
-                if isinstance(v, CPUDispatcher) and hasattr(v._cache, "cache_path")
+                v for v in vars(module).values() if isinstance(v, CPUDispatcher) and hasattr(v._cache, "cache_path")
             ]
     if not dispatchers:
         return

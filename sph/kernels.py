@@ -54,7 +54,6 @@ from .stepping import (
 
 # -- pass 1: strain rate, continuity, stress --------------------------------------------------
 
-
 @inline
 def _velocity_gradient_term(dx, dy, du, dv, vol_j, prm):
     """One neighbour's term of Eq. 24, ``vol_j (v_j - v_i) grad_i W_ij``: (du/dx, du/dy, dv/dx, dv/dy),
@@ -101,9 +100,8 @@ def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, 
             if prm.periodic:
                 for k in range(nl_start[i], nl_start[i + 1]):
                     j = nl[k]
-                    a, b, cc, d, nl_g[k] = _velocity_gradient_term(
-                        xi - x[j], yi - (y[j] + nl_img[k] * period), u[j] - ui, v[j] - vi, vol[j], prm
-                    )
+                    a, b, cc, d, nl_g[k] = _velocity_gradient_term(xi - x[j], yi - (y[j] + nl_img[k] * period),
+                                                                   u[j] - ui, v[j] - vi, vol[j], prm)
                     dudx += a
                     dudy += b
                     dvdx += cc
@@ -111,9 +109,8 @@ def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, 
             else:
                 for k in range(nl_start[i], nl_start[i + 1]):
                     j = nl[k]
-                    a, b, cc, d, nl_g[k] = _velocity_gradient_term(
-                        xi - x[j], yi - y[j], u[j] - ui, v[j] - vi, vol[j], prm
-                    )
+                    a, b, cc, d, nl_g[k] = _velocity_gradient_term(xi - x[j], yi - y[j], u[j] - ui, v[j] - vi,
+                                                                   vol[j], prm)
                     dudx += a
                     dudy += b
                     dvdx += cc
@@ -132,7 +129,6 @@ def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, 
 
 
 # -- pass 2: the acceleration ------------------------------------------------------------------
-
 
 @inline
 def _stress_divergence_term(dx, dy, g, a_s, a_y, a_t):
@@ -162,17 +158,14 @@ def stress_divergence(i, x, y, nl_start, nl, nl_img, nl_g, periodic, period, sxx
     if periodic:
         for k in range(nl_start[i], nl_start[i + 1]):
             j = nl[k]
-            a, b = _stress_divergence_term(
-                xi - x[j], yi - (y[j] + nl_img[k] * period), nl_g[k], sxx[j] + sxi, syy[j] + syi, txy[j] + txi
-            )
+            a, b = _stress_divergence_term(xi - x[j], yi - (y[j] + nl_img[k] * period), nl_g[k], sxx[j] + sxi,
+                                           syy[j] + syi, txy[j] + txi)
             div_x += a
             div_y += b
     else:
         for k in range(nl_start[i], nl_start[i + 1]):
             j = nl[k]
-            a, b = _stress_divergence_term(
-                xi - x[j], yi - y[j], nl_g[k], sxx[j] + sxi, syy[j] + syi, txy[j] + txi
-            )
+            a, b = _stress_divergence_term(xi - x[j], yi - y[j], nl_g[k], sxx[j] + sxi, syy[j] + syi, txy[j] + txi)
             div_x += a
             div_y += b
     return div_x, div_y
@@ -181,9 +174,7 @@ def stress_divergence(i, x, y, nl_start, nl, nl_img, nl_g, periodic, period, sxx
 @inline
 def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt):
     """``a_i = stress divergence + Coriolis + wind drag + water drag + walls`` (Eqs. 22-23, 25-26)."""
-    div_x, div_y = stress_divergence(
-        i, x, y, nl_start, nl, nl_img, nl_g, prm.periodic, prm.period, sxx, syy, txy
-    )
+    div_x, div_y = stress_divergence(i, x, y, nl_start, nl, nl_img, nl_g, prm.periodic, prm.period, sxx, syy, txy)
     # Eqs. 22-23: stress divergence (symmetric form, Eq. 21) ...
     axi = -prm.mass * div_x
     ayi = -prm.mass * div_y
@@ -202,9 +193,8 @@ def _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy,
         ayi += dya
     # ... + walls (Eqs. 25-26).
     if prm.has_walls:
-        wax, way = walls.wall_acceleration(
-            x[i], y[i], u[i], v[i], segs, arcs, prm.half_delta, prm.beta_over_m, prm.mu, dt, prm.capped
-        )
+        wax, way = walls.wall_acceleration(x[i], y[i], u[i], v[i], segs, arcs, prm.half_delta,
+                                           prm.beta_over_m, prm.mu, dt, prm.capped)
         axi += wax
         ayi += way
     return axi, ayi
@@ -219,9 +209,8 @@ def force_pass(x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, 
         prefer_512_bit_vectors()
         lo, hi = chunk(c, nchunk, n)
         for i in range(lo, hi):
-            ax[i], ay[i] = _acceleration(
-                i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt
-            )
+            ax[i], ay[i] = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs,
+                                         dt)
 
 
 # -- the time loop -------------------------------------------------------------------------------
@@ -229,7 +218,6 @@ def force_pass(x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, 
 # the last sort; (2) pass 1; (3) pass 2 fused with the closing kick, the checks and the signal
 # speed of the next step's CFL limit. Pass 2 reads only its own particle's velocity, so the kick
 # can follow it in the same loop; pass 1 reads its neighbours' velocities, so it cannot.
-
 
 @inline
 def _drift(i, x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, mass, dt, half):
@@ -257,34 +245,8 @@ def _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, mass, dt):
 
 
 @inline
-def _close_chunk(
-    c,
-    nchunk,
-    x,
-    y,
-    u,
-    v,
-    ax,
-    ay,
-    rho,
-    p,
-    eta,
-    sxx,
-    syy,
-    txy,
-    nl_start,
-    nl,
-    nl_img,
-    nl_g,
-    segs,
-    arcs,
-    verts,
-    prm,
-    dt,
-    half,
-    flags,
-    red,
-):
+def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs,
+                 verts, prm, dt, half, flags, red):
     """Pass 2 for the particles of chunk ``c``, then Eq. 28 and per-particle checks.
 
     Writes the chunk's reductions for diagnostics and dt control, and ``max (c + |v|)`` for
@@ -302,9 +264,7 @@ def _close_chunk(
     n_bad = 0
     lo, hi = chunk(c, nchunk, n)
     for i in range(lo, hi):
-        axi, ayi = _acceleration(
-            i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt
-        )
+        axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt)
         dax = axi - ax[i]
         day = ayi - ay[i]
         ax[i] = axi
@@ -315,14 +275,8 @@ def _close_chunk(
         v[i] = vi
         speed = math.sqrt(ui * ui + vi * vi)
         err = half * math.sqrt(dax * dax + day * day)
-        finite = (
-            math.isfinite(speed)
-            and math.isfinite(x[i])
-            and math.isfinite(y[i])
-            and math.isfinite(rho[i])
-            and math.isfinite(axi)
-            and math.isfinite(ayi)
-        )
+        finite = (math.isfinite(speed) and math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(rho[i])
+                  and math.isfinite(axi) and math.isfinite(ayi))
         code, gap = particle_code(finite, rho[i], speed, x[i], y[i], prm, segs, arcs, verts)
         gap_lo = min(gap_lo, gap)
         flags[i] = code
@@ -340,31 +294,8 @@ def _close_chunk(
 
 
 @parallel
-def _force_kick_check(
-    x,
-    y,
-    u,
-    v,
-    ax,
-    ay,
-    rho,
-    p,
-    eta,
-    sxx,
-    syy,
-    txy,
-    nl_start,
-    nl,
-    nl_img,
-    nl_g,
-    segs,
-    arcs,
-    verts,
-    prm,
-    dt,
-    flags,
-    red,
-):
+def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts,
+                      prm, dt, flags, red):
     """``_close_chunk`` over chunks in parallel. The reductions are by hand over chunks rather
     than by prange: numba's parfor reduction analysis fails on a prange body that inlines a loop
     with reductions of its own."""
@@ -372,34 +303,8 @@ def _force_kick_check(
     nchunk = red.shape[0]
     for c in prange(nchunk):
         prefer_512_bit_vectors()
-        _close_chunk(
-            c,
-            nchunk,
-            x,
-            y,
-            u,
-            v,
-            ax,
-            ay,
-            rho,
-            p,
-            eta,
-            sxx,
-            syy,
-            txy,
-            nl_start,
-            nl,
-            nl_img,
-            nl_g,
-            segs,
-            arcs,
-            verts,
-            prm,
-            dt,
-            half,
-            flags,
-            red,
-        )
+        _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs,
+                     verts, prm, dt, half, flags, red)
 
 
 @parallel_strict
@@ -409,9 +314,8 @@ def _volumes(rho, mass, vol):
 
 
 @serial
-def evaluate(
-    x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax, ay
-):
+def evaluate(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax,
+             ay):
     """Both passes at the current state (used to prime the loop and by tests)."""
     _volumes(rho, prm.mass, vol)
     strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)
@@ -419,47 +323,9 @@ def evaluate(
 
 
 @serial
-def advance(
-    st,
-    ist,
-    x,
-    y,
-    u,
-    v,
-    ax,
-    ay,
-    rho,
-    drho,
-    order,
-    x_ref,
-    y_ref,
-    pcell,
-    cell_start,
-    keys,
-    perm,
-    scratch_f,
-    scratch_i,
-    grid_f,
-    grid_i,
-    nl_start,
-    nl,
-    nl_img,
-    nl_g,
-    vol,
-    p,
-    eta,
-    sxx,
-    syy,
-    txy,
-    flags,
-    diag,
-    segs,
-    arcs,
-    verts,
-    prm,
-    t_target,
-    max_steps,
-):
+def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
+            scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, vol, p, eta, sxx, syy, txy, flags, diag,
+            segs, arcs, verts, prm, t_target, max_steps):
     """Take up to ``max_steps`` steps towards ``t_target``, landing on it exactly.
 
     ``st = [t, dt_next, dt_last]`` and ``ist = [steps, sorts]`` are updated in place; ``diag`` holds
@@ -477,61 +343,15 @@ def advance(
         moved2 = _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, prm.mass, dt)
         if moved2 > 0.25 * prm.skin * prm.skin:
             ok, cell_start, nl, nl_img, nl_g = resort_and_relist(
-                x,
-                y,
-                u,
-                v,
-                ax,
-                ay,
-                rho,
-                drho,
-                order,
-                x_ref,
-                y_ref,
-                pcell,
-                cell_start,
-                keys,
-                perm,
-                scratch_f,
-                scratch_i,
-                grid_f,
-                grid_i,
-                nl_start,
-                nl,
-                nl_img,
-                nl_g,
-                prm,
-            )
+                x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm, scratch_f,
+                scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, prm)
             if not ok:
                 return taken, CODE_GRID, 0, cell_start, nl, nl_img, nl_g
             permute(vol, perm, scratch_f)
             ist[1] += 1
         strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)
-        _force_kick_check(
-            x,
-            y,
-            u,
-            v,
-            ax,
-            ay,
-            rho,
-            p,
-            eta,
-            sxx,
-            syy,
-            txy,
-            nl_start,
-            nl,
-            nl_img,
-            nl_g,
-            segs,
-            arcs,
-            verts,
-            prm,
-            dt,
-            flags,
-            red,
-        )
+        _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts,
+                          prm, dt, flags, red)
         n_bad, err_hi, fastest = close_step(red, diag, dt, landing)
         st[0] = t_target if landing else t + dt
         st[2] = dt

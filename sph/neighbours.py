@@ -234,30 +234,9 @@ def neighbour_counts(x, y, rc, period=None):
 
 # -- sorting -----------------------------------------------------------------------------------
 
-
 @serial
-def resort(
-    x,
-    y,
-    u,
-    v,
-    ax,
-    ay,
-    rho,
-    drho,
-    order,
-    x_ref,
-    y_ref,
-    pcell,
-    cell_start_buf,
-    keys,
-    perm,
-    scratch_f,
-    scratch_i,
-    grid_f,
-    grid_i,
-    prm,
-):
+def resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start_buf, keys, perm,
+           scratch_f, scratch_i, grid_f, grid_i, prm):
     """Re-sort particles by cell (``prm``: the loop's ``sph.stepping.Params``).
 
     Returns ``(ok, cell_start)``: the CSR cell starts, a new larger buffer when the grid has
@@ -265,9 +244,7 @@ def resort(
     """
     if prm.periodic:
         wrap_y(y, prm.y0, prm.period)
-    x_o, y_o, cell_x, cell_y, ncx, ncy, m_x, m_y = plan_grid(
-        x, y, prm.reach, prm.periodic, prm.y0, prm.period
-    )
+    x_o, y_o, cell_x, cell_y, ncx, ncy, m_x, m_y = plan_grid(x, y, prm.reach, prm.periodic, prm.y0, prm.period)
     ncell = ncx * ncy
     if ncell > MAX_CELLS:
         return False, cell_start_buf
@@ -297,70 +274,14 @@ def resort(
 
 
 @serial
-def resort_and_relist(
-    x,
-    y,
-    u,
-    v,
-    ax,
-    ay,
-    rho,
-    drho,
-    order,
-    x_ref,
-    y_ref,
-    pcell,
-    cell_start,
-    keys,
-    perm,
-    scratch_f,
-    scratch_i,
-    grid_f,
-    grid_i,
-    nl_start,
-    nl,
-    nl_img,
-    nl_g,
-    prm,
-):
+def resort_and_relist(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
+                      scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, prm):
     """``resort``, then ``build_lists`` at the new sort: ``(ok, cell_start, nl, nl_img, nl_g)``,
     the lists untouched when ``ok`` is False. A loop permutes its other per-particle arrays
     with ``perm`` itself."""
-    ok, cell_start = resort(
-        x,
-        y,
-        u,
-        v,
-        ax,
-        ay,
-        rho,
-        drho,
-        order,
-        x_ref,
-        y_ref,
-        pcell,
-        cell_start,
-        keys,
-        perm,
-        scratch_f,
-        scratch_i,
-        grid_f,
-        grid_i,
-        prm,
-    )
+    ok, cell_start = resort(x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
+                            scratch_f, scratch_i, grid_f, grid_i, prm)
     if ok:
-        nl, nl_img, nl_g = build_lists(
-            x_ref,
-            y_ref,
-            pcell,
-            cell_start,
-            grid_i,
-            prm.reach,
-            prm.periodic,
-            prm.period,
-            nl_start,
-            nl,
-            nl_img,
-            nl_g,
-        )
+        nl, nl_img, nl_g = build_lists(x_ref, y_ref, pcell, cell_start, grid_i, prm.reach, prm.periodic,
+                                       prm.period, nl_start, nl, nl_img, nl_g)
     return ok, cell_start, nl, nl_img, nl_g

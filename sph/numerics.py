@@ -156,9 +156,7 @@ class SPHNumerics:
         dt = table.get("dt", "cfl")
         if isinstance(dt, str):
             if dt not in ("cfl", "auto"):
-                raise SceneError(
-                    "sph.dt", dt, 'must be "cfl" (Eq. 29 with sph.C), "auto", or a step in seconds > 0'
-                )
+                raise SceneError("sph.dt", dt, 'must be "cfl" (Eq. 29 with sph.C), "auto", or a step in seconds > 0')
             mode, dt_fixed = dt, 0.0
         else:
             mode, dt_fixed = "fixed", number(dt, "sph.dt", lo=0, lo_open=True, hi=1e5, unit="s")
@@ -170,21 +168,15 @@ class SPHNumerics:
                 '"auto" is for sph.stress = "explicit"; with the implicit '
                 'stress give "cfl" (Eq. 29 with sph.C) or a step in seconds',
             )
-        eta_max = number(
-            table.get("eta_max", 1e11), "sph.eta_max", lo=0, lo_open=True, hi=1e20, unit="kg m^-1 s^-1"
-        )
+        eta_max = number(table.get("eta_max", 1e11), "sph.eta_max", lo=0, lo_open=True, hi=1e20, unit="kg m^-1 s^-1")
         hod = number(table.get("h_over_delta", 1.0), "sph.h_over_delta", lo=0.5, hi=3.0)
         cutoff = number(table.get("cutoff", 3.0), "sph.cutoff", lo=1.5, hi=6.0)
         gamma = number(table.get("gamma", 8.0e4), "sph.gamma", lo=0, lo_open=True, hi=1e12, unit="Pa")
-        ratio = number(
-            table.get("rho_max_over_rho0", 1.1), "sph.rho_max_over_rho0", lo=1.0, lo_open=True, hi=10.0
-        )
+        ratio = number(table.get("rho_max_over_rho0", 1.1), "sph.rho_max_over_rho0", lo=1.0, lo_open=True, hi=10.0)
         rho_0 = scene.rho_pack
         scale = scene.physics.rho * delta**3 * scene.physics.f**2
         if "beta_bc" in table and "beta_bc_star" in table:
-            raise SceneError(
-                "sph.beta_bc", table["beta_bc"], "give sph.beta_bc (N/m) or sph.beta_bc_star, not both"
-            )
+            raise SceneError("sph.beta_bc", table["beta_bc"], "give sph.beta_bc (N/m) or sph.beta_bc_star, not both")
         if "beta_bc" in table:
             beta_bc = number(table["beta_bc"], "sph.beta_bc", lo=0, lo_open=True, unit="N m^-1")
             star = beta_bc / scale if scale > 0 else float("nan")
@@ -194,8 +186,7 @@ class SPHNumerics:
                 raise SceneError(
                     "sph.beta_bc",
                     None,
-                    "must be given in N/m when f = 0 "
-                    "(beta_bc_star is made dimensionless with rho Delta^3 f^2)",
+                    "must be given in N/m when f = 0 (beta_bc_star is made dimensionless with rho Delta^3 f^2)",
                 )
             beta_bc = star * scale
         return cls(
@@ -212,30 +203,18 @@ class SPHNumerics:
             beta_bc=beta_bc,
             beta_bc_star=star,
             mass=rho_0 * delta * delta,
-            max_speed=number(
-                table.get("max_speed", 5.0), "sph.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"
-            ),
-            auto_tol=number(
-                table.get("auto_tol", 5e-4), "sph.auto_tol", lo=0, lo_open=True, hi=1.0, unit="m s^-1"
-            ),
+            max_speed=number(table.get("max_speed", 5.0), "sph.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"),
+            auto_tol=number(table.get("auto_tol", 5e-4), "sph.auto_tol", lo=0, lo_open=True, hi=1.0, unit="m s^-1"),
             auto_C_max=number(table.get("auto_C_max", 0.3), "sph.auto_C_max", lo=0, lo_open=True, hi=10),
-            auto_dt_min=number(
-                table.get("auto_dt_min", 1e-3), "sph.auto_dt_min", lo=0, lo_open=True, hi=1e4, unit="s"
-            ),
+            auto_dt_min=number(table.get("auto_dt_min", 1e-3), "sph.auto_dt_min", lo=0, lo_open=True, hi=1e4, unit="s"),
             threads=integer(table.get("threads", 0), "sph.threads", lo=0, hi=1024),
-            wall_friction=choice(
-                table.get("wall_friction", "capped"), "sph.wall_friction", ("capped", "paper")
-            ),
+            wall_friction=choice(table.get("wall_friction", "capped"), "sph.wall_friction", ("capped", "paper")),
             stress=stress,
-            implicit_solver=choice(
-                table.get("implicit_solver", "newton"), "sph.implicit_solver", ("newton", "picard")
-            ),
+            implicit_solver=choice(table.get("implicit_solver", "newton"), "sph.implicit_solver", ("newton", "picard")),
             implicit_tol=number(
                 table.get("implicit_tol", 1e-6), "sph.implicit_tol", lo=0, lo_open=True, hi=1.0, unit="m s^-1"
             ),
-            implicit_max_iter=integer(
-                table.get("implicit_max_iter", 100), "sph.implicit_max_iter", lo=1, hi=100000
-            ),
+            implicit_max_iter=integer(table.get("implicit_max_iter", 100), "sph.implicit_max_iter", lo=1, hi=100000),
             krylov_dim=integer(table.get("krylov_dim", 30), "sph.krylov_dim", lo=1, hi=1000),
             krylov_rtol=number(
                 table.get("krylov_rtol", 0.25), "sph.krylov_rtol", lo=0, lo_open=True, hi=1.0, hi_open=True

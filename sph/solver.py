@@ -67,17 +67,12 @@ class Simulation:
         vel = scene.particle_velocities()
         n = self.n = len(sites)
         #: the threads the compiled loop runs on (1 below PARALLEL_MIN_PARTICLES, else ``threads``)
-        self.loop_threads = (
-            1 if n < PARALLEL_MIN_PARTICLES else min(self.threads, numba.config.NUMBA_NUM_THREADS)
-        )
+        self.loop_threads = 1 if n < PARALLEL_MIN_PARTICLES else min(self.threads, numba.config.NUMBA_NUM_THREADS)
         phys = scene.physics
         if scene.coast is not None:
             g = scene.coast.geometry
-            self.segs, self.arcs, self.verts = (
-                np.ascontiguousarray(g.segments),
-                np.ascontiguousarray(g.arcs),
-                np.ascontiguousarray(g.vertices),
-            )
+            self.segs, self.arcs, self.verts = (np.ascontiguousarray(g.segments), np.ascontiguousarray(g.arcs),
+                                                np.ascontiguousarray(g.vertices))
         else:
             self.segs, self.arcs, self.verts = _empty(6), _empty(6), _empty(4)
         tau_x, tau_y = scenes.wind_drag(phys, scene.wind)
@@ -86,55 +81,27 @@ class Simulation:
         beta_over_m = num.beta_bc / real_mass
         caps = [math.inf]
         if scene.coast is not None and beta_over_m > 0:
-            caps.append(0.3 / math.sqrt(beta_over_m))  # wall spring: period / 20
+            caps.append(0.3 / math.sqrt(beta_over_m))            # wall spring: period / 20
         if phys.C_w > 0:
             caps.append(0.3 * num.rho_0 * phys.h_ice / phys.C_w)  # water drag e-folding
         if phys.f != 0:
-            caps.append(0.3 / abs(phys.f))  # inertial period / 20
+            caps.append(0.3 / abs(phys.f))                        # inertial period / 20
         period = scene.domain.periodic_y
         self.prm = Params(
-            inv_h2=1.0 / num.h**2,
-            cut2=num.cutoff**2,
-            w0=1.0 / (math.pi * num.h**2),
-            h=num.h,
-            reach=rc * (1 + SKIN_FRACTION),
-            skin=rc * SKIN_FRACTION,
-            mass=num.mass,
-            gamma=num.gamma,
-            rho_0=num.rho_0,
-            rho_max=num.rho_max,
-            sin_phi=phys.sin_phi,
-            eta_max=num.eta_max,
-            f=phys.f,
-            tau_ax_h=tau_x / phys.h_ice,
-            tau_ay_h=tau_y / phys.h_ice,
-            cw_h=phys.C_w / phys.h_ice,
-            cos_b=math.cos(phys.beta),
-            sin_b=math.sin(phys.beta),
-            half_delta=0.5 * num.delta,
-            beta_over_m=beta_over_m,
-            mu=scene.coast.mu if scene.coast is not None else 0.0,
+            inv_h2=1.0 / num.h**2, cut2=num.cutoff**2, w0=1.0 / (math.pi * num.h**2), h=num.h,
+            reach=rc * (1 + SKIN_FRACTION), skin=rc * SKIN_FRACTION, mass=num.mass, gamma=num.gamma,
+            rho_0=num.rho_0, rho_max=num.rho_max, sin_phi=phys.sin_phi, eta_max=num.eta_max, f=phys.f,
+            tau_ax_h=tau_x / phys.h_ice, tau_ay_h=tau_y / phys.h_ice, cw_h=phys.C_w / phys.h_ice,
+            cos_b=math.cos(phys.beta), sin_b=math.sin(phys.beta), half_delta=0.5 * num.delta,
+            beta_over_m=beta_over_m, mu=scene.coast.mu if scene.coast is not None else 0.0,
             capped=num.wall_friction == "capped",
-            dt_mode={"cfl": stepping.DT_CFL, "fixed": stepping.DT_FIXED, "auto": stepping.DT_AUTO}[
-                num.dt_mode
-            ],
-            C=num.C,
-            dt_fixed=num.dt_fixed,
-            max_speed=num.max_speed,
-            auto_tol=num.auto_tol,
-            C_max=num.auto_C_max,
-            dt_min=num.auto_dt_min,
-            dt_cap=min(caps),
-            periodic=period is not None,
-            y0=scene.domain.y0,
-            period=period or 0.0,
+            dt_mode={"cfl": stepping.DT_CFL, "fixed": stepping.DT_FIXED, "auto": stepping.DT_AUTO}[num.dt_mode],
+            C=num.C, dt_fixed=num.dt_fixed, max_speed=num.max_speed, auto_tol=num.auto_tol,
+            C_max=num.auto_C_max, dt_min=num.auto_dt_min, dt_cap=min(caps),
+            periodic=period is not None, y0=scene.domain.y0, period=period or 0.0,
             has_walls=scene.coast is not None and (len(self.segs) + len(self.arcs)) > 0,
-            has_coriolis=phys.f != 0.0,
-            has_wind=(tau_x != 0.0 or tau_y != 0.0),
-            has_drag=phys.C_w != 0.0,
-            implicit_tol=num.implicit_tol,
-            implicit_max_iter=num.implicit_max_iter,
-            krylov_rtol=num.krylov_rtol,
+            has_coriolis=phys.f != 0.0, has_wind=(tau_x != 0.0 or tau_y != 0.0), has_drag=phys.C_w != 0.0,
+            implicit_tol=num.implicit_tol, implicit_max_iter=num.implicit_max_iter, krylov_rtol=num.krylov_rtol,
             newton=num.implicit_solver == "newton",
         )
         self.implicit = num.stress == "implicit"
@@ -157,21 +124,19 @@ class Simulation:
         self.nl_start = np.zeros(n + 1, dtype=np.uint64)
         self.nl = np.zeros(0, dtype=np.uint32)
         self.nl_img = np.zeros(0, dtype=np.int8)
-        self.nl_g = np.zeros(0)  # pass 1's kernel gradient factor per entry, read by pass 2
+        self.nl_g = np.zeros(0)   # pass 1's kernel gradient factor per entry, read by pass 2
         self.flags = np.zeros(n, dtype=np.int64)
         self.diag = np.array([0.0, 0.0, np.inf, np.inf, 0.0, 0.0, 0.0, 0.0])
         self.idiag = np.zeros(implicit.N_IDIAG)
-        if self.implicit:  # the implicit step's work space (sph.implicit)
+        if self.implicit:   # the implicit step's work space (sph.implicit)
             nchunk = min(stepping.N_CHUNKS, max(n, 1))
             self.co = np.zeros((implicit_operator.N_CO, n))
             self.vec = np.zeros((implicit.N_VEC, n))
             self.kb = np.zeros((num.krylov_dim + 1, 2, n))
             self.hs = np.zeros((num.krylov_dim + 1, num.krylov_dim + 3))
-            self.red = np.zeros(
-                (nchunk, max(num.krylov_dim + 2, stepping.N_RED))
-            )  # the last column: sums of squares
+            self.red = np.zeros((nchunk, max(num.krylov_dim + 2, stepping.N_RED)))  # the last column: sums of squares
         dt0 = self._initial_dt()
-        self.st = np.array([0.0, dt0, dt0])  # t, next adaptive dt, last dt
+        self.st = np.array([0.0, dt0, dt0])   # t, next adaptive dt, last dt
         self.ist = np.zeros(2, dtype=np.int64)  # steps, sorts
         self.status, self.reason = "ok", ""
         if not self.resort():
@@ -195,46 +160,17 @@ class Simulation:
         False when the grid would be unreasonably large. For set-up, and for tests and benchmarks
         that move particles by hand (then ``evaluate``)."""
         ok, self.cell_start = neighbours.resort(
-            self.x,
-            self.y,
-            self.u,
-            self.v,
-            self.ax,
-            self.ay,
-            self.rho,
-            self.drho,
-            self.order,
-            self.x_ref,
-            self.y_ref,
-            self.pcell,
-            self.cell_start,
-            self.keys,
-            self.perm,
-            self.scratch_f,
-            self.scratch_i,
-            self.grid_f,
-            self.grid_i,
-            self.prm,
-        )
+            self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho, self.order, self.x_ref,
+            self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f, self.scratch_i,
+            self.grid_f, self.grid_i, self.prm)
         return bool(ok)
 
     def build_lists(self) -> None:
         """Build the neighbour lists from the last sort (a function of the state: the positions
         then, and the grid); for tests and benchmarks that change the state by hand."""
         self.nl, self.nl_img, self.nl_g = neighbours.build_lists(
-            self.x_ref,
-            self.y_ref,
-            self.pcell,
-            self.cell_start,
-            self.grid_i,
-            self.prm.reach,
-            self.prm.periodic,
-            self.prm.period,
-            self.nl_start,
-            self.nl,
-            self.nl_img,
-            self.nl_g,
-        )
+            self.x_ref, self.y_ref, self.pcell, self.cell_start, self.grid_i, self.prm.reach, self.prm.periodic,
+            self.prm.period, self.nl_start, self.nl, self.nl_img, self.nl_g)
 
     def evaluate(self, dt: float) -> None:
         """Both passes of the explicit step at the current state (``p``, ``eta``, the stresses,
@@ -245,48 +181,20 @@ class Simulation:
             self._evaluate_passes(dt)
 
     def _evaluate_passes(self, dt: float) -> None:
-        kernels.evaluate(
-            self.x,
-            self.y,
-            self.u,
-            self.v,
-            self.rho,
-            self.vol,
-            self.nl_start,
-            self.nl,
-            self.nl_img,
-            self.nl_g,
-            self.prm,
-            self.segs,
-            self.arcs,
-            dt,
-            self.drho,
-            self.p,
-            self.eta,
-            self.sxx,
-            self.syy,
-            self.txy,
-            self.ax,
-            self.ay,
-        )
+        kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.vol, self.nl_start, self.nl, self.nl_img,
+                         self.nl_g, self.prm, self.segs, self.arcs, dt, self.drho, self.p, self.eta, self.sxx, self.syy,
+                         self.txy, self.ax, self.ay)
 
     def _resolved_params(self, dt0: float) -> dict:
         num = self.num
         d = num.to_dict()
-        d.update(
-            {
-                "n_particles": self.n,
-                "threads": self.threads,
-                "loop_threads": self.loop_threads,
-                "rc_m": num.cutoff * num.h,
-                "skin_m": self.prm.skin,
-                "dt_initial_s": dt0,
-                "dt_cap_auto_s": self.prm.dt_cap,
-                "beta_bc_N_per_m": num.beta_bc,
-                "real_mass_kg": num.mass * self.scene.physics.h_ice,
-                "n_dropped_sites": self.scene.n_dropped,
-            }
-        )
+        d.update({
+            "n_particles": self.n, "threads": self.threads, "loop_threads": self.loop_threads,
+            "rc_m": num.cutoff * num.h,
+            "skin_m": self.prm.skin, "dt_initial_s": dt0, "dt_cap_auto_s": self.prm.dt_cap,
+            "beta_bc_N_per_m": num.beta_bc, "real_mass_kg": num.mass * self.scene.physics.h_ice,
+            "n_dropped_sites": self.scene.n_dropped,
+        })
         return d
 
     # -- the interface ----------------------------------------------------------------------
@@ -311,110 +219,31 @@ class Simulation:
     def _advance(self, t_target: float, max_steps: int):
         if self.implicit:
             taken, code, bad, self.cell_start, self.nl, self.nl_img, self.nl_g = implicit.advance(
-                self.st,
-                self.ist,
-                self.x,
-                self.y,
-                self.u,
-                self.v,
-                self.ax,
-                self.ay,
-                self.rho,
-                self.drho,
-                self.order,
-                self.x_ref,
-                self.y_ref,
-                self.pcell,
-                self.cell_start,
-                self.keys,
-                self.perm,
-                self.scratch_f,
-                self.scratch_i,
-                self.grid_f,
-                self.grid_i,
-                self.nl_start,
-                self.nl,
-                self.nl_img,
-                self.nl_g,
-                self.vol,
-                self.p,
-                self.eta,
-                self.flags,
-                self.diag,
-                self.idiag,
-                self.segs,
-                self.arcs,
-                self.verts,
-                self.prm,
-                self.co,
-                self.vec,
-                self.kb,
-                self.hs,
-                self.red,
-                float(t_target),
-                int(max_steps),
-            )
+                self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
+                self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm,
+                self.scratch_f, self.scratch_i, self.grid_f, self.grid_i, self.nl_start, self.nl, self.nl_img,
+                self.nl_g, self.vol, self.p, self.eta, self.flags, self.diag, self.idiag, self.segs, self.arcs,
+                self.verts, self.prm, self.co, self.vec, self.kb, self.hs, self.red, float(t_target), int(max_steps))
             return taken, code, bad
         taken, code, bad, self.cell_start, self.nl, self.nl_img, self.nl_g = kernels.advance(
-            self.st,
-            self.ist,
-            self.x,
-            self.y,
-            self.u,
-            self.v,
-            self.ax,
-            self.ay,
-            self.rho,
-            self.drho,
-            self.order,
-            self.x_ref,
-            self.y_ref,
-            self.pcell,
-            self.cell_start,
-            self.keys,
-            self.perm,
-            self.scratch_f,
-            self.scratch_i,
-            self.grid_f,
-            self.grid_i,
-            self.nl_start,
-            self.nl,
-            self.nl_img,
-            self.nl_g,
-            self.vol,
-            self.p,
-            self.eta,
-            self.sxx,
-            self.syy,
-            self.txy,
-            self.flags,
-            self.diag,
-            self.segs,
-            self.arcs,
-            self.verts,
-            self.prm,
-            float(t_target),
-            int(max_steps),
-        )
+            self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
+            self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f,
+            self.scratch_i, self.grid_f, self.grid_i, self.nl_start, self.nl, self.nl_img, self.nl_g, self.vol, self.p,
+            self.eta, self.sxx, self.syy, self.txy, self.flags, self.diag, self.segs, self.arcs, self.verts,
+            self.prm, float(t_target), int(max_steps))
         return taken, code, bad
 
     def _explain(self, code: int, i: int) -> str:
-        head = (
-            f"step {self.steps}, t = {self.t:.6g} s ({self.t / 3600:.3g} h), dt = {self._last_dt():.4g} s: "
-        )
+        head = f"step {self.steps}, t = {self.t:.6g} s ({self.t / 3600:.3g} h), dt = {self._last_dt():.4g} s: "
         why = _WHY.get(code, f"code {code}")
         if code in (stepping.CODE_DT_MIN, stepping.CODE_GRID):
             return head + why
-        if code == stepping.CODE_SOLVE:  # the step that failed is the next one
-            head = (
-                f"step {self.steps + 1}, t = {self.t:.6g} s ({self.t / 3600:.3g} h) to "
-                f"{self.t + self._planned_dt():.6g} s, dt = {self._planned_dt():.4g} s: "
-            )
-            return (
-                head + why + f": largest velocity residual {self.red[0, 0]:.3g} m/s after "
-                f"{self.num.implicit_max_iter} linearisations (sph.implicit_tol = {self.num.implicit_tol:g} m/s, "
-                f"sph.implicit_max_iter = {self.num.implicit_max_iter})"
-            )
+        if code == stepping.CODE_SOLVE:   # the step that failed is the next one
+            head = (f"step {self.steps + 1}, t = {self.t:.6g} s ({self.t / 3600:.3g} h) to "
+                    f"{self.t + self._planned_dt():.6g} s, dt = {self._planned_dt():.4g} s: ")
+            return (head + why + f": largest velocity residual {self.red[0, 0]:.3g} m/s after "
+                    f"{self.num.implicit_max_iter} linearisations (sph.implicit_tol = {self.num.implicit_tol:g} m/s, "
+                    f"sph.implicit_max_iter = {self.num.implicit_max_iter})")
         orig = int(self.order[i])
         where = f" (particle {orig} at x = {self.x[i] / 1e3:.4g} km, y = {self.y[i] / 1e3:.4g} km"
         if code == stepping.CODE_RHO_MAX:
@@ -442,43 +271,11 @@ class Simulation:
         if self.prm.periodic:
             y = self.prm.y0 + np.mod(y - self.prm.y0, self.prm.period)
         o = self._to_initial_order
-        return {
-            "x": o(self.x),
-            "y": o(y),
-            "u": o(self.u),
-            "v": o(self.v),
-            "rho": o(self.rho),
-            "p": o(self.p),
-            "eta": o(self.eta),
-            "area": np.full(self.n, self.num.delta**2),
-        }
+        return {"x": o(self.x), "y": o(y), "u": o(self.u), "v": o(self.v), "rho": o(self.rho),
+                "p": o(self.p), "eta": o(self.eta), "area": np.full(self.n, self.num.delta**2)}
 
-    _STATE = (
-        "x",
-        "y",
-        "u",
-        "v",
-        "ax",
-        "ay",
-        "rho",
-        "drho",
-        "order",
-        "x_ref",
-        "y_ref",
-        "pcell",
-        "cell_start",
-        "grid_f",
-        "grid_i",
-        "p",
-        "eta",
-        "sxx",
-        "syy",
-        "txy",
-        "diag",
-        "idiag",
-        "st",
-        "ist",
-    )
+    _STATE = ("x", "y", "u", "v", "ax", "ay", "rho", "drho", "order", "x_ref", "y_ref", "pcell", "cell_start",
+              "grid_f", "grid_i", "p", "eta", "sxx", "syy", "txy", "diag", "idiag", "st", "ist")
 
     def state(self) -> dict:
         return {k: getattr(self, k).copy() for k in self._STATE}
@@ -511,25 +308,18 @@ class Simulation:
             "rho_max_ratio": float(self.diag[0] / self.num.rho_max),
             "rho_compression_max": float(self.diag[0] / self.num.rho_0 - 1.0),
             "speed_max_seen": float(self.diag[1]),
-            "min_coast_gap_seen_m": float(self.diag[2])
-            if self.prm.has_walls and self.diag[2] < 1e299
-            else None,
+            "min_coast_gap_seen_m": float(self.diag[2]) if self.prm.has_walls and self.diag[2] < 1e299 else None,
             "dt_min_s": float(self.diag[3]) if math.isfinite(self.diag[3]) else None,
             "dt_max_s": float(self.diag[4]),
             "eta_capped_fraction": float(capped / pressed) if pressed else None,
             "sorts": int(self.ist[1]),
             "threads": self.threads,
-            "loop_threads": self.loop_threads,  # 1 below PARALLEL_MIN_PARTICLES
+            "loop_threads": self.loop_threads,   # 1 below PARALLEL_MIN_PARTICLES
         }
 
 
-def disordered(
-    scene: scenes.Scene,
-    numerics: dict | None = None,
-    seed: int = 0,
-    jitter: float = 0.15,
-    speed: float = 0.05,
-) -> Simulation:
+def disordered(scene: scenes.Scene, numerics: dict | None = None, seed: int = 0, jitter: float = 0.15,
+               speed: float = 0.05) -> Simulation:
     """A simulation of ``scene`` evaluated at a disordered state, for tests and benchmarks.
 
     Positions jittered by up to ``jitter`` times the spacing, velocities normal with standard

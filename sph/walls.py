@@ -121,9 +121,7 @@ def _primitive(k, px, py, segs, arcs, half_delta):
 
 
 @inline
-def implicit_wall_terms(
-    px, py, u, v, u_prev, v_prev, segs, arcs, half_delta, beta_over_m, mu, dt, v_floor, newton
-):
+def implicit_wall_terms(px, py, u, v, u_prev, v_prev, segs, arcs, half_delta, beta_over_m, mu, dt, v_floor, newton):
     """Wall acceleration at the end of an implicit step as ``c + B w`` (see the module docstring).
 
     ``(u, v)`` is the lagged velocity w_k; a contact acts while ``Delta/2 - d - dt w_k.n > 0``.

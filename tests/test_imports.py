@@ -129,11 +129,5 @@ def test_a_method_imports_only_scenes_of_the_project():
 
 
 def test_scenes_imports_nothing_of_the_project_above_it():
-    bad = [
-        (m, t)
-        for m, targets in _graph().items()
-        if _top(m) == "scenes"
-        for t in targets
-        if _top(t) != "scenes"
-    ]
+    bad = [(m, t) for m, targets in _graph().items() if _top(m) == "scenes" for t in targets if _top(t) != "scenes"]
     assert bad == []

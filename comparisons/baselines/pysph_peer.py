@@ -57,9 +57,7 @@ class StrainRate(Equation):
         d_dvdx[d_idx] += dv * DWIJ[0]
         d_dvdy[d_idx] += dv * DWIJ[1]
 
-    def post_loop(
-        self, d_idx, d_rho, d_arho, d_p, d_eta, d_sxx, d_syy, d_txy, d_dudx, d_dudy, d_dvdx, d_dvdy
-    ):
+    def post_loop(self, d_idx, d_rho, d_arho, d_p, d_eta, d_sxx, d_syy, d_txy, d_dudx, d_dudy, d_dvdx, d_dvdy):
         exx = d_dudx[d_idx]
         eyy = d_dvdy[d_idx]
         exy = 0.5 * (d_dvdx[d_idx] + d_dudy[d_idx])
@@ -102,11 +100,7 @@ class StressDivergence(Equation):
 
 def _equations(prm):
     return [
-        Group(
-            equations=[
-                StrainRate("ice", ["ice"], prm.gamma, prm.rho_0, prm.rho_max, prm.sin_phi, prm.eta_max)
-            ]
-        ),
+        Group(equations=[StrainRate("ice", ["ice"], prm.gamma, prm.rho_0, prm.rho_max, prm.sin_phi, prm.eta_max)]),
         Group(equations=[StressDivergence("ice", ["ice"], prm.mass)]),
     ]
 

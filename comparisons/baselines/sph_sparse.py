@@ -46,9 +46,7 @@ def assemble(sim, dt: float) -> sp.csr_matrix:
         rows += [r, r]
         cols += [col_off + j, col_off + i]
         vals += [w * grad, -w * grad]
-    G = sp.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(4 * n, 2 * n)
-    )
+    G = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(4 * n, 2 * n))
     # S: the linearised stress (sxx, syy, txy) / rho^2 of each gradient component, from _linear_stress.
     ep, ea, hx, hy, kp, z, r2 = (
         co[I.EPERP],
@@ -76,9 +74,7 @@ def assemble(sim, dt: float) -> sp.csr_matrix:
             s_rows.append(out * n + idx)
             s_cols.append(comp * n + idx)
             s_vals.append(val * r2)
-    S = sp.csr_matrix(
-        (np.concatenate(s_vals), (np.concatenate(s_rows), np.concatenate(s_cols))), shape=(3 * n, 4 * n)
-    )
+    S = sp.csr_matrix((np.concatenate(s_vals), (np.concatenate(s_rows), np.concatenate(s_cols))), shape=(3 * n, 4 * n))
     # D: a_x,i = -m sum (s_xx + s_xx,j) gx + (t_i + t_j) gy; a_y,i = -m sum (t + t_j) gx + (s_yy + s_yy,j) gy.
     m = sim.prm.mass
     d_rows, d_cols, d_vals = [], [], []
@@ -86,9 +82,7 @@ def assemble(sim, dt: float) -> sp.csr_matrix:
         d_rows += [row_off + i, row_off + i]
         d_cols += [col_off + i, col_off + j]
         d_vals += [-m * grad, -m * grad]
-    D = sp.csr_matrix(
-        (np.concatenate(d_vals), (np.concatenate(d_rows), np.concatenate(d_cols))), shape=(2 * n, 3 * n)
-    )
+    D = sp.csr_matrix((np.concatenate(d_vals), (np.concatenate(d_rows), np.concatenate(d_cols))), shape=(2 * n, 3 * n))
     B = sp.bmat([[sp.diags(co[I.B11]), sp.diags(co[I.B12])], [sp.diags(co[I.B21]), sp.diags(co[I.B22])]])
     return (sp.identity(2 * n) - dt * (D @ (S @ G) + B)).tocsr()
 
@@ -96,6 +90,4 @@ def assemble(sim, dt: float) -> sp.csr_matrix:
 def block_jacobi(sim) -> sp.csr_matrix:
     """The matrix-free solver's preconditioner M^-1 (``sph.implicit_operator.diagonal_blocks``) as a matrix."""
     co = sim.co
-    return sp.bmat(
-        [[sp.diags(co[I.M11]), sp.diags(co[I.M12])], [sp.diags(co[I.M21]), sp.diags(co[I.M22])]]
-    ).tocsr()
+    return sp.bmat([[sp.diags(co[I.M11]), sp.diags(co[I.M12])], [sp.diags(co[I.M21]), sp.diags(co[I.M22])]]).tocsr()

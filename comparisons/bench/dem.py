@@ -64,9 +64,7 @@ def bench_floe_sizes(sizes) -> dict:
     rows = []
     for method in ("dem", "pymunk"):
         for n in sizes:
-            rows.append(
-                in_fresh_process("dem", f"floe_size_probe({method!r}, {n})", {"method": method, "n": n})
-            )
+            rows.append(in_fresh_process("dem", f"floe_size_probe({method!r}, {n})", {"method": method, "n": n}))
     out = {"floe_sizes": rows}
     for method, key in (("dem", "numpy_peak_bytes_per_floe"), ("pymunk", "rss_bytes_per_floe")):
         good = [r for r in rows if r.get("method") == method and "error" not in r]

@@ -31,9 +31,7 @@ def bench_grid(quick: bool) -> dict:
     costs = {}
     for method, key, values in (("sph", "sph.C", (0.3, 0.1, 0.05)), ("grid", "grid.dx", (14000.0, 7000.0))):
         for value in values:
-            result = runner.execute(
-                scenes.load("straight_coast", [f"{key}={value}", f"time.t_end={t_end}"]), method
-            )
+            result = runner.execute(scenes.load("straight_coast", [f"{key}={value}", f"time.t_end={t_end}"]), method)
             s = metrics.summarize(result)
             err = s.get("v_rel_error_late")
             out[f"{method}_straight_{key.split('.')[1]}{value:g}_v_rel_error"] = err
@@ -48,7 +46,5 @@ def bench_grid(quick: bool) -> dict:
             f"grid {costs['grid'][1]} ({100 * costs['grid'][2]:.2f} %, {costs['grid'][0]:.2f} s)"
         )
     else:
-        out["grid_note"] = (
-            f"cost ratio not measured: runs reaching {100 * GRID_TARGET:g} % were {sorted(costs)}"
-        )
+        out["grid_note"] = f"cost ratio not measured: runs reaching {100 * GRID_TARGET:g} % were {sorted(costs)}"
     return out

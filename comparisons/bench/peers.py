@@ -136,7 +136,5 @@ def bench_pysph(n: int, reps: int, min_total: float) -> dict:
         "sph_vs_pysph_max_rel_diff": float(
             max(np.abs(sim.ax - ref["ax"]).max(), np.abs(sim.ay - ref["ay"]).max()) / scale
         ),
-        "sph_vs_pysph_drho_max_rel_diff": float(
-            np.abs(sim.drho - ref["drho"]).max() / np.abs(ref["drho"]).max()
-        ),
+        "sph_vs_pysph_drho_max_rel_diff": float(np.abs(sim.drho - ref["drho"]).max() / np.abs(ref["drho"]).max()),
     }

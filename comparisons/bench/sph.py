@@ -143,8 +143,7 @@ def bench_pairs(n: int, reps: int, min_total: float) -> dict:
     out["sph_parallel_speedup_force"] = tf1 / tfk
     same = all(np.array_equal(a, b) for a, b in zip(results[1][2:], results[kmax][2:]))
     diff = max(
-        float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-300))
-        for a, b in zip(results[1][2:], results[kmax][2:])
+        float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-300)) for a, b in zip(results[1][2:], results[kmax][2:])
     )
     out["sph_parallel_same_bits"] = bool(same)
     out["sph_parallel_max_rel_diff"] = diff
@@ -228,9 +227,7 @@ def bench_sizes(sizes, threads_list) -> dict:
     for threads in threads_list:
         for n in sizes:
             steps = max(3, int(2e6 // n))
-            rows.append(
-                in_fresh_process("sph", f"size_probe({n}, {threads}, {steps})", {"n": n, "threads": threads})
-            )
+            rows.append(in_fresh_process("sph", f"size_probe({n}, {threads}, {steps})", {"n": n, "threads": threads}))
     out = {"sizes": rows}
     for threads, key in (
         (1, "sph_cost_ratio_1e6_vs_1e3"),

@@ -97,8 +97,7 @@ def table(res: dict) -> str:
     if "sizes" in res:
         lines.append("")
         lines.append(
-            f"{'n':>9s} {'threads':>7s} {'ns/particle-step':>17s} {'RSS B/particle':>15s} "
-            f"{'numpy B/particle':>17s}"
+            f"{'n':>9s} {'threads':>7s} {'ns/particle-step':>17s} {'RSS B/particle':>15s} {'numpy B/particle':>17s}"
         )
         for r in res["sizes"]:
             if "error" in r:
@@ -133,9 +132,7 @@ def main(args) -> int:
         ),
         (
             "sizes",
-            lambda: sph.bench_sizes(
-                QUICK_SIZES if quick else FULL_SIZES, (1,) if quick else (1, all_threads())
-            ),
+            lambda: sph.bench_sizes(QUICK_SIZES if quick else FULL_SIZES, (1,) if quick else (1, all_threads())),
         ),
         ("straight_coast", lambda: sph.bench_straight_coast(quick)),
         ("dem", lambda: peers.bench_dem(quick)),

@@ -22,8 +22,7 @@ def test_paper_numbers():
     # denominator 0.039312 + 0.652 (0.3 sin 22.5 + cos 22.5) = 0.71654.
     assert sol.v == pytest.approx(0.09481 / 0.71654, rel=1e-4)
     assert sol.dpdx == pytest.approx(
-        0.11718 * math.cos(math.radians(67.5))
-        + (910 * 1.44e-4 + 0.652 * math.sin(math.radians(22.5))) * sol.v,
+        0.11718 * math.cos(math.radians(67.5)) + (910 * 1.44e-4 + 0.652 * math.sin(math.radians(22.5))) * sol.v,
         rel=1e-4,
     )
     assert sol.p_wall == pytest.approx(sol.dpdx * 112e3)

@@ -41,9 +41,7 @@ def test_deformation_is_invariant_under_rotation():
     r11 = c * c * e11 + s * s * e22 + 2 * s * c * e12
     r22 = s * s * e11 + c * c * e22 - 2 * s * c * e12
     r12 = (c * c - s * s) * e12 + s * c * (e22 - e11)
-    assert np.allclose(
-        ell.deformation(r11, r22, r12, e=2.0), ell.deformation(e11, e22, e12, e=2.0), rtol=1e-12
-    )
+    assert np.allclose(ell.deformation(r11, r22, r12, e=2.0), ell.deformation(e11, e22, e12, e=2.0), rtol=1e-12)
 
 
 @pytest.mark.parametrize("k_t", [0.0, 0.05, 0.3, 0.9])
@@ -236,9 +234,7 @@ def test_quadratic_free_drift_refuses_what_it_cannot_solve():
             beta_deg=0.0,
         )
     with pytest.raises(ValueError, match="beta"):
-        qd.quadratic_free_drift_velocity(
-            **DRAG, U_a=1.0, V_a=0.0, m=900.0, f=1e-4, alpha_deg=0.0, beta_deg=80.0
-        )
+        qd.quadratic_free_drift_velocity(**DRAG, U_a=1.0, V_a=0.0, m=900.0, f=1e-4, alpha_deg=0.0, beta_deg=80.0)
 
 
 # ------------------------------------------------------------------ 4. the one-cell channel
@@ -253,9 +249,7 @@ def lemieux_687(ua):
     """The formulas of the issue's script, A = 1 (uastar, uplast, uvisc)."""
     p = CHANNEL
     ratio = p.rho_a * p.C_da / (p.rho_w * p.C_dw)
-    uastar = math.sqrt(
-        (0.5 * p.e * p.delta_min * p.width) ** 2 / ratio + p.P / (p.rho_a * p.C_da * p.e * p.width)
-    )
+    uastar = math.sqrt((0.5 * p.e * p.delta_min * p.width) ** 2 / ratio + p.P / (p.rho_a * p.C_da * p.e * p.width))
     if ua >= uastar:
         return uastar, math.sqrt(ratio * ua**2 - p.P / (p.rho_w * p.C_dw * p.e * p.width))
     B = p.P / (p.rho_w * p.C_dw * p.e**2 * p.width**2 * p.delta_min)

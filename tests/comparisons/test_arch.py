@@ -93,9 +93,7 @@ def test_arch_position_is_the_downstream_face_of_the_ice_at_rest():
     assert where["distance_m"] == pytest.approx(15e3)
     assert (where["distance_min_m"], where["distance_max_m"]) == (10e3, 20e3)
     assert where["strips_at_rest"] == 1.0
-    flowing = SimpleNamespace(
-        **{**result.__dict__, "fields": {**result.fields, "v": np.full_like(v, -0.2)[None]}}
-    )
+    flowing = SimpleNamespace(**{**result.__dict__, "fields": {**result.fields, "v": np.full_like(v, -0.2)[None]}})
     assert arch.position(flowing, gate, -1, 1.0)["distance_m"] is None
 
 

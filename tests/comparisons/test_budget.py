@@ -79,9 +79,7 @@ def test_unit_slips_are_refused_fast_small_and_touch_nothing(tmp_path, scene, me
 
 def test_the_metres_hint_names_only_lengths_a_thousand_times_too_small():
     scene = scenes.load("corner_coast")
-    assert "kilometres meant? then --set ice.spacing=7100" in scenes.limits.metres_hint(
-        scene, {"ice.spacing": 7.1}
-    )
+    assert "kilometres meant? then --set ice.spacing=7100" in scenes.limits.metres_hint(scene, {"ice.spacing": 7.1})
     assert scenes.limits.metres_hint(scene, {"ice.spacing": 700.0}) == ""
     assert "[4000, 10000]" in scenes.limits.metres_hint(scene, {"ice.floe_diameter": (4.0, 10.0)})
 
@@ -174,10 +172,7 @@ def test_both_outcomes_occur():
     """The property tests above see both refusals and runs on their ranges."""
     assert _refused_or_runs("straight_coast", "sph", ["ice.spacing=70", "time.t_end=3600"]) == "refused"
     assert _refused_or_runs("straight_coast", "sph", ["ice.spacing=14000", "time.t_end=3600"]) == "ran"
-    assert (
-        _refused_or_runs("free_drift", "dem", ["ice.floe_diameter=[40, 100]", "ice.concentration=0.6"])
-        == "refused"
-    )
+    assert _refused_or_runs("free_drift", "dem", ["ice.floe_diameter=[40, 100]", "ice.concentration=0.6"]) == "refused"
     assert (
         _refused_or_runs(
             "free_drift",
@@ -204,9 +199,7 @@ def test_figures_check_every_case_before_drawing(tmp_path, monkeypatch):
     from comparisons import figures
     from comparisons.figures import fig05_initial_straight as fig
 
-    monkeypatch.setattr(
-        fig, "cases", lambda quick: [sweep.Case("straight_coast", "sph", ("ice.spacing=7.1",))]
-    )
+    monkeypatch.setattr(fig, "cases", lambda quick: [sweep.Case("straight_coast", "sph", ("ice.spacing=7.1",))])
     with pytest.raises(scenes.ResourceError):
         figures.draw_all(
             tmp_path / "figs", only=["fig05_initial_straight"], cache_dir=tmp_path / "cache", progress=False

@@ -60,10 +60,7 @@ def test_an_older_summary_is_derived_again_from_the_snapshots_not_rerun(tmp_path
     assert not b.computed and b.path == a.path and b.summary == a.summary
     assert json.loads((a.path / "summary.json").read_text()) == a.summary
     assert (a.path / "gates.csv").read_text() == gates and (a.path / "edges.csv").read_text() == edges
-    assert (
-        json.loads((a.path / "params.json").read_text())["summary_code_version"]
-        == version.summary_code_version()
-    )
+    assert json.loads((a.path / "params.json").read_text())["summary_code_version"] == version.summary_code_version()
     assert not list(a.path.glob(".refresh.tmp-*"))
 
 
@@ -132,18 +129,12 @@ def test_dask_cluster_gives_the_same_table(tmp_path):
     distributed = pytest.importorskip("distributed")
     cases = sweep.grid_cases("straight_coast", "sph", ["sph.C=0.05,0.1"], SHORT)
     local = sweep.table(sweep.run_cases(cases, jobs=1, cache_dir=tmp_path / "local", progress=False))
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cl:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
         remote = sweep.table(
-            sweep.run_cases(
-                cases, cache_dir=tmp_path / "dask", progress=False, scheduler=cl.scheduler_address
-            )
+            sweep.run_cases(cases, cache_dir=tmp_path / "dask", progress=False, scheduler=cl.scheduler_address)
         )
     # Wall times and thread counts describe how a case ran, not what it computed.
-    drop = [
-        c for c in local.columns if "wall_time" in c or "setup_time" in c or "thread" in c or c == "folder"
-    ]
+    drop = [c for c in local.columns if "wall_time" in c or "setup_time" in c or "thread" in c or c == "folder"]
     pd.testing.assert_frame_equal(local.drop(columns=drop), remote.drop(columns=drop))
 
 
@@ -156,9 +147,7 @@ def test_cached_cases_reads_what_is_there_and_computes_nothing(tmp_path):
     assert list(table) == [done]
     path, summary = table[done]
     assert summary == json.loads((path / "summary.json").read_text())
-    assert (
-        len([p for p in (tmp_path / "sph" / "straight_coast").iterdir() if not p.name.startswith(".")]) == 1
-    )
+    assert len([p for p in (tmp_path / "sph" / "straight_coast").iterdir() if not p.name.startswith(".")]) == 1
 
 
 @pytest.mark.parametrize("jobs", [1, 2])

@@ -34,9 +34,7 @@ def test_eos_reproduces_the_papers_step_mapping():
 
 @pytest.mark.parametrize("command", [[], ["analytic"], ["run"], ["scenes"], ["figures"]])
 def test_every_command_explains_itself(command):
-    proc = subprocess.run(
-        [sys.executable, "-m", "comparisons.cli", *command, "--help"], capture_output=True, text=True
-    )
+    proc = subprocess.run([sys.executable, "-m", "comparisons.cli", *command, "--help"], capture_output=True, text=True)
     assert proc.returncode == 0 and "usage:" in proc.stdout
 
 

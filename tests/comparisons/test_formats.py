@@ -20,12 +20,7 @@ SHORT = ["--set", "time.t_end=7200", "--set", "time.output_interval=1800", "--qu
 def run_dir(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(request.param) / "run"
     scene = "straight_coast" if request.param == "sph" else "corner_coast"
-    assert (
-        main(
-            ["run", scene, "--method", request.param, "--out", str(out), "--format", "npz,netcdf,vtk"] + SHORT
-        )
-        == 0
-    )
+    assert main(["run", scene, "--method", request.param, "--out", str(out), "--format", "npz,netcdf,vtk"] + SHORT) == 0
     return out
 
 
@@ -57,9 +52,7 @@ def test_every_variable_has_units_and_a_long_name_and_the_parameters_are_attribu
     if shutil.which("ncdump"):
         import subprocess
 
-        header = subprocess.run(
-            ["ncdump", "-h", str(run_dir / "snapshots.nc")], capture_output=True, text=True
-        ).stdout
+        header = subprocess.run(["ncdump", "-h", str(run_dir / "snapshots.nc")], capture_output=True, text=True).stdout
         assert header.count(":units = ") >= len(formats.VARIABLES) - 6
 
 

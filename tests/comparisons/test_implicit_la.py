@@ -66,9 +66,7 @@ def test_assembled_matrix_is_the_matrix_free_operator():
         sim.red,
     )
     az = A @ np.concatenate([zu, zv])
-    np.testing.assert_allclose(
-        az, np.concatenate([step["wu"], step["wv"]]), rtol=1e-9, atol=1e-12 * np.abs(az).max()
-    )
+    np.testing.assert_allclose(az, np.concatenate([step["wu"], step["wv"]]), rtol=1e-9, atol=1e-12 * np.abs(az).max())
     M = sph_sparse.block_jacobi(sim)
     for i in (0, 100):  # the preconditioner inverts A's diagonal 2 x 2 blocks
         blk = A[np.ix_([i, sim.n + i], [i, sim.n + i])].toarray()

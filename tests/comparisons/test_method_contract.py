@@ -50,9 +50,7 @@ def _estimate_of(method):
 
 
 def test_the_protocol_names_what_the_registry_checks():
-    members = set(Simulation.__annotations__) | {
-        n for n, _ in inspect.getmembers(Simulation, inspect.isfunction)
-    }
+    members = set(Simulation.__annotations__) | {n for n, _ in inspect.getmembers(Simulation, inspect.isfunction)}
     assert set(ATTRIBUTES) <= members and set(CALLS) <= members and "estimate" in members
     assert set(scenes.scene.METHOD_SECTIONS) == set(METHODS)
 
@@ -126,9 +124,7 @@ def test_a_checkpointed_run_interrupted_and_resumed_ends_bit_for_bit(scene, runs
 
 
 @pytest.mark.parametrize("method", sorted(METHODS))
-@pytest.mark.parametrize(
-    "bad, key", [({"no_such_key": 1.0}, "no_such_key"), ({"max_speed": -1.0}, "max_speed")]
-)
+@pytest.mark.parametrize("bad, key", [({"no_such_key": 1.0}, "no_such_key"), ({"max_speed": -1.0}, "max_speed")])
 def test_bad_numerics_are_refused_naming_the_field(scene, method, bad, key):
     numerics = {**scene.numerics(method), **bad}
     for build in (

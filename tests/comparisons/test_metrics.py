@@ -94,9 +94,7 @@ def test_steady_null_says_why_and_decided_says_nothing():
     assert "1 output(s) in the last quarter" in short["steady_reason"]
     assert "time.t_end of at least 8 time.output_interval" in short["steady_reason"]
     assert (
-        metrics.steadiness(_drifting(lambda s: float("nan"), np.arange(0.0, 16 * 3600 + 1, 3600.0)))[
-            "steady_reason"
-        ]
+        metrics.steadiness(_drifting(lambda s: float("nan"), np.arange(0.0, 16 * 3600 + 1, 3600.0)))["steady_reason"]
         == "the velocities of the last quarter of the run are not finite"
     )
     t = np.arange(0.0, 16 * 3600 + 1, 3600.0)

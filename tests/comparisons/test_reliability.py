@@ -70,9 +70,7 @@ def test_resume_with_other_numerics_is_refused(tmp_path):
     _wait_for(out / "checkpoint.npz", proc)
     proc.send_signal(signal.SIGTERM)
     proc.wait(timeout=60)
-    bad = _run(
-        ["run", "straight_coast", "--method", "sph", "--set", "sph.C=0.02", "--quiet", "--resume", str(out)]
-    )
+    bad = _run(["run", "straight_coast", "--method", "sph", "--set", "sph.C=0.02", "--quiet", "--resume", str(out)])
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert "another scene, method or numerics" in bad.stderr
     assert (out / "checkpoint.npz").exists()

@@ -101,9 +101,7 @@ def test_turning_point_memory_on_reversal():
     k_after = (T1 - T_dn[0]) / 0.05
     assert k_after == pytest.approx(KT0) and k_after > k_before
     # The unloading branch: K_T = KT0 (1 - (T* - T)/(mu N + T*))^gamma.
-    assert (T_dn[0] - T_dn[1]) / 0.05 == pytest.approx(
-        KT0 * (1 - (T1 - T_dn[0]) / (MU * N + T1)) ** GAMMA, rel=1e-12
-    )
+    assert (T_dn[0] - T_dn[1]) / 0.05 == pytest.approx(KT0 * (1 - (T1 - T_dn[0]) / (MU * N + T1)) ** GAMMA, rel=1e-12)
     # Far enough back it slips at the opposite Coulomb limit.
     T_full, _ = drive(np.full(20000, -0.05), np.full(20000, N), T=T1, Ts=0.0, d=1)
     assert T_full[-1] == pytest.approx(-MU * N)

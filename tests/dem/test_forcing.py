@@ -53,9 +53,7 @@ def test_lone_floe_reaches_the_analytic_free_drift(make_lone_floe):
     # The steady balance of Eqs. 4-5 without stress, solved as a 2x2 linear system.
     ph, wind = scene.physics, scene.wind
     a, b = ph.alpha, ph.beta
-    tau = ph.C_a * np.array(
-        [wind.U * math.cos(a) - wind.V * math.sin(a), wind.U * math.sin(a) + wind.V * math.cos(a)]
-    )
+    tau = ph.C_a * np.array([wind.U * math.cos(a) - wind.V * math.sin(a), wind.U * math.sin(a) + wind.V * math.cos(a)])
     rho_h_f = ph.rho * ph.h_ice * ph.f
     A = np.array(
         [

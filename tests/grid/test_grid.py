@@ -262,12 +262,7 @@ def test_the_estimate_bounds_what_a_run_allocates():
     demand = budget.estimate(scene, "grid")
     sim = grid.Simulation(scene)
     assert demand.what == "cells" and sim.n <= demand.count == sim.mesh.nx * sim.mesh.ny
-    arrays = [
-        a
-        for v in vars(sim).values()
-        for a in (v if isinstance(v, tuple) else (v,))
-        if isinstance(a, np.ndarray)
-    ]
+    arrays = [a for v in vars(sim).values() for a in (v if isinstance(v, tuple) else (v,)) if isinstance(a, np.ndarray)]
     arrays += [a for a in vars(sim.work).values() if isinstance(a, np.ndarray)]
     assert sum(a.nbytes for a in arrays) <= demand.bytes
     assert demand.steps == math.ceil(scene.time.t_end / 3600.0) and demand.lengths == {"grid.dx": 7000.0}
@@ -281,10 +276,7 @@ def test_initial_ice_is_the_pack_density_over_the_region():
     full = sim.rho[sim.rho > 0]
     assert np.isclose(np.median(full), scene.rho_pack)
     area = scene.ice.area()
-    assert (
-        abs(sim.rho.sum() * sim.mesh.dx**2 + sim.dropped - scene.rho_pack * area)
-        < 1e-9 * scene.rho_pack * area
-    )
+    assert abs(sim.rho.sum() * sim.mesh.dx**2 + sim.dropped - scene.rho_pack * area) < 1e-9 * scene.rho_pack * area
 
 
 def test_the_auto_box_follows_a_channel_downwind_to_its_end():
@@ -297,9 +289,7 @@ def test_the_auto_box_follows_a_channel_downwind_to_its_end():
 
     strait = scenes.load("strait", {"grid.dx": 10000.0})
     num = GridNumerics.from_scene(strait)
-    u, v = scenes.free_drift_velocity(
-        strait.physics, strait.wind, mass_per_area=strait.rho_pack * strait.physics.h_ice
-    )
+    u, v = scenes.free_drift_velocity(strait.physics, strait.wind, mass_per_area=strait.rho_pack * strait.physics.h_ice)
     assert v < 0 and abs(v) > abs(u)
     x0, x1, y0, y1 = strait.ice.bounds()
     assert num.y0 <= -150e3 < num.y0 + num.dx  # the channel's end, to a cell

@@ -51,15 +51,11 @@ def test_self_crossing_coast_is_refused():
 
 
 def test_ice_region_over_land_is_clipped_and_refused_when_all_on_land():
-    s = scenes.load(
-        "straight_coast", {"ice.region": {"kind": "rectangle", "x": [50e3, 150e3], "y": [0.0, 112e3]}}
-    )
+    s = scenes.load("straight_coast", {"ice.region": {"kind": "rectangle", "x": [50e3, 150e3], "y": [0.0, 112e3]}})
     x = s.particle_sites()[:, 0]
     assert x.max() <= 112e3 - 3500.0 and s.n_on_land > 0 and s.n_dropped >= s.n_on_land
     with pytest.raises(scenes.SceneError, match="lies on land") as err:
-        scenes.load(
-            "straight_coast", {"ice.region": {"kind": "rectangle", "x": [120e3, 150e3], "y": [0.0, 112e3]}}
-        )
+        scenes.load("straight_coast", {"ice.region": {"kind": "rectangle", "x": [120e3, 150e3], "y": [0.0, 112e3]}})
     assert err.value.field == "ice.region"
 
 

@@ -262,9 +262,7 @@ def test_bit_identical_on_one_and_two_threads(monkeypatch):
 
     def run(threads):
         scene = _patch(side=30)
-        sim = sph.Simulation(
-            scene, {**scene.numerics("sph"), "threads": threads, "stress": "implicit", "dt": 300.0}
-        )
+        sim = sph.Simulation(scene, {**scene.numerics("sph"), "threads": threads, "stress": "implicit", "dt": 300.0})
         _shake(sim)
         sim.u *= 0.1
         sim.v *= 0.1

@@ -78,8 +78,6 @@ def test_the_pair_loops_carry_the_hint(tmp_path):
     # numba's inspect_* show the code only of functions compiled in the process, so this
     # compiles the kernels into an empty cache in a subprocess.
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
-    proc = subprocess.run(
-        [sys.executable, "-c", _PAIR_LOOPS], env=env, capture_output=True, text=True, timeout=600
-    )
+    proc = subprocess.run([sys.executable, "-c", _PAIR_LOOPS], env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip().endswith("ok")
