@@ -20,6 +20,7 @@ import scenes
 from scenes.methods import METHODS
 
 from . import budget, commands, metrics, output, runner, sections
+from .commands import announce
 from .formats import parse, require
 from .progress import Progress, compile_note
 from .version import run_code_version
@@ -279,12 +280,6 @@ def _segments_beside_ice(scene: scenes.Scene) -> list[dict]:
             }
         )
     return out
-
-
-def announce(scene: scenes.Scene) -> None:
-    """Say on stderr what the scene took on the user's behalf (:attr:`scenes.Scene.notes`)."""
-    for note in scene.notes:
-        print(f"broken-ice: {note}", file=sys.stderr)
 
 
 def cmd_analytic(args) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import scenes
@@ -95,11 +96,16 @@ def register(sub) -> None:
     register_soak(sub)
 
 
+def announce(scene: scenes.Scene) -> None:
+    """Say on stderr what the scene took on the user's behalf (:attr:`scenes.Scene.notes`)."""
+    for note in scene.notes:
+        print(f"broken-ice: {note}", file=sys.stderr)
+
+
 def cmd_sweep(args) -> int:
     # Each command imports its own modules when it runs (pandas for sweeps, matplotlib for figures),
     # so the other commands do not pay for them.
     from . import sweep
-    from .cli import announce
 
     if args.jobs is not None and args.jobs < 1:
         raise scenes.SceneError("--jobs", args.jobs, "must be an integer >= 1")

@@ -1,6 +1,6 @@
 """Ice flux through gates: area and mass per second across a line segment, at every output.
 
-A gate (``[[gates]]``, :class:`scenes.scene.Gate`) runs from a to b; its normal n is a -> b
+A gate (``[[gates]]``, :class:`scenes.Gate`) runs from a to b; its normal n is a -> b
 turned left, so ice crossing towards the left of a -> b counts positive. At every output the
 fluxes are line integrals along the gate,
 

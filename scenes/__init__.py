@@ -10,22 +10,12 @@ ice field, times, probes and boxes (where the ice's motion is reported), read fr
 from .coast import Coast, CoastGeometry, CoastSet
 from .drift import free_drift_velocity
 from .errors import SceneError
+from .files import apply_overrides, available, load, parse_override, read_table
 from .ice import Floe, IceField
 from .limits import Demand, ResourceError, RunLimits
+from .markers import Box, Gate, Probe
 from .params import PhysicalParams, Wind, wind_drag
-from .scene import (
-    Box,
-    Domain,
-    Gate,
-    Probe,
-    Scene,
-    TimeSpec,
-    apply_overrides,
-    available,
-    load,
-    parse_override,
-    read_table,
-)
+from .scene import Domain, Scene, TimeSpec
 
 __all__ = [
     "Box",

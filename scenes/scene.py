@@ -20,10 +20,8 @@ lattice that would exceed its ``[run]`` caps before building it, and ``load`` ta
 ``precheck`` (the harness passes each method's estimate, ``comparisons.budget``) that sees the
 validated scene before the lattice is built.
 
-``load(name_or_path, overrides)`` applies ``section.key=value`` overrides (the CLI's
-``--set``) to the file's tables before validation, so an override is checked exactly like
-the file itself; a key of one table of an array (``[[coasts]]``, ``[[gates]]``, ...) is
-overridden by its index, ``coasts.1.points=[[...], ...]``.
+Reading the files and their overrides is :mod:`scenes.files` (``load``); the probes, boxes and
+gates are :mod:`scenes.markers`.
 """
 
 from __future__ import annotations
@@ -32,21 +30,20 @@ import copy
 import dataclasses
 import json
 import math
-import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .coast import Coast, CoastSet, check_apart
-from .errors import SceneError, check_keys, number, point, string
+from .errors import SceneError, check_keys, number, string
 from .ice import IceField
 from .limits import Demand, RunLimits
 from .limits import check as check_demand
+from .markers import Box, Gate, Probe, read_boxes, read_gates, read_probes
 from .methods import METHOD_SECTIONS
 from .params import PHYSICS_LIMITS, PhysicalParams, Wind
 
@@ -153,50 +150,6 @@ class TimeSpec:
         return times
 
 
-@dataclass(frozen=True)
-class Probe:
-    """A point where methods record u, v and P at every output time (m)."""
-
-    name: str
-    x: float
-    y: float
-
-
-@dataclass(frozen=True)
-class Box:
-    """A named rectangle ``x0 <= x < x1, y0 <= y < y1`` (m) where methods report the ice's mean
-    motion at every output (``[[boxes]]``). An open side is given as a very large number."""
-
-    name: str
-    x: tuple[float, float]
-    y: tuple[float, float]
-
-    def contains(self, x, y):
-        """Whether points lie inside (numpy arrays or scalars)."""
-        return (x >= self.x[0]) & (x < self.x[1]) & (y >= self.y[0]) & (y < self.y[1])
-
-
-@dataclass(frozen=True)
-class Gate:
-    """A line segment from ``a`` to ``b`` (m) across which methods' runs report the ice flux
-    (``[[gates]]``): positive when the ice crosses it towards the left of a -> b."""
-
-    name: str
-    a: tuple[float, float]
-    b: tuple[float, float]
-
-    @property
-    def normal(self) -> tuple[float, float]:
-        """The unit normal the flux is counted along: a -> b turned left."""
-        dx, dy = self.b[0] - self.a[0], self.b[1] - self.a[1]
-        n = math.hypot(dx, dy)
-        return -dy / n, dx / n
-
-    @property
-    def length(self) -> float:
-        return math.hypot(self.b[0] - self.a[0], self.b[1] - self.a[1])
-
-
 @dataclass(frozen=True, eq=False)
 class Scene:
     """A validated scene. Build with :func:`load` or :meth:`from_dict`."""
@@ -274,9 +227,9 @@ class Scene:
         if "time" not in data:
             raise SceneError("time", None, "is required: t_end and output_interval (s)")
         time = TimeSpec.from_mapping(data["time"])
-        probes = _probes(data.get("probes", []))
-        boxes = _boxes(data.get("boxes", []))
-        gates = _gates(data.get("gates", []))
+        probes = read_probes(data.get("probes", []))
+        boxes = read_boxes(data.get("boxes", []))
+        gates = read_gates(data.get("gates", []))
         sections = {m: copy.deepcopy(dict(data.get(m, {}))) for m in METHOD_SECTIONS}
         run = RunLimits.from_mapping(data.get("run", {}))
         scene = cls(
@@ -464,69 +417,6 @@ def _physics_note(table) -> tuple[str, ...]:
     return (f"warning: {what}: it runs with the paper's values (Gutfraind & Savage 1997, Section 2): {values}",)
 
 
-def _named_tables(items, section: str, noun: str, shape: str, keys: set[str], build) -> tuple:
-    """An array of tables ``[[section]]`` (each a ``noun``) with unique names: each table (keys
-    ``keys`` and ``name``, laid out as ``shape`` says) validated by ``build(item, path, name)``; a
-    table without a name is called by the noun's initial and its number (``P1``, ``B2``, ``G1``)."""
-    if not isinstance(items, list):
-        raise SceneError(section, items, f"must be an array of tables [[{section}]] with {shape}")
-    out = []
-    for i, item in enumerate(items):
-        path = f"{section}[{i}]"
-        if not isinstance(item, Mapping):
-            raise SceneError(path, item, f"must be a table with {shape}")
-        check_keys(item, keys | {"name"}, path)
-        name = string(item.get("name", f"{noun[0].upper()}{i + 1}"), f"{path}.name")
-        out.append(build(item, path, name))
-    names = [x.name for x in out]
-    if len(set(names)) != len(names):
-        raise SceneError(section, names, f"{noun} names must be unique")
-    return tuple(out)
-
-
-def _probe(item, path: str, name: str) -> Probe:
-    for key in ("x", "y"):
-        if key not in item:
-            raise SceneError(f"{path}.{key}", None, "is required (m)")
-    return Probe(name=name, x=number(item["x"], f"{path}.x", unit="m"), y=number(item["y"], f"{path}.y", unit="m"))
-
-
-def _box(item, path: str, name: str) -> Box:
-    sides = []
-    for key in ("x", "y"):
-        v = item.get(key)
-        if not isinstance(v, list) or len(v) != 2:
-            raise SceneError(f"{path}.{key}", v, "must be [lower, upper] in m")
-        lo = number(v[0], f"{path}.{key}[0]", unit="m")
-        hi = number(v[1], f"{path}.{key}[1]", unit="m")
-        if not hi > lo:
-            raise SceneError(f"{path}.{key}", v, "the upper end must exceed the lower")
-        sides.append((lo, hi))
-    return Box(name=name, x=sides[0], y=sides[1])
-
-
-def _gate(item, path: str, name: str) -> Gate:
-    for key in ("a", "b"):
-        if key not in item:
-            raise SceneError(f"{path}.{key}", None, "is required: an end point [x, y] (m)")
-    a, b = point(item["a"], f"{path}.a"), point(item["b"], f"{path}.b")
-    if a == b:
-        raise SceneError(f"{path}.b", list(b), "must differ from a: a gate is a line segment")
-    return Gate(name=name, a=a, b=b)
-
-
-def _probes(items) -> tuple[Probe, ...]:
-    return _named_tables(items, "probes", "probe", "name, x, y", {"x", "y"}, _probe)
-
-
-def _boxes(items) -> tuple[Box, ...]:
-    return _named_tables(items, "boxes", "box", "name, x = [x0, x1], y = [y0, y1]", {"x", "y"}, _box)
-
-
-def _gates(items) -> tuple[Gate, ...]:
-    return _named_tables(items, "gates", "gate", "name, a = [x, y], b = [x, y]", {"a", "b"}, _gate)
-
-
 def _coasts(items, spacing: float, sin_phi: float) -> CoastSet:
     if not isinstance(items, list) or not items:
         raise SceneError("coasts", items, "must be a non-empty array of tables [[coasts]], each like [coast]")
@@ -547,120 +437,3 @@ def _coasts(items, spacing: float, sin_phi: float) -> CoastSet:
 
 
 # -- files and overrides -----------------------------------------------------------------
-
-
-def available() -> list[str]:
-    """Names of the scene files shipped with the package."""
-    return sorted(p.name[:-5] for p in resources.files("scenes").joinpath("data").iterdir() if p.name.endswith(".toml"))
-
-
-def read_table(name_or_path: str | Path) -> tuple[dict, str]:
-    """The raw TOML tables of a shipped scene (by name) or a file (by path)."""
-    text_path = Path(name_or_path)
-    if isinstance(name_or_path, str) and name_or_path in available():
-        source = resources.files("scenes").joinpath("data", f"{name_or_path}.toml")
-        label = f"{name_or_path} (shipped scene)"
-        raw = source.read_text(encoding="utf-8")
-    elif text_path.is_file():
-        label = str(text_path)
-        try:
-            raw = text_path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as err:
-            raise SceneError("scene", str(text_path), f"cannot be read: {err}") from None
-    else:
-        raise SceneError(
-            "scene",
-            str(name_or_path),
-            "is neither a shipped scene (" + ", ".join(available()) + ") nor a file",
-        )
-    try:
-        return tomllib.loads(raw), label
-    except tomllib.TOMLDecodeError as err:
-        raise SceneError("scene", label, f"is not valid TOML: {err}") from None
-
-
-def parse_override(text: str) -> tuple[str, Any]:
-    """``section.key=value`` to (``section.key``, value); the value is read as TOML, else a string."""
-    if not isinstance(text, str) or "=" not in text:
-        raise SceneError("--set", text, "must look like section.key=value, e.g. sph.C=0.01")
-    key, _, value = text.partition("=")
-    key = key.strip()
-    parts = key.split(".")
-    if len(parts) < 2 or not all(p.strip() for p in parts):
-        raise SceneError("--set", text, "the key must be section.key, e.g. sph.C or coast.corners")
-    value = value.strip()
-    try:
-        parsed = tomllib.loads(f"v = {value}")["v"]
-    except tomllib.TOMLDecodeError:
-        parsed = value
-    return key, parsed
-
-
-def apply_overrides(data: dict, overrides: Mapping[str, Any] | Iterable[str] | None) -> dict:
-    """A copy of ``data`` with dotted-key overrides applied."""
-    out = copy.deepcopy(data)
-    if not overrides:
-        return out
-    items = list(overrides.items() if isinstance(overrides, Mapping) else (parse_override(o) for o in overrides))
-    keys = {k for k, _ in items}
-    if "time.t_end" in keys and isinstance(out.get("time"), dict):
-        # An end time given for the run ends every method there (TimeSpec.t_end_by_method).
-        for k in [k for k in out["time"] if k.startswith("t_end_") and f"time.{k}" not in keys]:
-            del out["time"][k]
-    for key, value in items:
-        parts = key.split(".")
-        if parts[0] not in SECTIONS:
-            raise SceneError(
-                key,
-                value,
-                "unknown section; overridable sections: "
-                + ", ".join(s for s in SECTIONS if s not in ARRAY_SECTIONS)
-                + " and, by index, "
-                + ", ".join(f"{s}.<i>.key" for s in ARRAY_SECTIONS),
-            )
-        node, first = out, 0
-        if parts[0] in ARRAY_SECTIONS:
-            # An array of tables is overridden one table at a time, by its index: coasts.1.points=...
-            tables = out.get(parts[0])
-            n = len(tables) if isinstance(tables, list) else 0
-            if len(parts) < 3 or not parts[1].isdigit() or int(parts[1]) >= n:
-                raise SceneError(
-                    key,
-                    value,
-                    f"{parts[0]} is an array of {n} tables [[{parts[0]}]]: override one "
-                    f"key of one of them by its index, {parts[0]}.<i>.key with 0 <= i < {n}",
-                )
-            node, first = tables[int(parts[1])], 2
-            if not isinstance(node, dict):
-                raise SceneError(".".join(parts[:2]), node, "is not a table, so it has no sub-keys")
-        for i, part in enumerate(parts[first:-1], first):
-            child = node.get(part)
-            if child is None:
-                child = node[part] = {}
-            if not isinstance(child, dict):
-                raise SceneError(".".join(parts[: i + 1]), child, "is not a table, so it has no sub-keys")
-            node = child
-        node[parts[-1]] = value
-    return out
-
-
-def load(name_or_path: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None, precheck=None) -> Scene:
-    """Read, override and validate a scene.
-
-    Parameters
-    ----------
-    name_or_path : str or Path
-        A shipped scene name (see :func:`available`) or a path to a TOML file.
-    overrides : mapping or iterable of str, optional
-        ``{"sph.C": 0.01}`` or ``["sph.C=0.01", "coast.corners=sharp"]``.
-    precheck : callable, optional
-        ``precheck(scene)`` sees the validated scene before its lattice is built (see
-        :meth:`Scene.from_dict`).
-
-    Raises
-    ------
-    SceneError
-        With the field, the value and what is allowed.
-    """
-    data, label = read_table(name_or_path)
-    return Scene.from_dict(apply_overrides(data, overrides), source=label, precheck=precheck)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from comparisons import arch
-from scenes.scene import Gate
+from scenes import Gate
 
 DAY = 86400.0
 T = np.arange(0.0, 6 * DAY + 1, 3600.0)

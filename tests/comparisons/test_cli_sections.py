@@ -32,7 +32,7 @@ def test_the_command_line_refuses_it_with_status_2(capsys):
 def test_an_unknown_key_in_the_scene_file_of_another_method_is_refused(tmp_path):
     path = tmp_path / "typo.toml"
     text = (
-        scenes.scene.resources.files("scenes")
+        scenes.files.resources.files("scenes")
         .joinpath("data", "two_floes.toml")
         .read_text()
         .replace("[sph]\n", "[sph]\nbeta_bcc = 1.0\n")
