@@ -51,8 +51,9 @@ from one of days and megabytes from terabytes, not a run's cost to 10 %.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass
+from typing import ClassVar, Self
 
 from scenes import Scene, SceneError
 from scenes.errors import check_keys, integer, number
@@ -105,13 +106,6 @@ PYMUNK_BYTES_PER_BODY = 3700.0
 PYMUNK_SECONDS_PER_BODY_STEP = 2.6e-6
 
 
-def _section(scene: Scene, table: Mapping | None, name: str, keys) -> dict:
-    """``table`` (default: the scene's ``[name]`` section) as a dict, refusing unknown keys."""
-    table = scene.numerics(name) if table is None else dict(table)
-    check_keys(table, set(keys), name)
-    return table
-
-
 def _step(value, field: str) -> tuple[str, float]:
     """``"auto"`` or a step in seconds."""
     if isinstance(value, str):
@@ -121,8 +115,29 @@ def _step(value, field: str) -> tuple[str, float]:
     return "fixed", number(value, field, lo=0, lo_open=True, hi=1e5, unit="s")
 
 
+class _Section:
+    """A discrete method's numerics section, named in the class statement
+    (``class DEMNumerics(_Section, section="dem", keys=DEM_KEYS)``): ``SECTION`` its name in a scene,
+    ``KEYS`` the keys it takes, ``_resolve`` the validation of a table of them into the dataclass."""
+
+    SECTION: ClassVar[str]
+    KEYS: ClassVar[tuple[str, ...]]
+
+    def __init_subclass__(cls, section: str, keys: Iterable[str], **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.SECTION, cls.KEYS = section, tuple(keys)
+
+    @classmethod
+    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> Self:
+        """Validate ``table`` (default: the scene's section, ``[dem]`` or ``[pymunk]``); an unknown
+        key or a bad value raises SceneError naming ``<section>.<key>``, the value and the allowed range."""
+        table = scene.numerics(cls.SECTION) if table is None else dict(table)
+        check_keys(table, set(cls.KEYS), cls.SECTION)
+        return cls._resolve(scene, table)
+
+
 @dataclass(frozen=True)
-class DEMNumerics:
+class DEMNumerics(_Section, section="dem", keys=DEM_KEYS):
     """Resolved ``[dem]`` numerics (SI units); see the module docstring for each key.
 
     Attributes
@@ -171,11 +186,13 @@ class DEMNumerics:
     max_contacts: int
     threads: int
 
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["dt"] = self.dt_fixed if self.dt_mode == "fixed" else self.dt_mode
+        return d
+
     @classmethod
-    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> DEMNumerics:
-        """Validate ``table`` (default: the scene's ``[dem]`` section); a bad value raises
-        SceneError naming ``dem.<key>``, the value and the allowed range."""
-        table = _section(scene, table, "dem", DEM_KEYS)
+    def _resolve(cls, scene: Scene, table: dict) -> DEMNumerics:
         K1 = number(table.get("K1", 2.5e5), "dem.K1", lo=0, lo_open=True, hi=1e15, unit="N m^-1")
         e = number(table.get("e", 0.7), "dem.e", lo=0, lo_open=True, hi=1.0)
         mu = number(table.get("mu", 0.3), "dem.mu", lo=0, hi=10)
@@ -220,14 +237,9 @@ class DEMNumerics:
             threads=integer(table.get("threads", 0), "dem.threads", lo=0, hi=1024),
         )
 
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["dt"] = self.dt_fixed if self.dt_mode == "fixed" else self.dt_mode
-        return d
-
 
 @dataclass(frozen=True)
-class PymunkNumerics:
+class PymunkNumerics(_Section, section="pymunk", keys=PYMUNK_KEYS):
     """Resolved ``[pymunk]`` numerics of the rigid-body baseline (SI units).
 
     Keys (defaults in brackets):
@@ -263,11 +275,18 @@ class PymunkNumerics:
     periodic_copies: int
     arc_segment_deg: float
 
+    def slop_for(self, r_min: float) -> float:
+        """The collision slop in metres for floes whose smallest radius is ``r_min``."""
+        return self.slop_fraction * r_min if self.collision_slop_mode == "auto" else self.collision_slop
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        if self.collision_slop_mode == "auto":
+            d["collision_slop"] = "auto"
+        return d
+
     @classmethod
-    def from_scene(cls, scene: Scene, table: Mapping | None = None) -> PymunkNumerics:
-        """Validate ``table`` (default: the scene's ``[pymunk]`` section); a bad value raises
-        SceneError naming ``pymunk.<key>``, the value and the allowed range."""
-        table = _section(scene, table, "pymunk", PYMUNK_KEYS)
+    def _resolve(cls, scene: Scene, table: dict) -> PymunkNumerics:
         slop = table.get("collision_slop", "auto")
         if isinstance(slop, str):
             if slop != "auto":
@@ -295,16 +314,6 @@ class PymunkNumerics:
                 table.get("arc_segment_deg", 5.0), "pymunk.arc_segment_deg", lo=0, lo_open=True, hi=45
             ),
         )
-
-    def slop_for(self, r_min: float) -> float:
-        """The collision slop in metres for floes whose smallest radius is ``r_min``."""
-        return self.slop_fraction * r_min if self.collision_slop_mode == "auto" else self.collision_slop
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        if self.collision_slop_mode == "auto":
-            d["collision_slop"] = "auto"
-        return d
 
 
 # -- cost estimates ------------------------------------------------------------------------------

@@ -53,14 +53,7 @@ from .run import FloeRun
 
 
 class PymunkSimulation(FloeRun):
-    """A pymunk run of a scene (the interface of ``comparisons.methods``).
-
-    Parameters
-    ----------
-    scene : Scene
-    numerics : mapping, optional
-        The ``[pymunk]`` section with overrides applied (default: the scene's own).
-    """
+    """A pymunk run of a scene, its numerics the ``[pymunk]`` section (parameters: :class:`FloeRun`)."""
 
     method = "pymunk"
     #: what a run of a scene will ask of the machine, before anything is built

@@ -7,7 +7,15 @@ import numpy as np
 
 
 class FloeRun:
-    """Base of :class:`dem.Simulation` and :class:`dem.rigid.PymunkSimulation`.
+    """Base of :class:`dem.Simulation` and :class:`dem.rigid.PymunkSimulation`: a run of a scene
+    with the interface of ``comparisons.methods``.
+
+    Parameters
+    ----------
+    scene : Scene
+    numerics : mapping, optional
+        The method's section (``[dem]`` or ``[pymunk]``) with overrides applied (default: the
+        scene's own).
 
     Attributes
     ----------

@@ -38,13 +38,7 @@ SKIN_OVER_MIN_RADIUS = 0.1
 
 
 class Simulation(FloeRun):
-    """A DEM run of a scene (the interface of ``comparisons.methods``).
-
-    Parameters
-    ----------
-    scene : Scene
-    numerics : mapping, optional
-        The ``[dem]`` section with overrides applied (default: the scene's own).
+    """A DEM run of a scene, its numerics the ``[dem]`` section (parameters: :class:`FloeRun`).
 
     Raises
     ------

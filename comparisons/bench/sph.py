@@ -5,6 +5,7 @@ one core and on all, cost and memory per particle by size, the straight coast at
 from __future__ import annotations
 
 import copy
+import inspect
 import math
 import time
 import tracemalloc
@@ -281,13 +282,11 @@ def bench_straight_coast(quick: bool) -> dict:
     return out
 
 
-def implicit_linearisation(sim, C: float = 1.0):
-    """``sim`` (implicit stress) linearised at its current velocities for a step of Courant number
-    C, as the first Newton iteration of a step sees it: ``(dt, step)`` with ``step`` holding the
-    residual (``ru, rv``) and the work vectors; the preconditioner's blocks are set."""
-    dt = float(stepping.cfl_step(sim.rho, sim.u, sim.v, sim.prm, C))
+def work_vectors(sim) -> dict:
+    """The implicit step's work vectors of ``sim`` (rows of ``sim.vec``) by the names the step's
+    compiled passes give them (``un, vn, ru, rv, ..., up, vp``)."""
     v = sim.vec
-    step = {
+    return {
         name: v[k]
         for name, k in (
             ("un", I.V_UN),
@@ -307,35 +306,35 @@ def implicit_linearisation(sim, C: float = 1.0):
             ("vp", I.V_VP),
         )
     }
+
+
+def by_name(kernel, *spaces, **given):
+    """``kernel`` (a compiled pass of the implicit step) called with each of its parameters found by
+    name: in ``given``, else in the first of ``spaces`` (dicts, or objects by attribute) that has it.
+    The passes take 20 to 30 arrays by position; by name none can go to the wrong place."""
+
+    def value(name):
+        if name in given:
+            return given[name]
+        for space in spaces:
+            if isinstance(space, dict) and name in space:
+                return space[name]
+            if not isinstance(space, dict) and hasattr(space, name):
+                return getattr(space, name)
+        raise TypeError(f"{kernel.__name__}: no value for its parameter {name!r}")
+
+    return kernel(*(value(name) for name in inspect.signature(kernel.py_func).parameters))
+
+
+def implicit_linearisation(sim, C: float = 1.0):
+    """``sim`` (implicit stress) linearised at its current velocities for a step of Courant number
+    C, as the first Newton iteration of a step sees it: ``(dt, step)`` with ``step`` holding the
+    residual (``ru, rv``) and the work vectors; the preconditioner's blocks are set."""
+    dt = float(stepping.cfl_step(sim.rho, sim.u, sim.v, sim.prm, C))
+    step = work_vectors(sim)
     op.kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, sim.nl_g)
     I.start_step(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, step["un"], step["vn"], step["up"], step["vp"])
-    I.evaluate_residual(
-        sim.x,
-        sim.y,
-        sim.u,
-        sim.v,
-        step["up"],
-        step["vp"],
-        step["un"],
-        step["vn"],
-        sim.rho,
-        sim.vol,
-        sim.nl_start,
-        sim.nl,
-        sim.nl_img,
-        sim.nl_g,
-        sim.prm,
-        sim.segs,
-        sim.arcs,
-        dt,
-        sim.co,
-        step["sxx"],
-        step["syy"],
-        step["txy"],
-        step["ru"],
-        step["rv"],
-        sim.red,
-    )
+    by_name(I.evaluate_residual, step, sim, dt=dt)
     op.diagonal_blocks(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, sim.co)
     return dt, step
 

@@ -9,7 +9,7 @@ import sph
 from comparisons import bench
 from comparisons.baselines import sph_sparse
 from comparisons.jam import converged
-from sph import implicit_operator as op
+from tests.sph.helpers import apply_operator
 
 
 def test_assembled_matrix_is_the_matrix_free_operator():
@@ -20,51 +20,7 @@ def test_assembled_matrix_is_the_matrix_free_operator():
     A = sph_sparse.assemble(sim, dt)
     rng = np.random.default_rng(3)
     zu, zv = rng.normal(size=sim.n), rng.normal(size=sim.n)
-    op.gradient_pass(
-        sim.x,
-        sim.y,
-        zu,
-        zv,
-        zu,
-        zv,
-        sim.rho,
-        sim.vol,
-        sim.nl_start,
-        sim.nl,
-        sim.nl_img,
-        sim.nl_g,
-        sim.prm,
-        sim.segs,
-        sim.arcs,
-        dt,
-        False,
-        sim.co,
-        step["sxx"],
-        step["syy"],
-        step["txy"],
-    )
-    op.divergence_pass(
-        sim.x,
-        sim.y,
-        zu,
-        zv,
-        zu,
-        zv,
-        sim.nl_start,
-        sim.nl,
-        sim.nl_img,
-        sim.nl_g,
-        sim.prm,
-        dt,
-        False,
-        sim.co,
-        step["sxx"],
-        step["syy"],
-        step["txy"],
-        step["wu"],
-        step["wv"],
-        sim.red,
-    )
+    apply_operator(sim, step, dt, zu, zv)
     az = A @ np.concatenate([zu, zv])
     np.testing.assert_allclose(az, np.concatenate([step["wu"], step["wv"]]), rtol=1e-9, atol=1e-12 * np.abs(az).max())
     M = sph_sparse.block_jacobi(sim)

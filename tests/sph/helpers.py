@@ -6,6 +6,8 @@ import numpy as np
 
 import scenes
 import sph
+from comparisons.bench.sph import by_name
+from sph import implicit_operator as op
 
 QUIET = {"f": 0.0, "C_a": 0.0, "C_w": 0.0}
 
@@ -52,3 +54,14 @@ def assert_restore_continues_bit_for_bit(scene, t_end: float, split: int, diagno
         assert np.array_equal(ref.fields()[k], second.fields()[k]), k
     if diagnostics:
         assert ref.diagnostics() == second.diagnostics()
+
+
+def apply_operator(sim, step, dt, zu, zv):
+    """``A z``: the implicit step's linear operator at its last linearisation point (``sim.co``,
+    ``step`` the work vectors of ``comparisons.bench.sph.work_vectors``) applied to ``z = (zu, zv)``,
+    the matrix-free way GMRES applies it; returns ``(step["wu"], step["wv"])``, where it lands."""
+    by_name(op.gradient_pass, step, sim, u=zu, v=zv, u_prev=zu, v_prev=zv, dt=dt, linearise=False)
+    by_name(
+        op.divergence_pass, step, sim, u=zu, v=zv, un=zu, vn=zv, dt=dt, residual=False, ou=step["wu"], ov=step["wv"]
+    )
+    return step["wu"], step["wv"]

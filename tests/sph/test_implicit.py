@@ -14,10 +14,11 @@ import pytest
 import scenes
 import sph
 from comparisons import metrics, runner
+from comparisons.bench.sph import by_name, work_vectors
 from sph import implicit as I
 from sph import implicit_operator as op
 from sph import stepping
-from tests.sph.helpers import assert_restore_continues_bit_for_bit
+from tests.sph.helpers import apply_operator, assert_restore_continues_bit_for_bit
 from tests.sph.test_kernels_parallel import _patch, _shake
 
 
@@ -31,109 +32,20 @@ class _Step:
 
     def __init__(self, sim, dt):
         self.s, self.dt = sim, dt
-        v = sim.vec
-        (
-            self.un,
-            self.vn,
-            self.ru,
-            self.rv,
-            self.du,
-            self.dv,
-            self.zu,
-            self.zv,
-            self.wu,
-            self.wv,
-            self.sxx,
-            self.syy,
-            self.txy,
-            self.up,
-            self.vp,
-        ) = (v[k] for k in range(I.N_VEC))
+        self.w = w = work_vectors(sim)
         op.kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, sim.nl_g)
-        I.start_step(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, self.un, self.vn, self.up, self.vp)
+        I.start_step(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, w["un"], w["vn"], w["up"], w["vp"])
 
     def residual(self, u, v):
         """The step's residual at w = (u, v) (which becomes the linearisation point)."""
-        s = self.s
-        I.evaluate_residual(
-            s.x,
-            s.y,
-            u,
-            v,
-            self.up,
-            self.vp,
-            self.un,
-            self.vn,
-            s.rho,
-            s.vol,
-            s.nl_start,
-            s.nl,
-            s.nl_img,
-            s.nl_g,
-            s.prm,
-            s.segs,
-            s.arcs,
-            self.dt,
-            s.co,
-            self.sxx,
-            self.syy,
-            self.txy,
-            self.ru,
-            self.rv,
-            s.red,
-        )
-        return self.ru.copy(), self.rv.copy()
+        by_name(I.evaluate_residual, self.w, self.s, u=u, v=v, dt=self.dt)
+        return self.w["ru"].copy(), self.w["rv"].copy()
 
     def operator(self, zu, zv):
         """``A z`` at the last linearisation point."""
-        s = self.s
         zu, zv = np.ascontiguousarray(zu), np.ascontiguousarray(zv)
-        op.gradient_pass(
-            s.x,
-            s.y,
-            zu,
-            zv,
-            zu,
-            zv,
-            s.rho,
-            s.vol,
-            s.nl_start,
-            s.nl,
-            s.nl_img,
-            s.nl_g,
-            s.prm,
-            s.segs,
-            s.arcs,
-            self.dt,
-            False,
-            s.co,
-            self.sxx,
-            self.syy,
-            self.txy,
-        )
-        op.divergence_pass(
-            s.x,
-            s.y,
-            zu,
-            zv,
-            zu,
-            zv,
-            s.nl_start,
-            s.nl,
-            s.nl_img,
-            s.nl_g,
-            s.prm,
-            self.dt,
-            False,
-            s.co,
-            self.sxx,
-            self.syy,
-            self.txy,
-            self.wu,
-            self.wv,
-            s.red,
-        )
-        return self.wu.copy(), self.wv.copy()
+        au, av = apply_operator(self.s, self.w, self.dt, zu, zv)
+        return au.copy(), av.copy()
 
 
 def _compressed_state(hours=3.0, C=1.0):

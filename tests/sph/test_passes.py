@@ -9,7 +9,14 @@ import sph
 from comparisons.baselines import sph_numpy
 from sph import rheology
 from sph.solver import disordered
-from tests.sph.helpers import lone_particle, scene_from
+from tests.sph.helpers import QUIET, lone_particle, scene_from
+
+
+def _quiet_square(changes=None):
+    """free_drift's ice as a 70 km square, with no wind, water drag or Coriolis."""
+    quiet = {f"physics.{k}": v for k, v in QUIET.items()}
+    square = {"kind": "rectangle", "x": [0.0, 70e3], "y": [0.0, 70e3]}
+    return scene_from("free_drift", {**quiet, "ice.region": square, **(changes or {})})
 
 
 def _disordered(scene, seed=0, jitter=0.15, speed=0.05):
@@ -31,15 +38,7 @@ def test_compiled_passes_equal_the_numpy_formulas(name):
 
 def test_pair_forces_conserve_momentum():
     """No wind, drag, Coriolis or walls: the symmetric stress divergence sums to zero."""
-    scene = scene_from(
-        "free_drift",
-        {
-            "physics.f": 0.0,
-            "physics.C_a": 0.0,
-            "physics.C_w": 0.0,
-            "ice.region": {"kind": "rectangle", "x": [0.0, 70e3], "y": [0.0, 70e3]},
-        },
-    )
+    scene = _quiet_square()
     sim = _disordered(scene, jitter=0.3, speed=0.1)
     total = np.array([sim.ax.sum(), sim.ay.sum()])
     scale = np.abs(sim.ax).sum() + np.abs(sim.ay).sum()
@@ -48,16 +47,7 @@ def test_pair_forces_conserve_momentum():
 
 
 def test_momentum_conserved_over_many_steps():
-    scene = scene_from(
-        "free_drift",
-        {
-            "physics.f": 0.0,
-            "physics.C_a": 0.0,
-            "physics.C_w": 0.0,
-            "ice.region": {"kind": "rectangle", "x": [0.0, 70e3], "y": [0.0, 70e3]},
-            "sph.dt": 5.0,
-        },
-    )
+    scene = _quiet_square({"sph.dt": 5.0})
     sim = _disordered(scene, jitter=0.2, speed=0.05)
     p0 = np.array([sim.u.sum(), sim.v.sum()])
     sim.advance(2000.0, 10_000)

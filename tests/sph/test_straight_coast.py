@@ -1,14 +1,13 @@
 """The straight coast (Section 6.1, Figs. 5-8) against Eqs. 39 and 41, and the run contract."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 import scenes
 from comparisons import metrics, runner
+from tests.helpers import run_cli
 
 
 def _run(overrides, method="sph"):
@@ -69,27 +68,14 @@ def test_auto_step_reaches_the_C_0005_profile_in_five_times_fewer_steps():
     assert auto["steps"] * 5 <= fine["steps"]
 
 
+def _cli_run(out, setting):
+    """``broken-ice run straight_coast --method sph --set SETTING --json --quiet --out OUT``."""
+    return run_cli("run", "straight_coast", "--method", "sph", "--set", setting, "--json", "--quiet", "--out", str(out))
+
+
 def test_unstable_run_stops_with_reason_and_keeps_outputs(tmp_path):
     out = tmp_path / "c2"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "comparisons.cli",
-            "run",
-            "straight_coast",
-            "--method",
-            "sph",
-            "--set",
-            "sph.C=2",
-            "--json",
-            "--quiet",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-    )
+    proc = _cli_run(out, "sph.C=2")
     assert proc.returncode == 3, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["status"] == "unstable"
@@ -102,25 +88,7 @@ def test_unstable_run_stops_with_reason_and_keeps_outputs(tmp_path):
 
 def test_output_files_hold_the_contract(tmp_path):
     out = tmp_path / "short"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "comparisons.cli",
-            "run",
-            "straight_coast",
-            "--method",
-            "sph",
-            "--set",
-            "time.t_end=7200",
-            "--json",
-            "--quiet",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-    )
+    proc = _cli_run(out, "time.t_end=7200")
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
     for key in (
