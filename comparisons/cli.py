@@ -20,6 +20,7 @@ import scenes
 from scenes.methods import METHODS
 
 from . import budget, commands, metrics, output, runner, sections
+from .commands import command, set_arg
 from .formats import parse, require
 from .progress import Progress, compile_note
 from .version import run_code_version
@@ -36,13 +37,9 @@ def _scene_args(p: argparse.ArgumentParser) -> None:
         "scene",
         help="a shipped scene (" + ", ".join(scenes.available()) + ") or the path of a scene TOML file",
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="override one scene value, e.g. --set sph.C=0.03 --set coast.corners=sharp "
+    set_arg(
+        p,
+        "override one scene value, e.g. --set sph.C=0.03 --set coast.corners=sharp "
         "(repeatable; values are read as TOML, bare words as strings)",
     )
 
@@ -58,30 +55,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
-    p = sub.add_parser(
-        "scenes",
-        help="list the shipped scenes",
-        description="List the shipped scene files with their descriptions.",
-    )
-    p.set_defaults(func=cmd_scenes)
+    command(sub, cmd_scenes, "list the shipped scenes")
 
-    p = sub.add_parser(
-        "analytic",
-        help="closed-form results for a scene",
-        description="Eq. 41 (along-coast speed), Eq. 39 (pressure), free drift "
-        "(Eqs. 4-5 without stress) and the step limits of Eqs. 29-30 "
-        "and 33-34 for a scene's parameters.",
-    )
+    p = command(sub, cmd_analytic, "closed-form results for a scene")
     _scene_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=cmd_analytic)
 
-    p = sub.add_parser(
-        "run",
-        help="run a scene through one method",
-        description="Run a scene through SPH, the DEM, the pymunk baseline or the grid and "
-        "print its summary. Exit status 3 if the run goes unstable.",
-    )
+    p = command(sub, cmd_run, "run a scene through one method")
     _scene_args(p)
     p.add_argument(
         "--method",
@@ -120,7 +100,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="wall-clock seconds between checkpoints when --out is given (default 300)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress line on stderr")
-    p.set_defaults(func=cmd_run)
 
     _add_later_commands(sub)
     return parser
@@ -147,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def cmd_scenes(args) -> int:
+    """List the shipped scene files with their descriptions."""
     for name in scenes.available():
         s = scenes.load(name)
         print(f"{name:16s} {s.description}")
@@ -288,6 +268,8 @@ def announce(scene: scenes.Scene) -> None:
 
 
 def cmd_analytic(args) -> int:
+    """Eq. 41 (along-coast speed), Eq. 39 (pressure), free drift (Eqs. 4-5 without stress) and the
+    step limits of Eqs. 29-30 and 33-34 for a scene's parameters."""
     scene = scenes.load(args.scene, args.overrides)
     announce(scene)
     out = analytic_summary(scene)
@@ -299,6 +281,8 @@ def cmd_analytic(args) -> int:
 
 
 def cmd_run(args) -> int:
+    """Run a scene through SPH, the DEM, the pymunk baseline or the grid and print its summary. Exit
+    status 3 if the run goes unstable."""
     out_dir = args.resume or args.out
     if args.resume is not None and args.out is not None and args.out != args.resume:
         raise UsageError("--out", str(args.out), "must be the same folder as --resume (or left out)")

@@ -9,6 +9,19 @@ import scenes
 from scenes.methods import METHODS
 
 
+def command(sub, func, help: str):
+    """Add the sub-command that ``func`` (``cmd_NAME``) runs, named NAME and described by func's
+    docstring (argparse re-wraps it), so that ``--help`` and a reader of the code see one text."""
+    p = sub.add_parser(func.__name__.removeprefix("cmd_"), help=help, description=func.__doc__)
+    p.set_defaults(func=func)
+    return p
+
+
+def set_arg(p, help: str) -> None:
+    """The repeatable ``--set SECTION.KEY=VALUE`` into ``args.overrides``, as scenes.load takes them."""
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE", help=help)
+
+
 def _cache_args(p) -> None:
     p.add_argument(
         "--cache",
@@ -22,13 +35,7 @@ def _cache_args(p) -> None:
 
 
 def register(sub) -> None:
-    p = sub.add_parser(
-        "sweep",
-        help="run a grid of cases in parallel and tabulate their summaries",
-        description="Run the Cartesian product of --grid values of a scene through a "
-        "method, in parallel processes, through the run cache, and write "
-        "one CSV row per case with every summary key.",
-    )
+    p = command(sub, cmd_sweep, "run a grid of cases in parallel and tabulate their summaries")
     p.add_argument("scene", help="a shipped scene name or a scene TOML file")
     p.add_argument("--method", required=True, choices=tuple(METHODS))
     p.add_argument(
@@ -38,14 +45,7 @@ def register(sub) -> None:
         metavar="SECTION.KEY=V1,V2,...",
         help="values of one parameter (repeatable; the cases are all combinations)",
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="a fixed override applied to every case (repeatable)",
-    )
+    set_arg(p, "a fixed override applied to every case (repeatable)")
     p.add_argument("--out", type=Path, default=None, metavar="CSV", help="where to write the table (default: print it)")
     p.add_argument(
         "--scheduler",
@@ -55,14 +55,8 @@ def register(sub) -> None:
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _cache_args(p)
-    p.set_defaults(func=cmd_sweep)
 
-    p = sub.add_parser(
-        "figures",
-        help="draw the figures into a folder, with REPORT.md",
-        description="Draw every figure from cached runs (computing missing runs "
-        "first) and write REPORT.md beside them.",
-    )
+    p = command(sub, cmd_figures, "draw the figures into a folder, with REPORT.md")
     p.add_argument(
         "--out",
         type=Path,
@@ -90,12 +84,13 @@ def register(sub) -> None:
         "whose runs are there and lists the missing ones; other figures missing a run are left as they were)",
     )
     _cache_args(p)
-    p.set_defaults(func=cmd_figures)
     register_bench(sub)
     register_soak(sub)
 
 
 def cmd_sweep(args) -> int:
+    """Run the Cartesian product of --grid values of a scene through a method, in parallel
+    processes, through the run cache, and write one CSV row per case with every summary key."""
     # Each command imports its own modules when it runs (pandas for sweeps, matplotlib for figures),
     # so the other commands do not pay for them.
     from . import sweep
@@ -151,6 +146,8 @@ def refuse_foreign(cases, method: str) -> None:
 
 
 def cmd_figures(args) -> int:
+    """Draw every figure from cached runs (computing missing runs first) and write REPORT.md beside
+    them."""
     from .figures import draw_all  # matplotlib: only when drawing (see cmd_sweep)
 
     if args.jobs is not None and args.jobs < 1:
@@ -169,40 +166,26 @@ def cmd_figures(args) -> int:
 
 
 def register_bench(sub) -> None:
-    p = sub.add_parser(
-        "bench",
-        help="measure speed, scaling and memory of every method",
-        description="Benchmarks of the SPH pair loops, parallel speed-up, cost and memory "
-        "per particle, the straight coast at C = 0.005, DEM against pymunk, "
-        "SPH against a numpy step and (with the [peers] extra) PySPH. Prints a "
-        "table; never asserts a time.",
-    )
+    p = command(sub, cmd_bench, "measure speed, scaling and memory of every method")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the figures as JSON to FILE")
     p.add_argument("--quick", action="store_true", help="small sizes and few repetitions (a smoke test)")
-    p.set_defaults(func=cmd_bench)
 
 
 def cmd_bench(args) -> int:
+    """Benchmarks of the SPH pair loops, parallel speed-up, cost and memory per particle, the
+    straight coast at C = 0.005, DEM against pymunk, SPH against a numpy step and (with the [peers]
+    extra) PySPH. Prints a table; never asserts a time."""
     from .bench import main as bench_main  # imported only when benchmarking (see cmd_sweep)
 
     return bench_main(args)
 
 
 def register_soak(sub) -> None:
-    p = sub.add_parser(
-        "soak",
-        help="long corner-coast runs: do SPH and DEM stay bounded?",
-        description="Run the corner coast for many days at the default numerics (SPH and "
-        "DEM, in parallel, through the cache) and check that every run stays "
-        "bounded: status ok, no particle through the coast, density below "
-        "rho_max, kinetic energy below 1.2 times that of the whole field in free drift. "
-        "Exit status 3 if any run is not bounded.",
-    )
+    p = command(sub, cmd_soak, "long corner-coast runs: do SPH and DEM stay bounded?")
     p.add_argument("--days", type=float, default=30.0, help="simulated days (default 30)")
     p.add_argument("--methods", default="sph,dem", help="comma-separated methods (default sph,dem; also pymunk, grid)")
     p.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the checks as JSON")
     _cache_args(p)
-    p.set_defaults(func=cmd_soak)
 
 
 def soak_checks(summary: dict) -> dict:
@@ -220,6 +203,10 @@ def soak_checks(summary: dict) -> dict:
 
 
 def cmd_soak(args) -> int:
+    """Run the corner coast for many days at the default numerics (SPH and DEM, in parallel, through
+    the cache) and check that every run stays bounded: status ok, no particle through the coast,
+    density below rho_max, kinetic energy below 1.2 times that of the whole field in free drift.
+    Exit status 3 if any run is not bounded."""
     from . import sweep  # pandas: only when sweeping (see cmd_sweep)
 
     if not (args.days > 0):
