@@ -309,33 +309,12 @@ def implicit_linearisation(sim, C: float = 1.0):
     }
     op.kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, sim.nl_g)
     I.start_step(sim.rho, sim.prm.mass, sim.vol, sim.u, sim.v, step["un"], step["vn"], step["up"], step["vp"])
-    I.evaluate_residual(
-        sim.x,
-        sim.y,
-        sim.u,
-        sim.v,
-        step["up"],
-        step["vp"],
-        step["un"],
-        step["vn"],
-        sim.rho,
-        sim.vol,
-        sim.nl_start,
-        sim.nl,
-        sim.nl_img,
-        sim.nl_g,
-        sim.prm,
-        sim.segs,
-        sim.arcs,
-        dt,
-        sim.co,
-        step["sxx"],
-        step["syy"],
-        step["txy"],
-        step["ru"],
-        step["rv"],
-        sim.red,
-    )
+    # A compiled kernel's arrays by position, written as sph/implicit.py writes them (not one a line).
+    # fmt: off
+    I.evaluate_residual(sim.x, sim.y, sim.u, sim.v, step["up"], step["vp"], step["un"], step["vn"], sim.rho, sim.vol,
+                        sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs, sim.arcs, dt, sim.co,
+                        step["sxx"], step["syy"], step["txy"], step["ru"], step["rv"], sim.red)
+    # fmt: on
     op.diagonal_blocks(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, sim.co)
     return dt, step
 
@@ -349,36 +328,11 @@ def _linear_solvers(sim, dt, step, rtol: float, direct: bool) -> dict:
     kdim = sim.kb.shape[0] - 1
 
     def matrix_free():
-        return gmres(
-            sim.x,
-            sim.y,
-            sim.rho,
-            sim.vol,
-            sim.nl_start,
-            sim.nl,
-            sim.nl_img,
-            sim.nl_g,
-            sim.prm,
-            sim.segs,
-            sim.arcs,
-            dt,
-            sim.co,
-            step["ru"],
-            step["rv"],
-            step["du"],
-            step["dv"],
-            step["zu"],
-            step["zv"],
-            step["wu"],
-            step["wv"],
-            step["sxx"],
-            step["syy"],
-            step["txy"],
-            sim.kb,
-            sim.hs,
-            sim.red,
-            rtol,
-        )
+        # fmt: off
+        return gmres(sim.x, sim.y, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs,
+                     sim.arcs, dt, sim.co, step["ru"], step["rv"], step["du"], step["dv"], step["zu"], step["zv"],
+                     step["wu"], step["wv"], step["sxx"], step["syy"], step["txy"], sim.kb, sim.hs, sim.red, rtol)
+        # fmt: on
 
     its = matrix_free()
     out["matrix_free_s"] = best_time(matrix_free, 3)
