@@ -99,11 +99,7 @@ def pressure_gradient(
 
 
 def solve(
-    physics: PhysicalParams,
-    wind: Wind,
-    width: float,
-    concentration: float = 1.0,
-    coast_normal_deg: float = 0.0,
+    physics: PhysicalParams, wind: Wind, width: float, concentration: float = 1.0, coast_normal_deg: float = 0.0
 ) -> StraightCoastSolution:
     """Eq. 41 and Eq. 39 together for an ice strip of the given width (m)."""
     v = along_coast_speed(physics, wind, concentration, coast_normal_deg)
