@@ -348,36 +348,11 @@ def _linear_solvers(sim, dt, step, rtol: float, direct: bool) -> dict:
     kdim = sim.kb.shape[0] - 1
 
     def matrix_free():
-        return gmres(
-            sim.x,
-            sim.y,
-            sim.rho,
-            sim.vol,
-            sim.nl_start,
-            sim.nl,
-            sim.nl_img,
-            sim.nl_g,
-            sim.prm,
-            sim.segs,
-            sim.arcs,
-            dt,
-            sim.co,
-            step["ru"],
-            step["rv"],
-            step["du"],
-            step["dv"],
-            step["zu"],
-            step["zv"],
-            step["wu"],
-            step["wv"],
-            step["sxx"],
-            step["syy"],
-            step["txy"],
-            sim.kb,
-            sim.hs,
-            sim.red,
-            rtol,
-        )
+        # fmt: off
+        return gmres(sim.x, sim.y, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs,
+                     sim.arcs, dt, sim.co, step["ru"], step["rv"], step["du"], step["dv"], step["zu"], step["zv"],
+                     step["wu"], step["wv"], step["sxx"], step["syy"], step["txy"], sim.kb, sim.hs, sim.red, rtol)
+        # fmt: on
 
     its = matrix_free()
     out["matrix_free_s"] = best_time(matrix_free, 3)
