@@ -101,20 +101,12 @@ def regularised_deformation(delta, *, delta_min: float, regularisation: str = "m
     raise ValueError(f"regularisation = {regularisation!r}; allowed: {', '.join(REGULARISATIONS)}")
 
 
+# fmt: off
 def viscosities(
-    e11,
-    e22,
-    e12,
-    h,
-    A,
-    *,
-    P_star: float,
-    C_strength: float,
-    e: float,
-    k_t: float,
-    delta_min: float,
+    e11, e22, e12, h, A, *, P_star: float, C_strength: float, e: float, k_t: float, delta_min: float,
     regularisation: str = "max",
 ):
+    # fmt: on
     """Bulk and shear viscosities and the replacement pressure: ``(zeta, eta, P_r)``.
 
     ``zeta = (1 + k_t) P / (2 Delta_reg)`` and ``eta = zeta / e^2`` in N s m^-1 (Pa s times m);
@@ -145,20 +137,12 @@ def viscosities(
     return zeta, zeta / (e * e), (1.0 - k_t) * P * delta / reg
 
 
+# fmt: off
 def stress(
-    e11,
-    e22,
-    e12,
-    h,
-    A,
-    *,
-    P_star: float,
-    C_strength: float,
-    e: float,
-    k_t: float,
-    delta_min: float,
+    e11, e22, e12, h, A, *, P_star: float, C_strength: float, e: float, k_t: float, delta_min: float,
     regularisation: str = "max",
 ):
+    # fmt: on
     """Stress ``(s11, s22, s12)`` of the elliptical law, N m^-1, tension positive.
 
     ``s11 = zeta (e11 + e22) + eta (e11 - e22) - P_r / 2``, ``s22`` with ``-eta``,

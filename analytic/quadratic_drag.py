@@ -109,25 +109,14 @@ def quadratic_water_stress(
     return k * tx, k * ty
 
 
+# Keyword-only parameters a few to a line (not one a line: the two functions share them).
+# fmt: off
 def quadratic_momentum_residual(
-    u: float,
-    v: float,
-    *,
-    U_a: float,
-    V_a: float,
-    m: float,
-    f: float,
-    rho_a: float,
-    C_da: float,
-    rho_w: float,
-    C_dw: float,
-    alpha_deg: float,
-    beta_deg: float,
-    U_w: float = 0.0,
-    V_w: float = 0.0,
-    A: float = 1.0,
-    geostrophic_tilt: bool = False,
+    u: float, v: float, *, U_a: float, V_a: float, m: float, f: float, rho_a: float, C_da: float,
+    rho_w: float, C_dw: float, alpha_deg: float, beta_deg: float, U_w: float = 0.0, V_w: float = 0.0,
+    A: float = 1.0, geostrophic_tilt: bool = False,
 ) -> tuple[float, float]:
+    # fmt: on
     """Steady free-drift momentum balance ``tau_a + tau_w - m f k x u`` at (u, v), N m^-2.
 
     ``m`` is the ice mass per unit area ``rho_i h``, kg m^-2; ``f`` the Coriolis parameter, s^-1.
@@ -143,23 +132,13 @@ def quadratic_momentum_residual(
     return rx, ry
 
 
+# fmt: off
 def quadratic_free_drift_velocity(
-    *,
-    U_a: float,
-    V_a: float,
-    m: float,
-    f: float,
-    rho_a: float,
-    C_da: float,
-    rho_w: float,
-    C_dw: float,
-    alpha_deg: float,
-    beta_deg: float,
-    U_w: float = 0.0,
-    V_w: float = 0.0,
-    A: float = 1.0,
+    *, U_a: float, V_a: float, m: float, f: float, rho_a: float, C_da: float, rho_w: float, C_dw: float,
+    alpha_deg: float, beta_deg: float, U_w: float = 0.0, V_w: float = 0.0, A: float = 1.0,
     geostrophic_tilt: bool = False,
 ) -> tuple[float, float]:
+    # fmt: on
     """Steady free-drift ice velocity (u, v) under quadratic drag and Coriolis, m s^-1.
 
     Solves the magnitude equation of the module docstring for ``s = |U_w - u|`` (the positive

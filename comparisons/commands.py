@@ -158,16 +158,8 @@ def cmd_figures(args) -> int:
 
     if args.jobs is not None and args.jobs < 1:
         raise scenes.SceneError("--jobs", args.jobs, "must be an integer >= 1")
-    draw_all(
-        args.out,
-        only=args.only,
-        quick=args.quick,
-        cache_dir=args.cache,
-        force=args.force,
-        jobs=args.jobs,
-        long=args.long,
-        cached=args.cached,
-    )
+    options = ("only", "quick", "force", "jobs", "long", "cached")
+    draw_all(args.out, cache_dir=args.cache, **{k: getattr(args, k) for k in options})
     return 0
 
 
