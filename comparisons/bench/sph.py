@@ -468,7 +468,7 @@ def bench_jam_speedup(quick: bool) -> dict:
         out["sph_implicit_jam_eta_max"] = eta
         out["sph_implicit_jam_runs"] = (
             f"explicit {_numerics_label(sp['explicit'])} {sp['explicit_wall_s']:.1f} s, "
-            f"implicit {_numerics_label(sp['implicit'])} {sp['implicit_wall_s']:.1f} s "
+            f"{_numerics_label(sp['implicit'])} {sp['implicit_wall_s']:.1f} s "
             f"(reference: explicit dt = {', '.join(f'{d:g}' for d in jam.plan(mode)[eta]['dt'])} s, "
             f"{'extrapolated' if ref['probe_ratio'] and 0 < ref['probe_ratio'] < 0.9 else 'the finest run'})"
         )
