@@ -84,10 +84,21 @@ def converged(values) -> tuple[float, float, float | None]:
     if f1 == f2:
         return f3, abs(f3 - f2), None
     r = (f2 - f3) / (f1 - f2)
-    if not 0.0 < r < 0.9:
+    if not geometric(r):
         return f3, abs(f3 - f2), r
     limit = f3 - (f2 - f3) * r / (1.0 - r)
     return limit, abs(limit - f3), r
+
+
+def geometric(ratio) -> bool:
+    """Whether a sequence's ratio of successive differences (``converged``) is one it extrapolates."""
+    return ratio is not None and 0.0 < ratio < 0.9
+
+
+def extrapolated(ref) -> bool:
+    """Whether a :func:`reference` is extrapolated (either metric's sequence geometric), rather
+    than the finest run itself."""
+    return geometric(ref["probe_ratio"]) or geometric(ref["box_ratio"])
 
 
 def _state(summary) -> tuple[float, float]:

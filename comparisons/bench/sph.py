@@ -470,7 +470,7 @@ def bench_jam_speedup(quick: bool) -> dict:
             f"explicit {_numerics_label(sp['explicit'])} {sp['explicit_wall_s']:.1f} s, "
             f"{_numerics_label(sp['implicit'])} {sp['implicit_wall_s']:.1f} s "
             f"(reference: explicit dt = {', '.join(f'{d:g}' for d in jam.plan(mode)[eta]['dt'])} s, "
-            f"{'extrapolated' if ref['probe_ratio'] and 0 < ref['probe_ratio'] < 0.9 else 'the finest run'})"
+            f"{'extrapolated' if jam.extrapolated(ref) else 'the finest run'})"
         )
         out["sph_implicit_jam_errors"] = {_numerics_label(c): jam.error(runs.summary(c), ref) for c in table}
     return out

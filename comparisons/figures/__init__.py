@@ -32,11 +32,26 @@ from .common import Runs, Section  # noqa: E402
 
 # File names are the contract (the README and REPORT.md link them); the module of each figure has the same name.
 FIGURES = (
-    "fig05_initial_straight", "fig06a_velocity_vs_x", "fig06b_pressure_vs_x", "fig07_eta_max",
-    "fig08_beta_bc", "fig10_initial_corner", "fig11_corner_9_5_days", "fig12_probe_timeseries",
-    "speed_vs_accuracy", "stability_map", "convergence", "sph_vs_dem_corner", "corners_sharp_vs_rounded",
-    "corner_coast_gif", "analytic_profiles", "edge_sharpness", "grid_vs_sph_corner", "corner_speed_vs_accuracy",
-    "strait_arch", "arch_regime_map",
+    "fig05_initial_straight",
+    "fig06a_velocity_vs_x",
+    "fig06b_pressure_vs_x",
+    "fig07_eta_max",
+    "fig08_beta_bc",
+    "fig10_initial_corner",
+    "fig11_corner_9_5_days",
+    "fig12_probe_timeseries",
+    "speed_vs_accuracy",
+    "stability_map",
+    "convergence",
+    "sph_vs_dem_corner",
+    "corners_sharp_vs_rounded",
+    "corner_coast_gif",
+    "analytic_profiles",
+    "edge_sharpness",
+    "grid_vs_sph_corner",
+    "corner_speed_vs_accuracy",
+    "strait_arch",
+    "arch_regime_map",
 )
 
 
@@ -59,9 +74,17 @@ def modules(only=(), quick: bool = False, long: bool = False):
     return [m for m in mods if only or quick or long or m.__name__.rsplit(".", 1)[-1] not in LONG_FIGURES]
 
 
-def draw_all(out_dir: Path, only=(), quick: bool = False, cache_dir: Path | None = None, force: bool = False,
-             jobs: int | None = None, progress: bool = True, long: bool = False,
-             cached: bool = False) -> list[Section]:
+def draw_all(
+    out_dir: Path,
+    only=(),
+    quick: bool = False,
+    cache_dir: Path | None = None,
+    force: bool = False,
+    jobs: int | None = None,
+    progress: bool = True,
+    long: bool = False,
+    cached: bool = False,
+) -> list[Section]:
     """Draw the selected figures. With ``cached``, compute nothing: a figure marked ``PARTIAL``
     draws what the cache holds of its runs (and says what is missing), any other figure missing a
     run is left as an earlier call drew it."""
@@ -76,9 +99,11 @@ def draw_all(out_dir: Path, only=(), quick: bool = False, cache_dir: Path | None
         by_name = {m.NAME: m for m in mods}
         for name, k in missing.items():
             if k:
-                print(f"broken-ice: {name}: {k} of its {len(wanted[name])} runs are not cached"
-                      + ("; drawn from the others" if getattr(by_name[name], "PARTIAL", False)
-                         else "; not drawn"), file=sys.stderr)
+                print(
+                    f"broken-ice: {name}: {k} of its {len(wanted[name])} runs are not cached"
+                    + ("; drawn from the others" if getattr(by_name[name], "PARTIAL", False) else "; not drawn"),
+                    file=sys.stderr,
+                )
         mods = [m for m in mods if not missing[m.NAME] or getattr(m, "PARTIAL", False)]
         wanted = {m.NAME: [c for c in wanted[m.NAME] if c in table] for m in mods}
     else:
@@ -98,9 +123,16 @@ def draw_all(out_dir: Path, only=(), quick: bool = False, cache_dir: Path | None
         else:
             section = m.draw(runs, out_dir, quick)
             plt.close("all")
-            stamps[m.NAME] = {"stamp": stamp, "section": {
-                "name": section.name, "title": section.title, "files": [Path(f).name for f in section.files],
-                "what": section.what, "numbers": [list(n) for n in section.numbers]}}
+            stamps[m.NAME] = {
+                "stamp": stamp,
+                "section": {
+                    "name": section.name,
+                    "title": section.title,
+                    "files": [Path(f).name for f in section.files],
+                    "what": section.what,
+                    "numbers": [list(n) for n in section.numbers],
+                },
+            }
         section.runs_behind = (len(wanted[m.NAME]), runs.wall(wanted[m.NAME]))
         stamps[m.NAME]["runs_behind"] = list(section.runs_behind)
         stamps[m.NAME]["quick"] = quick
@@ -131,8 +163,9 @@ def _with_kept(sections: list[Section], stamps: dict, out_dir: Path, quick: bool
         old = stamps.get(name)
         if not old or old.get("quick") != quick:
             if name in written and all((out_dir / f).exists() for f in written[name][1]):
-                out.append(Section(name, "", [out_dir / f for f in written[name][1]], "", kept=True,
-                                   raw=written[name][0]))
+                out.append(
+                    Section(name, "", [out_dir / f for f in written[name][1]], "", kept=True, raw=written[name][0])
+                )
             continue
         files = [out_dir / f for f in old["section"]["files"]]
         if not all(f.exists() for f in files):
@@ -143,12 +176,18 @@ def _with_kept(sections: list[Section], stamps: dict, out_dir: Path, quick: bool
 
 
 def _kept_note(s: Section, quick: bool) -> list[str]:
-    if s.kept and s.name in LONG_FIGURES and not quick:   # --quick draws it with the others
-        return ["*Kept from an earlier `broken-ice figures --long` call: its runs take hours, so the "
-                "default call neither redraws it nor checks it against the current runs.*", ""]
+    if s.kept and s.name in LONG_FIGURES and not quick:  # --quick draws it with the others
+        return [
+            "*Kept from an earlier `broken-ice figures --long` call: its runs take hours, so the "
+            "default call neither redraws it nor checks it against the current runs.*",
+            "",
+        ]
     if s.kept:
-        return ["*Kept from an earlier call: `--only` named other figures, so this one was "
-                "neither redrawn nor checked against the current runs.*", ""]
+        return [
+            "*Kept from an earlier call: `--only` named other figures, so this one was "
+            "neither redrawn nor checked against the current runs.*",
+            "",
+        ]
     return []
 
 
@@ -201,9 +240,14 @@ def _write_stamps(path: Path, stamps: dict) -> None:
 
 def write_report(path: Path, sections: list[Section], runs: Runs, quick: bool, t_runs: float, t_all: float) -> None:
     lines = ["# broken-ice figures", ""]
-    mode = "quick (coarse, short runs: a smoke test, not the paper's resolution)" if quick else "full (paper resolution)"
-    lines += [f"Mode: {mode}. Runs took {t_runs:.0f} s of wall time in this call (cached runs cost nothing); "
-              f"everything {t_all:.0f} s. Simulated wall times below are those of the runs when they were computed.", ""]
+    mode = (
+        "quick (coarse, short runs: a smoke test, not the paper's resolution)" if quick else "full (paper resolution)"
+    )
+    lines += [
+        f"Mode: {mode}. Runs took {t_runs:.0f} s of wall time in this call (cached runs cost nothing); "
+        f"everything {t_all:.0f} s. Simulated wall times below are those of the runs when they were computed.",
+        "",
+    ]
     for s in sections:
         if s.raw is not None:
             lines += [s.raw, ""] + ([] if "*Kept from an earlier" in s.raw else _kept_note(s, quick))

@@ -29,19 +29,23 @@ from matplotlib.colors import ListedColormap
 
 from .common import STRAIT, Section, case, save
 
-NAME = "arch_regime_map"   # in LONG_FIGURES
-PARTIAL = True   # ``figures --cached`` draws it from the runs there are
+NAME = "arch_regime_map"  # in LONG_FIGURES
+PARTIAL = True  # ``figures --cached`` draws it from the runs there are
 
 CENTRE = 75e3
 #: the shipped strait's wind, m/s: no override for it, so its cells share strait_arch's runs (and
 #: the quick map's 40 km cells are strait_arch's quick runs)
 SCENE_WIND = 5.3
-FULL = {"winds": (5.3, 7.5, 9.3), "widths": (20e3, 40e3, 60e3), "spacings": (5000.0, 2500.0),
-        "seeds": (2024, 1, 2, 3, 4), "dem_mu": (None, 0.9)}
-QUICK = {"winds": (SCENE_WIND,), "widths": (20e3, 40e3), "spacings": (10000.0,), "seeds": (2024, 1),
-         "dem_mu": (None,)}
+FULL = {
+    "winds": (5.3, 7.5, 9.3),
+    "widths": (20e3, 40e3, 60e3),
+    "spacings": (5000.0, 2500.0),
+    "seeds": (2024, 1, 2, 3, 4),
+    "dem_mu": (None, 0.9),
+}
+QUICK = {"winds": (SCENE_WIND,), "widths": (20e3, 40e3), "spacings": (10000.0,), "seeds": (2024, 1), "dem_mu": (None,)}
 #: regime -> colour index
-CODES = {"flow": 0, "arch": 1, "undecided": 2, None: 3, "some": 4}   # "some": a minority of the DEM's seeds jam
+CODES = {"flow": 0, "arch": 1, "undecided": 2, None: 3, "some": 4}  # "some": a minority of the DEM's seeds jam
 COLOURS = ListedColormap(["#4c9be8", "#d6604d", "#bbbbbb", "#ffffff", "#f4a582"])
 GATE = "mouth"
 
@@ -61,8 +65,12 @@ def geometry(width: float) -> dict:
     w, e = CENTRE - width / 2, CENTRE + width / 2
     west = [[0.0, 400e3], [0.0, 150e3], [w, 100e3], [w, -150e3]]
     east = [[150e3, 400e3], [150e3, 150e3], [e, 100e3], [e, -150e3]]
-    return {"coasts.0.points": west, "coasts.1.points": east,
-            "gates.0.a": [e + 20e3, 90e3], "gates.0.b": [w - 20e3, 90e3]}
+    return {
+        "coasts.0.points": west,
+        "coasts.1.points": east,
+        "gates.0.a": [e + 20e3, 90e3],
+        "gates.0.b": [w - 20e3, 90e3],
+    }
 
 
 def _case(quick, method, wind, width, **sets):
@@ -76,8 +84,7 @@ def _resolution(quick, spacing):
     if spacing == plan(quick)["spacings"][0]:
         return {}
     scale = spacing / plan(quick)["spacings"][0]
-    return {"ice.spacing": spacing, "ice.floe_diameter": f"[{2800.0 * scale}, {7000.0 * scale}]",
-            "grid.dx": spacing}
+    return {"ice.spacing": spacing, "ice.floe_diameter": f"[{2800.0 * scale}, {7000.0 * scale}]", "grid.dx": spacing}
 
 
 def sph_case(quick, wind, width, spacing):
@@ -90,8 +97,14 @@ def grid_case(quick, wind, width, spacing):
 
 def dem_case(quick, wind, width, seed, mu=None):
     """A DEM case; ``mu`` the floes' friction coefficient (None: the scene's, sin(phi) = 0.3)."""
-    return _case(quick, "dem", wind, width, **({} if seed == 2024 else {"ice.seed": seed}),
-                 **({} if mu is None else {"dem.mu": mu}))
+    return _case(
+        quick,
+        "dem",
+        wind,
+        width,
+        **({} if seed == 2024 else {"ice.seed": seed}),
+        **({} if mu is None else {"dem.mu": mu}),
+    )
 
 
 def cases(quick: bool):
@@ -143,12 +156,17 @@ def draw(runs, out_dir, quick: bool) -> Section:
     winds, widths = p["winds"], p["widths"]
     rows = [(f"SPH, Delta = {s / 1e3:g} km", lambda w, b, s=s: [sph_case(quick, w, b, s)]) for s in p["spacings"]]
     rows += [(f"grid, dx = {s / 1e3:g} km", lambda w, b, s=s: [grid_case(quick, w, b, s)]) for s in p["spacings"]]
-    rows += [(f"DEM, {len(p['seeds'])} seeds" + ("" if mu is None else f", floe friction {mu:g}"),
-              lambda w, b, mu=mu: [dem_case(quick, w, b, seed, mu) for seed in p["seeds"]]) for mu in p["dem_mu"]]
+    rows += [
+        (
+            f"DEM, {len(p['seeds'])} seeds" + ("" if mu is None else f", floe friction {mu:g}"),
+            lambda w, b, mu=mu: [dem_case(quick, w, b, seed, mu) for seed in p["seeds"]],
+        )
+        for mu in p["dem_mu"]
+    ]
     ncol = min(len(rows), 3)
     nrow = -(-len(rows) // ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.8 * ncol + 0.6, 3.6 * nrow), layout="constrained", squeeze=False)
-    for ax in axes.flat[len(rows):]:
+    for ax in axes.flat[len(rows) :]:
         ax.set_axis_off()
     numbers, missing = [], 0
     for ax, (title, make) in zip(axes.flat, rows):
@@ -159,9 +177,14 @@ def draw(runs, out_dir, quick: bool) -> Section:
                 planned = make(wind, width)
                 verdicts = [regime(runs, c) for c in planned]
                 early = [(c, v, why) for c, v in zip(planned, verdicts) if (why := stopped(runs, c))]
-                for c, v, why in early:
-                    numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: stopped early",
-                                    why + ("" if v is None else f"; the verdict of its series: {v}"), ""))
+                for _case, v, why in early:
+                    numbers.append(
+                        (
+                            f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: stopped early",
+                            why + ("" if v is None else f"; the verdict of its series: {v}"),
+                            "",
+                        )
+                    )
                 missing += sum(v is None for v in verdicts)
                 done = [v for v in verdicts if v is not None]
                 if not done:
@@ -169,20 +192,29 @@ def draw(runs, out_dir, quick: bool) -> Section:
                     continue
                 if len(verdicts) == 1:
                     code[i, j] = CODES[done[0]]
-                    text[i][j] = done[0] + (f"\n(stopped at\n{runs.summary(early[0][0])['t_end_s'] / 86400:.1f} d)" if early else "")
-                else:   # the DEM's seeds: the fraction of the decided ones that jam
+                    text[i][j] = done[0] + (
+                        f"\n(stopped at\n{runs.summary(early[0][0])['t_end_s'] / 86400:.1f} d)" if early else ""
+                    )
+                else:  # the DEM's seeds: the fraction of the decided ones that jam
                     decided = [v for v in done if v in ("arch", "flow")]
                     jam = sum(v == "arch" for v in decided)
                     if not decided or jam * 2 == len(decided):
                         code[i, j] = CODES["undecided"]
                     else:
-                        code[i, j] = CODES["arch"] if jam * 2 > len(decided) else CODES["some"] if jam else CODES["flow"]
-                    text[i][j] = (f"{jam}/{len(decided)} jam"
-                                  + (f"\n{len(done) - len(decided)} undecided" if len(done) > len(decided) else ""))
+                        code[i, j] = (
+                            CODES["arch"] if jam * 2 > len(decided) else CODES["some"] if jam else CODES["flow"]
+                        )
+                    text[i][j] = f"{jam}/{len(decided)} jam" + (
+                        f"\n{len(done) - len(decided)} undecided" if len(done) > len(decided) else ""
+                    )
                 undecided = [why for c, v in zip(planned, verdicts) if v == "undecided" and (why := reason(runs, c))]
                 if undecided:
-                    numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: undecided", "; ".join(undecided), ""))
-                numbers.append((f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km", " ".join(text[i][j].split()), ""))
+                    numbers.append(
+                        (f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km: undecided", "; ".join(undecided), "")
+                    )
+                numbers.append(
+                    (f"{title}: wind {wind:g} m/s, channel {width / 1e3:g} km", " ".join(text[i][j].split()), "")
+                )
         ax.imshow(code, cmap=COLOURS, vmin=-0.5, vmax=4.5, origin="lower", aspect="auto")
         ax.grid(False)
         for i in range(len(widths)):
@@ -193,11 +225,22 @@ def draw(runs, out_dir, quick: bool) -> Section:
         ax.set(xlabel="wind speed (m/s)", ylabel="channel width (km)", title=title)
     path = save(fig, out_dir, NAME)
     total = len(cases(quick))
-    numbers.insert(0, ("runs of the plan computed", f"{total - missing} of {total}",
-                       "Marquis et al. (2024): SPH arches at 5.3 m/s, not at 7.5; no particle-size dependence"))
-    return Section(NAME, "Arch regime map: wind by channel width, per method", [path],
-                   "Each cell: the gate's verdict (comparisons/arch.py) for one six-day run of the strait with that wind "
-                   "and channel width (red: arch, blue: flow, grey: undecided, white: not run; a run that stopped early keeps the "
-                   "verdict of the days it ran when that is decided, and says so); the DEM's cells give the "
-                   "fraction of the decided packing seeds that jammed (red when most did, pink when some but fewer than half did, "
-                   "grey when none is decided or half did).", numbers)
+    numbers.insert(
+        0,
+        (
+            "runs of the plan computed",
+            f"{total - missing} of {total}",
+            "Marquis et al. (2024): SPH arches at 5.3 m/s, not at 7.5; no particle-size dependence",
+        ),
+    )
+    return Section(
+        NAME,
+        "Arch regime map: wind by channel width, per method",
+        [path],
+        "Each cell: the gate's verdict (comparisons/arch.py) for one six-day run of the strait with that wind "
+        "and channel width (red: arch, blue: flow, grey: undecided, white: not run; a run that stopped early keeps the "
+        "verdict of the days it ran when that is decided, and says so); the DEM's cells give the "
+        "fraction of the decided packing seeds that jammed (red when most did, pink when some but fewer than half did, "
+        "grey when none is decided or half did).",
+        numbers,
+    )

@@ -21,9 +21,9 @@ from matplotlib.ticker import NullFormatter
 import analytic
 
 from .. import cache, metrics
-from . import layout
 from ..cases import CORNER, QUICK, STRAIGHT, STRAIT, case, fmt  # noqa: F401 (the figures' names)
 from ..sweep import Case
+from . import layout
 
 
 @dataclass
@@ -109,8 +109,13 @@ def straight_profile(result, k: int = -1):
 
 
 def straight_solution(scene):
-    return analytic.solve(scene.physics, scene.wind, metrics._initial_width(scene), scene.ice.concentration,
-                          metrics._coast_normal_deg(scene))
+    return analytic.solve(
+        scene.physics,
+        scene.wind,
+        metrics._initial_width(scene),
+        scene.ice.concentration,
+        metrics._coast_normal_deg(scene),
+    )
 
 
 def draw_coast(ax, scene, km: bool = True, **kw) -> None:
@@ -131,8 +136,9 @@ def particle_scatter(ax, result, k: int, color_by=None, km: bool = True, **kw):
     else:
         d = np.full_like(x, result.scene.ice.spacing * s)
     clim = kw.pop("clim", None)
-    coll = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=np.column_stack([x, y]),
-                             offset_transform=ax.transData, **kw)
+    coll = EllipseCollection(
+        d, d, np.zeros_like(d), units="xy", offsets=np.column_stack([x, y]), offset_transform=ax.transData, **kw
+    )
     if color_by is not None:
         coll.set_array(np.asarray(color_by))
         if clim is not None:
@@ -140,6 +146,13 @@ def particle_scatter(ax, result, k: int, color_by=None, km: bool = True, **kw):
     ax.add_collection(coll)
     ax.set_aspect("equal")
     return coll
+
+
+def map_axes(ax, bounds, **more) -> None:
+    """A map panel: equal axes over ``bounds = (x0, x1, y0, y1)`` (m), drawn in km, x labelled;
+    ``more`` as ``ax.set`` takes it (title, ylabel)."""
+    ax.set(aspect="equal", xlim=(bounds[0] / 1e3, bounds[1] / 1e3), ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
+           xlabel="x (km)", **more)  # fmt: skip
 
 
 def set_box(ax, scene, margin_km: float = 30.0, quick: bool = False) -> None:

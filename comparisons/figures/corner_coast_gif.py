@@ -29,8 +29,16 @@ def draw(runs, out_dir, quick: bool) -> Section:
         set_box(ax, r.scene, margin_km=60)
         ax.set_aspect("equal")
         size = 4 if "r" not in r.fields else 4 * (r.fields["r"][0] / np.mean(r.fields["r"][0])) ** 2
-        sc = ax.scatter(r.fields["x"][0] / 1e3, r.fields["y"][0] / 1e3, s=size, c=np.zeros(r.n), vmin=0, vmax=0.25,
-                        cmap="viridis", lw=0)
+        sc = ax.scatter(
+            r.fields["x"][0] / 1e3,
+            r.fields["y"][0] / 1e3,
+            s=size,
+            c=np.zeros(r.n),
+            vmin=0,
+            vmax=0.25,
+            cmap="viridis",
+            lw=0,
+        )
         ax.set(title=label, xlabel="x (km)")
         arts.append(sc)
     title = fig.suptitle("")
@@ -45,7 +53,11 @@ def draw(runs, out_dir, quick: bool) -> Section:
     anim = FuncAnimation(fig, update, frames=frames, blit=False)
     path = out_dir / "corner_coast.gif"
     anim.save(path, writer=PillowWriter(fps=6))
-    layout.record(fig, path)   # the last frame
+    layout.record(fig, path)  # the last frame
     plt.close(fig)
-    return Section(NAME, "corner_coast.gif: SPH and DEM over the run", [path],
-                   f"{len(frames)} frames from t = 0 to {ra.t[n - 1] / 86400:.2f} days; colour is speed.")
+    return Section(
+        NAME,
+        "corner_coast.gif: SPH and DEM over the run",
+        [path],
+        f"{len(frames)} frames from t = 0 to {ra.t[n - 1] / 86400:.2f} days; colour is speed.",
+    )

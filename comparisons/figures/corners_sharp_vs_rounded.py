@@ -32,9 +32,13 @@ def draw(runs, out_dir, quick: bool) -> Section:
         ax_s.bar(xs, sd, width, color=color, label=name)
         ax_p.bar(xs, pd_, width, color=color, label=name)
         for c, lab in zip(stats, labels):
-            numbers.append((f"{name}, {lab}: std of speed (m/s), of pressure (kPa), samples",
-                            f"{c.get('speed_std', float('nan')):.4f}, {c.get('p_std', float('nan')) / 1e3:.2f}, {c['n_samples']}",
-                            "paper: sharp corners give large fluctuations"))
+            numbers.append(
+                (
+                    f"{name}, {lab}: std of speed (m/s), of pressure (kPa), samples",
+                    f"{c.get('speed_std', float('nan')):.4f}, {c.get('p_std', float('nan')) / 1e3:.2f}, {c['n_samples']}",
+                    "paper: sharp corners give large fluctuations",
+                )
+            )
     for ax, lab in ((ax_s, "std of speed (m/s)"), (ax_p, "std of pressure (kPa)")):
         ax.set_xticks(range(2), ["concave", "convex"])
         ax.set_ylabel(lab)
@@ -57,9 +61,14 @@ def draw(runs, out_dir, quick: bool) -> Section:
     path = save(fig, out_dir, NAME)
     a, b = Reading(rounded.summary), Reading(sharp.summary)
     numbers.append(("status rounded / sharp", f"{a.summary['status']} / {b.summary['status']}", ""))
-    return Section(NAME, "Sharp against rounded corners (SPH, C = 0.1)", [path],
-                   "The paper rounds both corners with radius Delta because joining the walls directly "
-                   "'gives large velocity and pressure fluctuations'. Pooled over the particles within 2 Delta "
-                   "of each corner and over the last day, the standard deviations of speed and pressure "
-                   "measure those fluctuations for both geometries; the right panels show the pressure near "
-                   "the concave corner at the end.", numbers)
+    return Section(
+        NAME,
+        "Sharp against rounded corners (SPH, C = 0.1)",
+        [path],
+        "The paper rounds both corners with radius Delta because joining the walls directly "
+        "'gives large velocity and pressure fluctuations'. Pooled over the particles within 2 Delta "
+        "of each corner and over the last day, the standard deviations of speed and pressure "
+        "measure those fluctuations for both geometries; the right panels show the pressure near "
+        "the concave corner at the end.",
+        numbers,
+    )

@@ -28,13 +28,22 @@ def draw(runs, out_dir, quick: bool) -> Section:
         draw_coast(ax, r.scene, lw=1.5)
         set_box(ax, r.scene, margin_km=60)
         s = Reading(run.summary)
-        ax.set(xlabel="x (km)", ylabel="y (km)",
-               title=f"({'ab'[label == 'DEM']}) {label} at {r.t[-1] / 86400:.2f} days ({s.summary['status']})")
-        numbers.append((f"{label}: ice-edge area (km^2), max x, max y (km)",
-                        f"{s.get('edge_area_m2') / 1e6:.0f}, {s.get('edge_max_x_m') / 1e3:.1f}, {s.get('edge_max_y_m') / 1e3:.1f}",
-                        "paper: 'reasonable agreement' between the two"))
+        ax.set(
+            xlabel="x (km)",
+            ylabel="y (km)",
+            title=f"({'ab'[label == 'DEM']}) {label} at {r.t[-1] / 86400:.2f} days ({s.summary['status']})",
+        )
+        numbers.append(
+            (
+                f"{label}: ice-edge area (km^2), max x, max y (km)",
+                f"{s.get('edge_area_m2') / 1e6:.0f}, {s.get('edge_max_x_m') / 1e3:.1f}, {s.get('edge_max_y_m') / 1e3:.1f}",
+                "paper: 'reasonable agreement' between the two",
+            )
+        )
     fig.colorbar(coll, ax=axes, shrink=0.6, label="speed (m/s)")
-    return finish(fig, out_dir, NAME, "Fig. 11: the corner coast after 9.5 days, SPH and DEM",
-                  "Particle positions coloured by speed, with the ice edge (the 1/2 contour of the kernel "
-                  "coverage, red). Ice driven north-east jams in the concave corner; some escapes west along "
-                  "the north coast and turns north round the convex corner.", numbers)
+    what = (
+        "Particle positions coloured by speed, with the ice edge (the 1/2 contour of the kernel coverage, red). Ice "
+        "driven north-east jams in the concave corner; some escapes west along the north coast and turns north round "
+        "the convex corner."
+    )
+    return finish(fig, out_dir, NAME, "Fig. 11: the corner coast after 9.5 days, SPH and DEM", what, numbers)

@@ -8,7 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .. import edges, probes
-from .common import Section, colour_top, draw_coast, save
+from .common import Section, colour_top, draw_coast, map_axes, save
 from .corner_common import dem, grid, sph
 from .sph_vs_dem_corner import edge_distance
 
@@ -41,16 +41,17 @@ def draw(runs, out_dir, quick: bool) -> Section:
     # Each compared pair on one scale that shows its structure (common.colour_top).
     v_top = colour_top([np.hypot(fa["u"], fa["v"]), speed_g[2]])
     p_top = colour_top([fa["p"] / 1e3, p_g[2] / 1e3])
-    panels = [(0, 0, "SPH speed (m/s)", gx, gy, np.hypot(fa["u"], fa["v"]), v_top, "viridis"),
-              (0, 1, "grid speed (m/s)", *speed_g, v_top, "viridis"),
-              (1, 0, "SPH pressure (kPa)", gx, gy, fa["p"] / 1e3, p_top, "magma"),
-              (1, 1, "grid pressure (kPa)", *p_g[:2], p_g[2] / 1e3, p_top, "magma")]
+    panels = [
+        (0, 0, "SPH speed (m/s)", gx, gy, np.hypot(fa["u"], fa["v"]), v_top, "viridis"),
+        (0, 1, "grid speed (m/s)", *speed_g, v_top, "viridis"),
+        (1, 0, "SPH pressure (kPa)", gx, gy, fa["p"] / 1e3, p_top, "magma"),
+        (1, 1, "grid pressure (kPa)", *p_g[:2], p_g[2] / 1e3, p_top, "magma"),
+    ]
     for row, col, title, px, py, val, vmax, cmap in panels:
         ax = fig.add_subplot(gs[row, col])
         m = ax.pcolormesh(px / 1e3, py / 1e3, val, vmin=0, vmax=vmax, cmap=cmap, shading="nearest")
         draw_coast(ax, ra.scene, lw=1)
-        ax.set(aspect="equal", xlim=(bounds[0] / 1e3, bounds[1] / 1e3), ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
-               title=f"({'abcd'[2 * row + col]}) {title}", xlabel="x (km)", ylabel="y (km)" if col == 0 else None)
+        map_axes(ax, bounds, title=f"({'abcd'[2 * row + col]}) {title}", ylabel="y (km)" if col == 0 else None)
         if col == 1:
             fig.colorbar(m, ax=ax, shrink=0.8)
     ax = fig.add_subplot(gs[:, 2])
@@ -58,8 +59,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         for n, ring in enumerate(edges.outline(r, -1).rings):
             ax.plot(ring[:, 0] / 1e3, ring[:, 1] / 1e3, color=color, lw=1, label=label if n == 0 else None)
     draw_coast(ax, ra.scene, lw=1.5)
-    ax.set(aspect="equal", xlim=(bounds[0] / 1e3, bounds[1] / 1e3), ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
-           xlabel="x (km)", title=f"(e) ice edges at {ra.t[-1] / 86400:.1f} days")
+    map_axes(ax, bounds, title=f"(e) ice edges at {ra.t[-1] / 86400:.1f} days")
     ax.legend(fontsize=8, loc="lower left")
     n = min(len(ra.t), len(rb.t), len(rg.t))
     ks = range(0, n, max(1, n // 30))
@@ -74,8 +74,10 @@ def draw(runs, out_dir, quick: bool) -> Section:
     ax.set(xlabel="time (days)", ylabel="mean edge distance (km)", title="(f) distance between the edges")
     ax.legend(fontsize=8)
     ax = fig.add_subplot(gs[1, 3])
-    series = [(probes.series(r), color, label) for r, color, label in
-              ((ra, "C0", "SPH"), (rb, "C1", "DEM"), (rg, "C3", "grid"))]
+    series = [
+        (probes.series(r), color, label)
+        for r, color, label in ((ra, "C0", "SPH"), (rb, "C1", "DEM"), (rg, "C3", "grid"))
+    ]
     name = next(iter(series[0][0]))
     for s, color, label in series:
         ax.plot(s[name]["t"] / 86400, s[name]["v"], color=color, lw=1, label=label)
@@ -84,23 +86,44 @@ def draw(runs, out_dir, quick: bool) -> Section:
     path = save(fig, out_dir, NAME)
     vg = np.array(g.summary.get("probes", {}).get(name, {}).get("v_day_means") or [], dtype=float)
     va = np.array(a.summary.get("probes", {}).get(name, {}).get("v_day_means") or [], dtype=float)
-    numbers = [("mean edge distance grid - SPH, grid - DEM, SPH - DEM over the run (km)",
-                f"{np.nanmean(d_gs):.1f}, {np.nanmean(d_gd):.1f}, {np.nanmean(d_sd):.1f}", "paper: SPH and DEM in 'reasonable agreement'"),
-               ("edge area at the end, grid / SPH / DEM (km^2)",
-                f"{g.summary.get('edge_area_m2', np.nan) / 1e6:.0f} / {a.summary.get('edge_area_m2', np.nan) / 1e6:.0f} / "
-                f"{b.summary.get('edge_area_m2', np.nan) / 1e6:.0f}", ""),
-               ("probe v, last day mean: grid / SPH (m/s)",
-                f"{vg[-1]:.4f} / {va[-1]:.4f}" if vg.size and va.size else "n/a", ""),
-               ("moving fraction (> 1 cm/s) at the end: grid / SPH", f"{g.summary.get('moving_fraction')} / "
-                f"{a.summary.get('moving_fraction')}", ""),
-               ("wall time of the run: grid / SPH / DEM (s)",
-                f"{g.summary.get('wall_time_s', 0):.0f} / {a.summary.get('wall_time_s', 0):.0f} / {b.summary.get('wall_time_s', 0):.0f}",
-                "paper: SPH 'considerably' slower than finite differences")]
-    return Section(NAME, "The grid against SPH and the DEM on the corner coast", [path],
-                   "(a-d) SPH (kernel-averaged, h = Delta) and the grid (its cells) at the end, on shared colour "
-                   "scales, blank where the ice covers less than half the sea; (e) the 1/2 edge of each method "
-                   "(grid: its concentration; SPH, DEM: the kernel coverage); (f) the symmetric mean distance "
-                   "between the edges over time; (g) the probe's northward velocity.", numbers)
+    numbers = [
+        (
+            "mean edge distance grid - SPH, grid - DEM, SPH - DEM over the run (km)",
+            f"{np.nanmean(d_gs):.1f}, {np.nanmean(d_gd):.1f}, {np.nanmean(d_sd):.1f}",
+            "paper: SPH and DEM in 'reasonable agreement'",
+        ),
+        (
+            "edge area at the end, grid / SPH / DEM (km^2)",
+            f"{g.summary.get('edge_area_m2', np.nan) / 1e6:.0f} / {a.summary.get('edge_area_m2', np.nan) / 1e6:.0f} / "
+            f"{b.summary.get('edge_area_m2', np.nan) / 1e6:.0f}",
+            "",
+        ),
+        (
+            "probe v, last day mean: grid / SPH (m/s)",
+            f"{vg[-1]:.4f} / {va[-1]:.4f}" if vg.size and va.size else "n/a",
+            "",
+        ),
+        (
+            "moving fraction (> 1 cm/s) at the end: grid / SPH",
+            f"{g.summary.get('moving_fraction')} / {a.summary.get('moving_fraction')}",
+            "",
+        ),
+        (
+            "wall time of the run: grid / SPH / DEM (s)",
+            f"{g.summary.get('wall_time_s', 0):.0f} / {a.summary.get('wall_time_s', 0):.0f} / {b.summary.get('wall_time_s', 0):.0f}",
+            "paper: SPH 'considerably' slower than finite differences",
+        ),
+    ]
+    return Section(
+        NAME,
+        "The grid against SPH and the DEM on the corner coast",
+        [path],
+        "(a-d) SPH (kernel-averaged, h = Delta) and the grid (its cells) at the end, on shared colour "
+        "scales, blank where the ice covers less than half the sea; (e) the 1/2 edge of each method "
+        "(grid: its concentration; SPH, DEM: the kernel coverage); (f) the symmetric mean distance "
+        "between the edges over time; (g) the probe's northward velocity.",
+        numbers,
+    )
 
 
 def _speed(result):

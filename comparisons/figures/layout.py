@@ -68,7 +68,7 @@ def overlaps(fig, drawn=None) -> list[tuple[str, str]]:
     texts, legends = drawn
     renderer = fig.canvas.get_renderer()
     seen = {}
-    for t in texts:           # a text drawn twice (a redraw) counts once
+    for t in texts:  # a text drawn twice (a redraw) counts once
         seen.setdefault(id(t), t)
     # The text's own box: an annotation's window extent would include its arrow (a leader line
     # passing by a label is not two texts on top of each other).
@@ -76,7 +76,7 @@ def overlaps(fig, drawn=None) -> list[tuple[str, str]]:
     out = []
     for i in range(len(items)):
         a, ba = items[i]
-        for b, bb in items[i + 1:]:
+        for b, bb in items[i + 1 :]:
             if _intersect(ba, bb):
                 out.append((_describe(a), _describe(b)))
     for leg in {id(g): g for g in legends}.values():
@@ -120,8 +120,11 @@ def record(fig, path: Path, drawn=None) -> list[tuple[str, str]]:
     tmp.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
     tmp.replace(book)
     if found:
-        print(f"broken-ice: layout: {path.name}: {len(found)} overlapping text pairs, e.g. "
-              f"{found[0][0]} and {found[0][1]}", file=sys.stderr)
+        print(
+            f"broken-ice: layout: {path.name}: {len(found)} overlapping text pairs, e.g. "
+            f"{found[0][0]} and {found[0][1]}",
+            file=sys.stderr,
+        )
     return found
 
 
@@ -136,8 +139,18 @@ def read(out_dir: Path) -> dict[str, list]:
 # -- placing labels ---------------------------------------------------------------------------------
 
 #: Offsets (points) tried around a point, nearest first; each is tried at growing distances.
-_DIRECTIONS = ((1, 0.3), (1, -1.3), (-1, 0.3), (-1, -1.3), (0, 1.2), (0, -2.2), (1, 1.5), (-1, 1.5),
-               (1, -2.5), (-1, -2.5))
+_DIRECTIONS = (
+    (1, 0.3),
+    (1, -1.3),
+    (-1, 0.3),
+    (-1, -1.3),
+    (0, 1.2),
+    (0, -2.2),
+    (1, 1.5),
+    (-1, 1.5),
+    (1, -2.5),
+    (-1, -2.5),
+)
 _RADII = (4.0, 10.0, 18.0, 28.0, 40.0)
 
 
@@ -151,12 +164,12 @@ def place_labels(ax, points, labels, fontsize: float = 7.0, **text_kw) -> list:
     figure's layout, so placing them does not move the panels.
     """
     fig = ax.figure
-    fig.canvas.draw()   # settle the layout: the placement works in display coordinates
+    fig.canvas.draw()  # settle the layout: the placement works in display coordinates
     renderer = fig.canvas.get_renderer()
     frame = ax.get_window_extent(renderer)
     to_px = fig.dpi / 72.0
     marks = [ax.transData.transform(p) for p in points]
-    pad = 1.0 * to_px   # labels keep a point apart
+    pad = 1.0 * to_px  # labels keep a point apart
     taken = [_box(x - 3 * to_px, y - 3 * to_px, x + 3 * to_px, y + 3 * to_px) for x, y in marks]
     if ax.get_legend() is not None:
         taken.append(ax.get_legend().get_window_extent(renderer))
@@ -165,7 +178,7 @@ def place_labels(ax, points, labels, fontsize: float = 7.0, **text_kw) -> list:
         ann = ax.annotate(label, p, xytext=(0, 0), textcoords="offset points", fontsize=fontsize, **text_kw)
         ann.set_in_layout(False)
         ann.update_positions(renderer)
-        ext = Text.get_window_extent(ann, renderer)   # where the text sits about its anchor, px
+        ext = Text.get_window_extent(ann, renderer)  # where the text sits about its anchor, px
         ex, ey, w, h = ext.x0 - x, ext.y0 - y, ext.width / to_px, ext.height / to_px
         best, best_cost = None, None
         for radius in _RADII:
@@ -184,11 +197,17 @@ def place_labels(ax, points, labels, fontsize: float = 7.0, **text_kw) -> list:
                 break
         ox, oy, box = best
         ann.set_position((ox, oy))
-        if ox * ox + oy * oy > 14.0 ** 2:
+        if ox * ox + oy * oy > 14.0**2:
             ann.remove()
-            ann = ax.annotate(label, p, xytext=(ox, oy), textcoords="offset points", fontsize=fontsize,
-                              arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.5", "shrinkA": 0, "shrinkB": 2},
-                              **text_kw)
+            ann = ax.annotate(
+                label,
+                p,
+                xytext=(ox, oy),
+                textcoords="offset points",
+                fontsize=fontsize,
+                arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.5", "shrinkA": 0, "shrinkB": 2},
+                **text_kw,
+            )
             ann.set_in_layout(False)
         taken.append(box)
         out.append(ann)

@@ -62,11 +62,15 @@ def _label(run) -> str:
 def draw(runs, out_dir, quick: bool) -> Section:
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
     numbers = []
-    styles = {"sph": ("o", "C0", "SPH"), "dem": ("s", "C1", "DEM (latching spring)"), "pymunk": ("^", "C2", "pymunk (rigid)"),
-              "grid": ("D", "C3", "grid (implicit finite differences)")}
+    styles = {
+        "sph": ("o", "C0", "SPH"),
+        "dem": ("s", "C1", "DEM (latching spring)"),
+        "pymunk": ("^", "C2", "pymunk (rigid)"),
+        "grid": ("D", "C3", "grid (implicit finite differences)"),
+    }
     seen = set()
-    marks = {0: [], 1: []}   # per panel: (point, label), placed after the legends
-    for c in dict.fromkeys(cases(quick)):   # a case two lists share is drawn once
+    marks = {0: [], 1: []}  # per panel: (point, label), placed after the legends
+    for c in dict.fromkeys(cases(quick)):  # a case two lists share is drawn once
         run = runs[c]
         s = Reading(run.summary)
         if not s.ok:
@@ -81,21 +85,36 @@ def draw(runs, out_dir, quick: bool) -> Section:
             ax.loglog(wall, max(err, 1e-5), marker, color=color, label=name if (name, key) not in seen else None)
             seen.add((name, key))
             marks[j].append(((wall, max(err, 1e-5)), _label(run)))
-        numbers.append((_label(run), f"{100 * s.get('v_rel_error_late'):.2f} % / {100 * s.get('p_slope_rel_error'):.1f} % "
-                        f"in {s.get('wall_time_s'):.2f} s ({s.summary.get('steps')} steps)", "Eq. 41 / Eq. 39"))
-    axes[0].set(xlabel="wall time of the run (s)", ylabel="|v_mean - Eq. 41| / Eq. 41 (last quarter of the run)",
-                title="(a) along-coast speed")
+        numbers.append(
+            (
+                _label(run),
+                f"{100 * s.get('v_rel_error_late'):.2f} % / {100 * s.get('p_slope_rel_error'):.1f} % "
+                f"in {s.get('wall_time_s'):.2f} s ({s.summary.get('steps')} steps)",
+                "Eq. 41 / Eq. 39",
+            )
+        )
+    axes[0].set(
+        xlabel="wall time of the run (s)",
+        ylabel="|v_mean - Eq. 41| / Eq. 41 (last quarter of the run)",
+        title="(a) along-coast speed",
+    )
     axes[1].set(xlabel="wall time of the run (s)", ylabel="|dP/dx - Eq. 39| / Eq. 39", title="(b) pressure gradient")
     for ax in axes:
         ax.legend(fontsize=8)
-        ax.margins(0.15)   # room for the labels of the outermost points
-    for j, ax in enumerate(axes):   # once every panel has its final size
+        ax.margins(0.15)  # room for the labels of the outermost points
+    for j, ax in enumerate(axes):  # once every panel has its final size
         if marks[j]:
             layout.place_labels(ax, *zip(*marks[j]), fontsize=7)
-    return finish(fig, out_dir, NAME, "Speed against accuracy (straight coast)",
-                  "Each point is one run: its stepping wall time on this machine (compilation excluded) and "
-                  "its departure from the analytic state (speed: mean over the last quarter of the run; SPH runs "
-                  "20 h, the floes 3 days because a pack at rest takes about a day to compact). For SPH the error is a discretisation error "
-                  "(Eq. 41 is the continuum's limit); for the discrete floes it is also a modelling "
-                  "difference: a pack of disks is not a Mohr-Coulomb continuum with sin(phi) = 0.3, so the "
-                  "floes need not approach Eq. 41 at any cost. The grid (20 h at dt = 1 h) is the method the paper calls cheaper.", numbers)
+    return finish(
+        fig,
+        out_dir,
+        NAME,
+        "Speed against accuracy (straight coast)",
+        "Each point is one run: its stepping wall time on this machine (compilation excluded) and "
+        "its departure from the analytic state (speed: mean over the last quarter of the run; SPH runs "
+        "20 h, the floes 3 days because a pack at rest takes about a day to compact). For SPH the error is a discretisation error "
+        "(Eq. 41 is the continuum's limit); for the discrete floes it is also a modelling "
+        "difference: a pack of disks is not a Mohr-Coulomb continuum with sin(phi) = 0.3, so the "
+        "floes need not approach Eq. 41 at any cost. The grid (20 h at dt = 1 h) is the method the paper calls cheaper.",
+        numbers,
+    )

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .. import edges, probes
-from .common import Section, colour_top, draw_coast, save
+from .common import Section, colour_top, draw_coast, map_axes, save
 from .corner_common import sph_and_dem
 
 NAME = "sph_vs_dem_corner"
@@ -34,8 +34,12 @@ def _ice_box(ra, rb, margin: float) -> tuple[float, float, float, float]:
     xs = np.concatenate([r.fields["x"][-1] for r in (ra, rb)])
     ys = np.concatenate([r.fields["y"][-1] for r in (ra, rb)])
     ok = np.isfinite(xs) & np.isfinite(ys)
-    return (float(xs[ok].min()) - margin, float(xs[ok].max()) + margin,
-            float(ys[ok].min()) - margin, float(ys[ok].max()) + margin)
+    return (
+        float(xs[ok].min()) - margin,
+        float(xs[ok].max()) + margin,
+        float(ys[ok].min()) - margin,
+        float(ys[ok].max()) + margin,
+    )
 
 
 def draw(runs, out_dir, quick: bool) -> Section:
@@ -82,8 +86,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         for key in ("v", "p"):
             ax = panels[(key, j)]
             draw_coast(ax, r.scene, lw=1)
-            ax.set(aspect="equal", xlim=(bounds[0] / 1e3, bounds[1] / 1e3), ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
-                   xlabel="x (km)")
+            map_axes(ax, bounds)
             if j == 0 and key == "v":
                 ax.set_ylabel("y (km)")
     fig.colorbar(m_v, ax=[panels[("v", 0)], panels[("v", 1)]], shrink=0.8, label="speed (m/s)")
@@ -91,14 +94,21 @@ def draw(runs, out_dir, quick: bool) -> Section:
         fig.colorbar(m_p, ax=[panels[("p", 0)], panels[("p", 1)]], shrink=0.8, label="pressure (kPa)")
     path = save(fig, out_dir, NAME)
     last = np.isfinite(dvel)
-    numbers = [("mean edge distance over the run (km)", f"{np.nanmean(d_edge):.1f}", "paper: 'reasonable agreement'"),
-               ("edge distance at the end (km)", f"{d_edge[-1]:.1f}", ""),
-               ("mean probe velocity difference (m/s)", f"{float(np.mean(dvel[last])):.4f}" if last.any() else "n/a", ""),
-               ("SPH / DEM status", f"{a.summary['status']} / {b.summary['status']}", "")]
-    return Section(NAME, "SPH against the DEM on the corner coast", [path],
-                   "(a) the symmetric mean distance between the two ice edges (1/2 contours of the kernel "
-                   "coverage, the same rule for particles and floes); (b) the velocity difference at the "
-                   "probe; (c-f) the DEM coarse-grained with the SPH kernel (h = Delta) next to the SPH "
-                   "fields at the end, zoomed to the ice, each pair on one colour scale (0 to the 99th "
-                   "percentile of both). The DEM pressure is the floes' contact stress (Love-Weber) per "
-                   "area of sea, so the two pressures are comparable.", numbers)
+    numbers = [
+        ("mean edge distance over the run (km)", f"{np.nanmean(d_edge):.1f}", "paper: 'reasonable agreement'"),
+        ("edge distance at the end (km)", f"{d_edge[-1]:.1f}", ""),
+        ("mean probe velocity difference (m/s)", f"{float(np.mean(dvel[last])):.4f}" if last.any() else "n/a", ""),
+        ("SPH / DEM status", f"{a.summary['status']} / {b.summary['status']}", ""),
+    ]
+    return Section(
+        NAME,
+        "SPH against the DEM on the corner coast",
+        [path],
+        "(a) the symmetric mean distance between the two ice edges (1/2 contours of the kernel "
+        "coverage, the same rule for particles and floes); (b) the velocity difference at the "
+        "probe; (c-f) the DEM coarse-grained with the SPH kernel (h = Delta) next to the SPH "
+        "fields at the end, zoomed to the ice, each pair on one colour scale (0 to the 99th "
+        "percentile of both). The DEM pressure is the floes' contact stress (Love-Weber) per "
+        "area of sea, so the two pressures are comparable.",
+        numbers,
+    )

@@ -14,7 +14,7 @@ from ..results import is_grid
 from .common import STRAIT, Section, case, colour_top, draw_coast, save
 from .grid_vs_sph_corner import _speed
 
-NAME = "strait_arch"   # a default figure: its four 6-day runs are minutes, not hours (docs/performance.md)
+NAME = "strait_arch"  # a default figure: its four 6-day runs are minutes, not hours (docs/performance.md)
 
 #: the implicit stress's Courant number here: the flowing strait's solves converge far more slowly
 #: at C = 2 than at C = 1 (docs/performance.md), and the corner coast found C = 0.5-2 to give the
@@ -22,10 +22,12 @@ NAME = "strait_arch"   # a default figure: its four 6-day runs are minutes, not 
 IMPLICIT_C = 1.0
 
 #: (label, colour, method, numerics overrides)
-RUNS = (("SPH explicit", "C0", "sph", {}),
-        ("SPH implicit", "C2", "sph", {"sph__stress": "implicit", "sph__C": IMPLICIT_C}),
-        ("DEM", "C1", "dem", {}),
-        ("grid", "C3", "grid", {}))
+RUNS = (
+    ("SPH explicit", "C0", "sph", {}),
+    ("SPH implicit", "C2", "sph", {"sph__stress": "implicit", "sph__C": IMPLICIT_C}),
+    ("DEM", "C1", "dem", {}),
+    ("grid", "C3", "grid", {}),
+)
 GATE = "mouth"
 
 
@@ -45,8 +47,9 @@ def verdicts(runs, quick: bool) -> list[dict]:
     out = []
     for (label, colour, _, _), c in zip(RUNS, cases(quick)):
         run = runs[c]
-        out.append({"label": label, "colour": colour, "run": run,
-                    "gate": (run.summary.get("gates") or {}).get(GATE, {})})
+        out.append(
+            {"label": label, "colour": colour, "run": run, "gate": (run.summary.get("gates") or {}).get(GATE, {})}
+        )
     return out
 
 
@@ -74,9 +77,14 @@ def draw(runs, out_dir, quick: bool) -> Section:
             # the arch's mean distance upstream of the gate (the flow is down the channel, -n)
             ys = gate.a[1] + where * (1 if gate.normal[1] < 0 else -1)
             ax.plot([gate.a[0] / 1e3, gate.b[0] / 1e3], [ys / 1e3, ys / 1e3], "w--", lw=1.5)
-        ax.set(aspect="equal", xlim=(bounds[0] / 1e3, bounds[1] / 1e3), ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
-               xlabel="x (km)", ylabel="y (km)" if n == 0 else None,
-               title=f"({'abcd'[n]}) {it['label']}: {g.get('arch_regime', 'n/a')}")
+        ax.set(
+            aspect="equal",
+            xlim=(bounds[0] / 1e3, bounds[1] / 1e3),
+            ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
+            xlabel="x (km)",
+            ylabel="y (km)" if n == 0 else None,
+            title=f"({'abcd'[n]}) {it['label']}: {g.get('arch_regime', 'n/a')}",
+        )
     fig.colorbar(m, ax=fig.axes[:4], shrink=0.7, label="speed (m/s)")
     ax = fig.add_subplot(gs[1, :2])
     rel = fig.add_subplot(gs[1, 2:])
@@ -86,15 +94,23 @@ def draw(runs, out_dir, quick: bool) -> Section:
         ax.plot(t, s["mass_flux"] / 1e6, color=it["colour"], lw=1.2, label=it["label"])
         peak = it["gate"].get("arch_peak_kg_s")
         if peak:
-            rel.semilogy(t, np.maximum(np.abs(s["mass_flux"]) / peak, 1e-6), color=it["colour"], lw=1.2,
-                         label=it["label"])
+            rel.semilogy(
+                t, np.maximum(np.abs(s["mass_flux"]) / peak, 1e-6), color=it["colour"], lw=1.2, label=it["label"]
+            )
     ax.axhline(0.0, color="k", lw=0.5)
-    ax.set(xlabel="time (days)", ylabel="mass flux through the gate (10^6 kg/s)",
-           title="(e) ice mass through the mouth per second (positive: down the channel)")
+    ax.set(
+        xlabel="time (days)",
+        ylabel="mass flux through the gate (10^6 kg/s)",
+        title="(e) ice mass through the mouth per second (positive: down the channel)",
+    )
     ax.legend(fontsize=8)
     rel.axhline(0.01, color="k", ls="--", lw=0.8, label="arch threshold (1 %)")
-    rel.set(xlabel="time (days)", ylabel="|mass flux| / first-day peak", ylim=(1e-6, 2.0),
-            title="(f) the flux against the arch criterion")
+    rel.set(
+        xlabel="time (days)",
+        ylabel="|mass flux| / first-day peak",
+        ylim=(1e-6, 2.0),
+        title="(f) the flux against the arch criterion",
+    )
     rel.legend(fontsize=8, loc="lower left")
     path = save(fig, out_dir, NAME)
     numbers = []
@@ -108,15 +124,25 @@ def draw(runs, out_dir, quick: bool) -> Section:
             text += f", {where / 1e3:.0f} km upstream of the gate" if where is not None else ", position n/a"
             if g.get("t_break_s"):
                 text += f", broke at {g['t_break_s'] / 86400:.2f} d"
-        numbers.append((f"{it['label']}: arch or flow (first-day peak {g.get('arch_peak_kg_s') or 0:.3g} kg/s; "
-                        f"mass through {g.get('mass_through_kg') or 0:.3g} kg; run {summary.get('status')}, "
-                        f"{summary.get('wall_time_s') or 0:.0f} s)", text,
-                        "Marquis et al. (2024): SPH arches at 5.3 m/s, FDM needs more shear strength"
-                        if it["label"].startswith("SPH") or it["label"] == "grid" else
-                        "Damsgaard et al. (2018): floes jam by chance, likelier with time"))
-    return Section(NAME, "The strait: arch or flow at the channel's mouth", [path],
-                   "(a-d) speed at the end (SPH and DEM kernel-averaged with h = Delta, the grid on its cells; blank "
-                   "where the ice covers less than half the sea), the coasts (black), the 1/2 ice edge (red), the gate "
-                   "(magenta) and, where the ice arched, the arch's mean position (white dashes, comparisons/arch.py); "
-                   "(e) the mass flux through the gate; (f) its magnitude over its first-day peak, with the arch "
-                   "threshold: an arch is a whole day below it.", numbers)
+        numbers.append(
+            (
+                f"{it['label']}: arch or flow (first-day peak {g.get('arch_peak_kg_s') or 0:.3g} kg/s; "
+                f"mass through {g.get('mass_through_kg') or 0:.3g} kg; run {summary.get('status')}, "
+                f"{summary.get('wall_time_s') or 0:.0f} s)",
+                text,
+                "Marquis et al. (2024): SPH arches at 5.3 m/s, FDM needs more shear strength"
+                if it["label"].startswith("SPH") or it["label"] == "grid"
+                else "Damsgaard et al. (2018): floes jam by chance, likelier with time",
+            )
+        )
+    return Section(
+        NAME,
+        "The strait: arch or flow at the channel's mouth",
+        [path],
+        "(a-d) speed at the end (SPH and DEM kernel-averaged with h = Delta, the grid on its cells; blank "
+        "where the ice covers less than half the sea), the coasts (black), the 1/2 ice edge (red), the gate "
+        "(magenta) and, where the ice arched, the arch's mean position (white dashes, comparisons/arch.py); "
+        "(e) the mass flux through the gate; (f) its magnitude over its first-day peak, with the arch "
+        "threshold: an arch is a whole day below it.",
+        numbers,
+    )
