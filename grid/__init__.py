@@ -6,10 +6,13 @@ see ``grid.implicit`` for the step, ``grid.numerics`` for the choices, docs/grid
 they measure.
 """
 
-from . import kernels, momentum  # noqa: F401  (so the cache refresh sees their compiled functions)
+from . import elliptical, kernels, mevp, momentum  # noqa: F401  (so the cache refresh sees their compiled functions)
 from .jit import refresh_stale_caches
 from .numerics import GridNumerics
 from .solver import Simulation
+from .solver_elliptical import EllipticalSimulation
+
+Simulation.elliptical_class = EllipticalSimulation
 
 refresh_stale_caches(__name__)
 

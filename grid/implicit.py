@@ -155,6 +155,19 @@ def solve_step(mesh, prm, work: Work, rho_n, u_n, v_n, dt: float, tol: float, ma
     system = _System(mesh, prm, wk, rho_n, u_n, v_n, dt, n)
     x = np.zeros(n)
     kernels.gather(u_n, v_n, wk.uid, wk.vid, x)
+    x, it, change, failed = iterate(system, x, tol, max_iter, depth)
+    if failed:
+        return StepReport(it, False, change, n, ok=False, reason=failed)
+    kernels.scatter(x, wk.uid, wk.vid, u_out, v_out)
+    return StepReport(it, change <= tol, change, n, factorisations=system.factorisations)
+
+
+def iterate(system, x, tol: float, max_iter: int, depth: int = 3):
+    """The Picard iteration ``x -> G(x)`` (``system.linearise(x, first)`` then ``system.solve``)
+    from x, with Anderson mixing over the last ``depth`` iterates (see :func:`solve_step`).
+
+    Returns ``(x, iterations, last change, why it failed or "")``; shared by the Mohr-Coulomb
+    step and the elliptical law's (``grid.solver_elliptical``)."""
     change = best = np.inf
     it = restarts = it_best = 0
     xs, fs = [], []
@@ -163,10 +176,10 @@ def solve_step(mesh, prm, work: Work, rho_n, u_n, v_n, dt: float, tol: float, ma
             a, b, _ = system.linearise(x, pressure_at_start=it == 0)
             g = system.solve(a, b)
         except RuntimeError as err:   # an exactly singular matrix
-            return StepReport(it, False, change, n, ok=False, reason=f"the linear solve failed ({err})")
+            return x, it, change, f"the linear solve failed ({err})"
         it += 1
         if not np.all(np.isfinite(g)):
-            return StepReport(it, False, change, n, ok=False, reason="the linear solve gave non-finite velocities")
+            return x, it, change, "the linear solve gave non-finite velocities"
         f = g - x
         grew = change < np.inf and float(np.max(np.abs(f))) > change
         change = float(np.max(np.abs(f)))
@@ -189,5 +202,4 @@ def solve_step(mesh, prm, work: Work, rho_n, u_n, v_n, dt: float, tol: float, ma
             dg = np.column_stack([(xs[k + 1] + fs[k + 1]) - (xs[k] + fs[k]) for k in range(len(fs) - 1)])
             gamma = np.linalg.lstsq(df, f, rcond=None)[0]
             x = g - dg @ gamma
-    kernels.scatter(x, wk.uid, wk.vid, u_out, v_out)
-    return StepReport(it, change <= tol, change, n, factorisations=system.factorisations)
+    return x, it, change, ""

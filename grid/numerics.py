@@ -72,9 +72,22 @@ KEYS = (
     "box",
     "max_speed",
     "threads",
+    "solver",
+    "mevp_alpha",
+    "mevp_beta",
+    "mevp_iterations",
 )
 ADVECTION = ("upwind", "mc", "superbee")
 COAST_BC = ("coulomb", "no_slip")
+SOLVERS = ("picard", "mevp")
+#: mEVP's defaults: alpha = beta = 300 are CICE's for its revised (Bouillon et al. 2013) EVP
+#: (``arlx``, ``brlx``, ice_init.F90:422-424); 500 iterations, more than alpha as Kimmritz et al.
+#: (2015) ask (the iteration's memory is ``(1 - 1/alpha)^p``; veris takes 400 at alpha = 500)
+MEVP_ALPHA, MEVP_BETA, MEVP_ITERATIONS = 300.0, 300.0, 500
+#: the constant c of Kimmritz et al.'s (2015) bound ``gamma = c zeta dt / (m dx^2)`` on our C
+#: grid: the spectral radius of the discrete viscous operator at uniform zeta, eta = zeta / e^2,
+#: times ``dx^2 / zeta`` (measured by power iteration on the Picard rows: docs/grid.md)
+MEVP_C_GRID = 6.0
 MARGIN_FACTOR = 1.25
 #: cells added to the free-drift distance: the edge's numerical spread and the box-edge check
 MARGIN_CELLS = 3
@@ -119,6 +132,10 @@ class GridNumerics:
     free_drift_speed: float
     max_speed: float
     threads: int
+    solver: str = "picard"
+    mevp_alpha: float = MEVP_ALPHA
+    mevp_beta: float = MEVP_BETA
+    mevp_iterations: int = MEVP_ITERATIONS
 
     @classmethod
     def from_scene(cls, scene: Scene, table: Mapping | None = None) -> GridNumerics:
@@ -182,6 +199,21 @@ class GridNumerics:
                 f"gives {nx} x {ny} cells; more than 4e6 (use a larger grid.dx or a smaller box)",
             )
         mu = scene.coast.mu if scene.coast is not None else 0.0
+        # The scene's coast law (``coast.boundary``): "friction" is today's Coulomb wall (or
+        # grid.coast_bc's no-slip), "no_slip" the no-slip wall, "free_slip" the C grid's wall
+        # without tangential stress (for the Coulomb law's kernels: mu = 0)
+        boundary = coast_boundary(scene)
+        coast_bc = choice(table.get("coast_bc", "coulomb"), "grid.coast_bc", COAST_BC)
+        if boundary != "friction":
+            if "coast_bc" in table and coast_bc != ("no_slip" if boundary == "no_slip" else "coulomb"):
+                raise SceneError(
+                    "grid.coast_bc",
+                    table["coast_bc"],
+                    f"contradicts coast.boundary = {boundary!r} (leave grid.coast_bc out: the scene's law is used)",
+                )
+            coast_bc = "no_slip" if boundary == "no_slip" else "coulomb"
+            if boundary == "free_slip":
+                mu = 0.0
         return cls(
             dx=dx,
             C=number(table.get("C", 0.5), "grid.C", lo=0, lo_open=True, hi=1.0),
@@ -194,7 +226,7 @@ class GridNumerics:
             rho_max=number(table.get("rho_max_over_rho0", 1.1), "grid.rho_max_over_rho0", lo=1.0, lo_open=True, hi=10.0)
             * rho_0,
             advection=choice(table.get("advection", "mc"), "grid.advection", ADVECTION),
-            coast_bc=choice(table.get("coast_bc", "coulomb"), "grid.coast_bc", COAST_BC),
+            coast_bc=coast_bc,
             mu=mu,
             tol=number(table.get("tol", 1e-5), "grid.tol", lo=0, lo_open=True, hi=1.0, unit="m s^-1"),
             max_iter=integer(table.get("max_iter", 60), "grid.max_iter", lo=1, hi=100_000),
@@ -207,6 +239,11 @@ class GridNumerics:
             free_drift_speed=speed,
             max_speed=number(table.get("max_speed", 5.0), "grid.max_speed", lo=0, lo_open=True, hi=1e4, unit="m s^-1"),
             threads=integer(table.get("threads", 0), "grid.threads", lo=0, hi=1024),
+            solver=choice(table.get("solver", "picard"), "grid.solver", SOLVERS),
+            mevp_alpha=number(table.get("mevp_alpha", MEVP_ALPHA), "grid.mevp_alpha", lo=1.0, hi=1e8),
+            mevp_beta=number(table.get("mevp_beta", MEVP_BETA), "grid.mevp_beta", lo=0, lo_open=True, hi=1e8),
+            mevp_iterations=integer(table.get("mevp_iterations", MEVP_ITERATIONS), "grid.mevp_iterations",
+                                    lo=1, hi=1_000_000),
         )
 
     def to_dict(self) -> dict:
@@ -256,6 +293,14 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
         "lengths": {"grid.dx": dx},
         "fields": FIELDS,
     }
+
+
+def coast_boundary(scene: Scene) -> str:
+    """The scene's coast law, ``coast.boundary``: "friction" (today's, the default), "no_slip"
+    or "free_slip"; "friction" for a scene without a coast or from before the key."""
+    if scene.coast is None:
+        return "friction"
+    return getattr(scene.coast, "boundary", "friction")
 
 
 def _downwind_coasts(scene: Scene, box, drift) -> tuple[float, float, float, float]:

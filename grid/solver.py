@@ -38,16 +38,30 @@ D_RHO, D_SPEED, D_ITER_MAX, D_CHANGE, D_DT_MIN, D_DT_MAX, D_GAP, D_UNKNOWNS, D_R
 I_STEPS, I_ITER, I_ITER_LOST, I_HALVINGS, I_UNCONVERGED = range(5)
 
 
+def is_elliptical(scene: scenes.Scene) -> bool:
+    """Whether the scene asks for the elliptical law (``[rheology] kind``; Mohr-Coulomb else)."""
+    r = getattr(scene, "rheology", None)
+    return r is not None and r.kind == "elliptical"
+
+
 class Simulation:
     """Eulerian finite-difference viscous-plastic run of a scene (see ``comparisons.methods``)."""
 
     method = "grid"
     #: what a run of a scene asks of the machine, before anything is built (``comparisons.budget``)
     estimate = staticmethod(numerics.estimate)
+    #: the subclass that runs a scene with the elliptical law (``grid.solver_elliptical`` sets it)
+    elliptical_class = None
+
+    def __new__(cls, scene: scenes.Scene, numerics: dict | None = None):
+        if cls is Simulation and is_elliptical(scene):
+            cls = Simulation.elliptical_class
+        return super().__new__(cls)
 
     def __init__(self, scene: scenes.Scene, numerics: dict | None = None):
         self.scene = scene
-        self.num = num = GridNumerics.from_scene(scene, numerics)
+        # a resolved GridNumerics is taken as it is (a test's hand-made lattice: the one-cell channel)
+        self.num = num = numerics if isinstance(numerics, GridNumerics) else GridNumerics.from_scene(scene, numerics)
         self.mesh = m = mesh_mod.build(scene, num)
         phys = scene.physics
         c = forcing.coefficients(phys, scene.wind)
