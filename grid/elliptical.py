@@ -302,7 +302,7 @@ def forcing_terms(kind, m, a, c, tau, uw, vw, prm):
 def assemble(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, uk, vk, tax, tay, uwu, vwu, uwv, vwv,
              prm, dt, n, zeta, eta, P_r, cok, eta_z):
     """The linear system of one Picard iteration about (uk, vk), rows scaled by their diagonal:
-    ``(rows, cols, vals, b)`` (COO, duplicates summed by the caller's conversion). zeta, eta,
+    ``(rows, cols, vals, b, diag)`` (COO, duplicates summed by the caller's conversion). zeta, eta,
     P_r, eta_z (from ``viscosities`` of the iterate) and the water drag's coefficient are lagged;
     the stress is linear in the new velocities (backward Euler), P_r on the right-hand side."""
     cap = 26 * n + 1
@@ -360,7 +360,7 @@ def assemble(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, uk, vk, tax, tay, uw
         vals[q] /= diag[rows[q]]
     for r in range(n):
         b[r] /= diag[r]
-    return rows[:nnz], cols[:nnz], vals[:nnz], b
+    return rows[:nnz], cols[:nnz], vals[:nnz], b, diag
 
 
 @inline

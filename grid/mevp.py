@@ -12,83 +12,196 @@ codes' forms). With p the iteration, n the time level and ``sigma(u)`` the VP st
 MITgcm's form (seaice_evp.F: ``m (beta + 1)/dt`` and the water drag in the denominator) and
 CICE's (``cca = (brlx + 1) m/dt + vrel cosw``): the drag along the face implicit with its
 coefficient ``c`` lagged at u^p, Coriolis and the drag's turning R from the cross faces of u^p.
-At a fixed point ``u^{p+1} = u^p`` this is the Picard step's equation; the iteration count is
-fixed (no stopping test, as in the three codes). The stresses carry over from one time step to
-the next (the models' initial guess). ``sigma1 = s11 + s22``, ``sigma2 = s11 - s22`` at centres
-and s12 at corners are stepped as the models step them.
+At a fixed point ``u^{p+1} = u^p`` this is the Picard step's equation (``grid.elliptical``'s
+rows); the iteration count is fixed (no stopping test, as in the three codes). The stresses carry
+over from one time step to the next (the models' initial guess). ``sigma1 = s11 + s22``,
+``sigma2 = s11 - s22`` at centres and s12 at corners are stepped as the models step them.
+
+What does not change within a step (the corners' stencils, the strength, the faces' mass and
+concentration, the cross faces) is computed once before the iterations, so an iteration is
+arithmetic only.
 """
 
 from __future__ import annotations
 
-from . import elliptical
+import math
+
+import numpy as np
+
+from . import elliptical, rheology
 from .jit import kernel
 from .kernels import wrap_j
 
 
 @kernel
 def solve(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, u, v, tax, tay, uwu, vwu, uwv, vwv, prm, dt,
-          alpha, beta, iterations, s1, s2, s12, P, zeta, eta, P_r, e11, e22, e12, cok, eta_z, u_new, v_new):
-    """``iterations`` mEVP iterations of one step from the iterate (u, v) (in: u_n, v_n; out: the
-    step's velocities) and the stresses (s1 = s11 + s22, s2 = s11 - s22 at centres, s12 at corners;
-    in and out). Returns the largest face velocity change of the last iteration, m/s."""
+          alpha, beta, iterations, s1, s2, s12):
+    """``iterations`` mEVP iterations of one step from the iterate (u, v) (in: the start of the
+    iteration, out: the step's velocities; u_n, v_n the previous step's) and the stresses (s1 =
+    s11 + s22, s2 = s11 - s22 at centres, s12 at corners; in and out). Returns the largest face
+    velocity change of the last iteration, m/s."""
+    nx, ny = prm.nx, prm.ny
+    nyc = s12.shape[1]
+    nyv = v.shape[1]
     dx = prm.dx
-    change = 0.0
+    # -- what the step fixes --
+    P = np.zeros((nx, ny))
+    for i in range(nx):
+        for j in range(ny):
+            if sea[i, j] != 0 and h[i, j] > prm.h_min:
+                P[i, j] = rheology.strength(h[i, j], A[i, j], prm.P_star, prm.C_strength)
+    # corners: the e12 stencil (coefficients over 2 dx, face indices) and 1 / (ice cells around)
+    cc = np.zeros((nx + 1, nyc, 4))
+    ci = np.zeros((nx + 1, nyc, 4), np.int64)
+    inv_k = np.zeros((nx + 1, nyc))
+    for i in range(nx + 1):
+        for cj in range(nyc):
+            ok, cut, cub, cvr, cvl, jt, jb, ir, il = elliptical.corner_stencil(i, cj, h, sea, uwater, vwater, prm)
+            if not ok:
+                continue
+            k = 0
+            for di, dj in ((-1, -1), (0, -1), (-1, 0), (0, 0)):
+                if elliptical._cell_ice(h, sea, i + di, cj + dj, prm) == 2:
+                    k += 1
+            inv_k[i, cj] = 1.0 / k
+            g = 0.5 / dx
+            cc[i, cj, 0], cc[i, cj, 1], cc[i, cj, 2], cc[i, cj, 3] = g * cut, g * cub, g * cvr, g * cvl
+            ci[i, cj, 0], ci[i, cj, 1], ci[i, cj, 2], ci[i, cj, 3] = jt, jb, ir, il
+    # faces: mass, concentration, the cross faces' count
+    mu_ = np.zeros((nx + 1, ny))
+    au_ = np.zeros((nx + 1, ny))
+    mv_ = np.zeros((nx, nyv))
+    av_ = np.zeros((nx, nyv))
+    for i in range(nx + 1):
+        for j in range(ny):
+            if uid[i, j] >= 0:
+                mu_[i, j], au_[i, j] = elliptical.face_state(0, i, j, h, A, prm)
+    for i in range(nx):
+        for j in range(nyv):
+            if vid[i, j] >= 0:
+                mv_[i, j], av_[i, j] = elliptical.face_state(1, i, j, h, A, prm)
+    # the cross faces of each face (the four v faces of a u face, the four u faces of a v face):
+    # clamped indices and weights 1 / (active ones), 0 for the inactive or absent
+    xu_i = np.zeros((nx + 1, ny, 4), np.int64)
+    xu_j = np.zeros((nx + 1, ny, 4), np.int64)
+    xu_w = np.zeros((nx + 1, ny, 4))
+    xv_i = np.zeros((nx, nyv, 4), np.int64)
+    xv_j = np.zeros((nx, nyv, 4), np.int64)
+    xv_w = np.zeros((nx, nyv, 4))
+    for kind in range(2):
+        imax = nx + 1 if kind == 0 else nx
+        jmax = ny if kind == 0 else nyv
+        for i in range(imax):
+            for j in range(jmax):
+                if (uid[i, j] if kind == 0 else vid[i, j]) < 0:
+                    continue
+                cnt = 0
+                for q in range(4):
+                    fi, fj, ok = elliptical._cross(kind, i, j, q, prm)
+                    act = ok and (vid[fi, fj] if kind == 0 else uid[fi, fj]) >= 0
+                    if kind == 0:
+                        xu_i[i, j, q], xu_j[i, j, q], xu_w[i, j, q] = fi, fj, 1.0 if act else 0.0
+                    else:
+                        xv_i[i, j, q], xv_j[i, j, q], xv_w[i, j, q] = fi, fj, 1.0 if act else 0.0
+                    cnt += 1 if act else 0
+                for q in range(4):
+                    if cnt > 0:
+                        if kind == 0:
+                            xu_w[i, j, q] /= cnt
+                        else:
+                            xv_w[i, j, q] /= cnt
+    inv_dx = 1.0 / dx
+    e12 = np.zeros((nx + 1, nyc))
+    eta = np.zeros((nx, ny))
+    u_new = u.copy()
+    v_new = v.copy()
     inv_a = 1.0 / alpha
+    inv_e2 = 1.0 / (prm.e * prm.e)
+    change = 0.0
     for _ in range(iterations):
-        elliptical.viscosities(h, A, sea, uwater, vwater, u, v, prm, P, zeta, eta, P_r, e11, e22, e12, cok, eta_z)
-        for i in range(prm.nx):
-            for j in range(prm.ny):
-                if zeta[i, j] == 0.0 and P_r[i, j] == 0.0:
+        # strain rates at the corners
+        for i in range(nx + 1):
+            for cj in range(nyc):
+                if inv_k[i, cj] == 0.0:
+                    continue
+                e12[i, cj] = (cc[i, cj, 0] * u[i, ci[i, cj, 0]] + cc[i, cj, 1] * u[i, ci[i, cj, 1]]
+                              + cc[i, cj, 2] * v[ci[i, cj, 2], cj] + cc[i, cj, 3] * v[ci[i, cj, 3], cj])
+        # the centres' stresses
+        for i in range(nx):
+            for j in range(ny):
+                p = P[i, j]
+                if p == 0.0:
+                    eta[i, j] = 0.0
                     s1[i, j] = 0.0
                     s2[i, j] = 0.0
                     continue
-                ep = e11[i, j] + e22[i, j]
-                em = e11[i, j] - e22[i, j]
-                s1[i, j] += (2.0 * zeta[i, j] * ep - P_r[i, j] - s1[i, j]) * inv_a
-                s2[i, j] += (2.0 * eta[i, j] * em - s2[i, j]) * inv_a
-        for i in range(s12.shape[0]):
-            for j in range(s12.shape[1]):
-                if cok[i, j] == 0:
-                    s12[i, j] = 0.0
-                else:
-                    s12[i, j] += (2.0 * eta_z[i, j] * e12[i, j] - s12[i, j]) * inv_a
+                jn = wrap_j(j + 1, prm)
+                a = (u[i + 1, j] - u[i, j]) * inv_dx
+                b = (v[i, jn] - v[i, j]) * inv_dx
+                sq = 0.25 * (e12[i, j] ** 2 + e12[i + 1, j] ** 2 + e12[i, jn] ** 2 + e12[i + 1, jn] ** 2)
+                ep = a + b
+                em = a - b
+                delta = math.sqrt(ep * ep + (em * em + 4.0 * sq) * inv_e2)
+                z, et, pr = rheology.elliptical_viscosities(p, delta, prm.e, prm.k_t, prm.delta_min, prm.reg)
+                eta[i, j] = et
+                s1[i, j] += (2.0 * z * ep - pr - s1[i, j]) * inv_a
+                s2[i, j] += (2.0 * et * em - s2[i, j]) * inv_a
+        # the corners' stresses
+        for i in range(nx + 1):
+            for cj in range(nyc):
+                k = inv_k[i, cj]
+                if k == 0.0:
+                    s12[i, cj] = 0.0
+                    continue
+                jb = wrap_j(cj - 1, prm)
+                etz = 0.0
+                if i > 0:
+                    etz += eta[i - 1, jb] if cj > 0 or prm.periodic else 0.0
+                    etz += eta[i - 1, cj] if cj < ny else 0.0
+                if i < nx:
+                    etz += eta[i, jb] if cj > 0 or prm.periodic else 0.0
+                    etz += eta[i, cj] if cj < ny else 0.0
+                s12[i, cj] += (2.0 * etz * k * e12[i, cj] - s12[i, cj]) * inv_a
+        # the velocities
         change = 0.0
-        for kind in range(2):
-            imax = prm.nx + 1 if kind == 0 else prm.nx
-            jmax = prm.ny if kind == 0 else vid.shape[1]
-            for i in range(imax):
-                for j in range(jmax):
-                    r = uid[i, j] if kind == 0 else vid[i, j]
-                    if r < 0:
-                        continue
-                    m, a = elliptical.face_state(kind, i, j, h, A, prm)
-                    wp = u[i, j] if kind == 0 else v[i, j]
-                    wx, cnt = elliptical.cross_mean(kind, i, j, uid, vid, u, v, prm)
-                    uw = uwu[i, j] if kind == 0 else uwv[i, j]
-                    vw = vwu[i, j] if kind == 0 else vwv[i, j]
-                    c = elliptical.water_coefficient(wp, wx, uw, vw, kind, prm)
-                    tau = tax[i, j] if kind == 0 else tay[i, j]
-                    own, cross, rhs = elliptical.forcing_terms(kind, m, a, c, tau, uw, vw, prm)
-                    if kind == 0:
-                        div = (0.5 * (s1[i, j] + s2[i, j]) - 0.5 * (s1[i - 1, j] + s2[i - 1, j])
-                               + s12[i, wrap_j(j + 1, prm)] - s12[i, j]) / dx
-                        w_old = u_n[i, j]
-                    else:
-                        jb = wrap_j(j - 1, prm)
-                        div = (0.5 * (s1[i, j] - s2[i, j]) - 0.5 * (s1[i, jb] - s2[i, jb])
-                               + s12[i + 1, j] - s12[i, j]) / dx
-                        w_old = v_n[i, j]
-                    w = (beta * m / dt * wp + m / dt * w_old + div + rhs - cross * wx) / (
-                        (beta + 1.0) * m / dt + own)
-                    change = max(change, abs(w - wp))
-                    if kind == 0:
-                        u_new[i, j] = w
-                    else:
-                        v_new[i, j] = w
-        for i in range(u.shape[0]):
-            for j in range(u.shape[1]):
+        for i in range(nx + 1):
+            for j in range(ny):
+                if uid[i, j] < 0:
+                    continue
+                mdt = mu_[i, j] / dt
+                wp = u[i, j]
+                wx = 0.0
+                for q in range(4):
+                    wx += xu_w[i, j, q] * v[xu_i[i, j, q], xu_j[i, j, q]]
+                c = elliptical.water_coefficient(wp, wx, uwu[i, j], vwu[i, j], 0, prm)
+                own, cross, rhs = elliptical.forcing_terms(0, mu_[i, j], au_[i, j], c, tax[i, j], uwu[i, j],
+                                                           vwu[i, j], prm)
+                div = (0.5 * (s1[i, j] + s2[i, j] - s1[i - 1, j] - s2[i - 1, j])
+                       + s12[i, wrap_j(j + 1, prm)] - s12[i, j]) * inv_dx
+                w = (beta * mdt * wp + mdt * u_n[i, j] + div + rhs - cross * wx) / ((beta + 1.0) * mdt + own)
+                change = max(change, abs(w - wp))
+                u_new[i, j] = w
+        for i in range(nx):
+            for j in range(nyv):
+                if vid[i, j] < 0:
+                    continue
+                mdt = mv_[i, j] / dt
+                wp = v[i, j]
+                wx = 0.0
+                for q in range(4):
+                    wx += xv_w[i, j, q] * u[xv_i[i, j, q], xv_j[i, j, q]]
+                c = elliptical.water_coefficient(wp, wx, uwv[i, j], vwv[i, j], 1, prm)
+                own, cross, rhs = elliptical.forcing_terms(1, mv_[i, j], av_[i, j], c, tay[i, j], uwv[i, j],
+                                                           vwv[i, j], prm)
+                jb = wrap_j(j - 1, prm)
+                div = (0.5 * (s1[i, j] - s2[i, j] - s1[i, jb] + s2[i, jb]) + s12[i + 1, j] - s12[i, j]) * inv_dx
+                w = (beta * mdt * wp + mdt * v_n[i, j] + div + rhs - cross * wx) / ((beta + 1.0) * mdt + own)
+                change = max(change, abs(w - wp))
+                v_new[i, j] = w
+        for i in range(nx + 1):
+            for j in range(ny):
                 u[i, j] = u_new[i, j] if uid[i, j] >= 0 else 0.0
-        for i in range(v.shape[0]):
-            for j in range(v.shape[1]):
+        for i in range(nx):
+            for j in range(nyv):
                 v[i, j] = v_new[i, j] if vid[i, j] >= 0 else 0.0
     return change

@@ -87,7 +87,7 @@ MEVP_ALPHA, MEVP_BETA, MEVP_ITERATIONS = 300.0, 300.0, 500
 #: the constant c of Kimmritz et al.'s (2015) bound ``gamma = c zeta dt / (m dx^2)`` on our C
 #: grid: the spectral radius of the discrete viscous operator at uniform zeta, eta = zeta / e^2,
 #: times ``dx^2 / zeta`` (measured by power iteration on the Picard rows: docs/grid.md)
-MEVP_C_GRID = 6.0
+MEVP_C_GRID = 9.9
 MARGIN_FACTOR = 1.25
 #: cells added to the free-drift distance: the edge's numerical spread and the box-edge check
 MARGIN_CELLS = 3

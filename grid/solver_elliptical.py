@@ -88,6 +88,7 @@ class EllipticalSimulation(Simulation):
         self.h[m.sea == 0] = 0.0
         self.A[m.sea == 0] = 0.0
         self.mass0 = float(self.h.sum())
+        self.diag[0] = float(self.h.max())
         nyc = m.ctype.shape[1]
         self.s1 = np.zeros((m.nx, m.ny))
         self.s2 = np.zeros((m.nx, m.ny))
@@ -235,8 +236,7 @@ class EllipticalSimulation(Simulation):
             change = mevp.solve(
                 self.h, self.A, m.sea, m.uwater, m.vwater, w.uid, w.vid, self.u, self.v, w.uk, w.vk,
                 w.tax, w.tay, w.uwu, w.vwu, w.uwv, w.vwv, ep, dt, num.mevp_alpha, num.mevp_beta,
-                num.mevp_iterations, w.s1, w.s2, w.s12, w.P, w.zeta, w.eta, w.P_r, w.e11, w.e22, w.e12,
-                w.cok, w.eta_z, w.u_new, w.v_new)
+                num.mevp_iterations, w.s1, w.s2, w.s12)
             w.u_new[:] = w.uk
             w.v_new[:] = w.vk
             self.mevp_residual = change
@@ -400,10 +400,10 @@ class _PicardSystem:
         kernels.scatter(x, w.uid, w.vid, w.uk, w.vk)
         elliptical.viscosities(s.h, s.A, m.sea, m.uwater, m.vwater, w.uk, w.vk, ep, w.P, w.zeta, w.eta, w.P_r,
                                w.e11, w.e22, w.e12, w.cok, w.eta_z)
-        rows, cols, vals, b = elliptical.assemble(
+        rows, cols, vals, b, diag = elliptical.assemble(
             s.h, s.A, m.sea, m.uwater, m.vwater, w.uid, w.vid, s.u, s.v, w.uk, w.vk, w.tax, w.tay, w.uwu, w.vwu,
             w.uwv, w.vwv, ep, self.dt, self.n, w.zeta, w.eta, w.P_r, w.cok, w.eta_z)
-        return sp.csc_matrix((vals, (rows, cols)), shape=(self.n, self.n)), b, None
+        return sp.csc_matrix((vals, (rows, cols)), shape=(self.n, self.n)), b, diag
 
     def solve(self, a, b):
         self.factorisations += 1
