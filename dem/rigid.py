@@ -49,7 +49,7 @@ from .forcing import external_forces, scene_forcing
 from .kernels import coast_overlaps
 from .numerics import PymunkNumerics, pymunk_estimate
 from .packing import max_overlap
-from .run import FloeRun
+from .run import FloeRun, check_forcing
 
 
 class PymunkSimulation(FloeRun):
@@ -65,6 +65,7 @@ class PymunkSimulation(FloeRun):
 
         self._pymunk = pymunk
         self._batch = pymunk.batch
+        check_forcing(scene)
         self.scene = scene
         self.num = num = PymunkNumerics.from_scene(scene, numerics)
         ph = scene.physics

@@ -5,6 +5,28 @@ from __future__ import annotations
 
 import numpy as np
 
+from scenes import Scene, SceneError
+
+
+def check_forcing(scene: Scene) -> None:
+    """Refuse what the discrete methods do not model (the continua's field laws), naming the
+    field: the floes feel the paper's linear drag of a uniform wind over water at rest, against
+    coasts with Coulomb friction."""
+    if scene.physics.quadratic:
+        raise SceneError("physics.drag", scene.physics.drag, 'the DEM and pymunk take the linear drag only ("linear")')
+    if not scene.wind.uniform:
+        raise SceneError("wind.kind", scene.wind.kind, 'the DEM and pymunk take a uniform wind only ("uniform")')
+    if not scene.ocean.at_rest:
+        raise SceneError("ocean.kind", scene.ocean.kind, 'the DEM and pymunk take water at rest only ("rest")')
+    for i, c in enumerate(scene.coasts):
+        if c.boundary != "friction":
+            where = "coast" if len(scene.coasts) == 1 else f"coasts[{i}]"
+            raise SceneError(
+                f"{where}.boundary",
+                c.boundary,
+                'the DEM and pymunk coasts have Coulomb friction only ("friction"; their mu is the method\'s own)',
+            )
+
 
 class FloeRun:
     """Base of :class:`dem.Simulation` and :class:`dem.rigid.PymunkSimulation`: a run of a scene

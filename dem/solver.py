@@ -29,7 +29,7 @@ from . import contacts, kernels, neighbours
 from . import floes as floe_mod
 from .forcing import scene_forcing
 from .numerics import DEMNumerics, estimate
-from .run import FloeRun, copy_into
+from .run import FloeRun, check_forcing, copy_into
 
 OVERLAP_NOTE_THRESHOLD = 0.1
 # Skin of the neighbour lists over the smallest floe radius: a wider skin rebuilds the lists
@@ -51,6 +51,7 @@ class Simulation(FloeRun):
     estimate = staticmethod(estimate)
 
     def __init__(self, scene: Scene, numerics=None):
+        check_forcing(scene)
         self.scene = scene
         self.num = num = DEMNumerics.from_scene(scene, numerics)
         ph = scene.physics

@@ -14,7 +14,9 @@ from .files import apply_overrides, available, load, parse_override, read_table
 from .ice import Floe, IceField
 from .limits import Demand, ResourceError, RunLimits
 from .markers import Box, Gate, Probe
+from .ocean import Ocean
 from .params import PhysicalParams, Wind, wind_drag
+from .rheology import Rheology
 from .scene import Domain, Scene, TimeSpec
 
 __all__ = [
@@ -27,9 +29,11 @@ __all__ = [
     "Floe",
     "Gate",
     "IceField",
+    "Ocean",
     "PhysicalParams",
     "Probe",
     "ResourceError",
+    "Rheology",
     "RunLimits",
     "Scene",
     "SceneError",

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -50,6 +50,10 @@ from .errors import SceneError, check_keys, choice, number, point
 CORNERS = ("rounded", "sharp")
 LAND_SIDES = ("right", "left")
 CLOSED_LAND = ("inside", "outside")
+#: What the coast does to the ice along it: Coulomb friction with ``mu`` (the paper's walls, Eq. 26),
+#: no slip (the ice at the coast is at rest: the sea-ice models' default) or free slip (no
+#: tangential stress).
+BOUNDARIES = ("friction", "no_slip", "free_slip")
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,8 @@ class Coast:
         Coulomb friction coefficient of the coast, Eq. 26 (the paper: sin(phi)).
     closed : bool
         Whether the last point joins the first (an island or a basin).
+    boundary : {"friction", "no_slip", "free_slip"}
+        The wall law: Coulomb friction with ``mu`` (the default), no slip or free slip.
     """
 
     points: tuple[tuple[float, float], ...]
@@ -78,11 +84,12 @@ class Coast:
     corner_radius: float = 0.0
     mu: float = 0.3
     closed: bool = False
+    boundary: str = "friction"
     _geometry: CoastGeometry = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
     def from_mapping(cls, table: Mapping, *, default_radius: float, default_mu: float, path: str = "coast") -> Coast:
-        check_keys(table, {"points", "land", "corners", "corner_radius", "mu", "closed"}, path)
+        check_keys(table, {"points", "land", "corners", "corner_radius", "mu", "closed", "boundary"}, path)
         if "points" not in table:
             raise SceneError(f"{path}.points", None, "is required: a list of [x, y] vertices (m)")
         pts = table["points"]
@@ -124,7 +131,15 @@ class Coast:
                 unit="m",
             ),
             mu=number(table.get("mu", default_mu), f"{path}.mu", lo=0, hi=10),
+            boundary=choice(table.get("boundary", "friction"), f"{path}.boundary", BOUNDARIES),
         )
+        if coast.boundary != "friction" and "mu" in table:
+            raise SceneError(
+                f"{path}.mu", table["mu"], f'is the friction of boundary = "friction", not of "{coast.boundary}"'
+            )
+        if coast.boundary == "free_slip":
+            # No tangential stress is Coulomb friction with mu = 0 (the SPH walls read it so).
+            coast = replace(coast, mu=0.0)
         object.__setattr__(coast, "_geometry", build_geometry(coast, path))
         return coast
 
@@ -144,6 +159,8 @@ class Coast:
         }
         if self.closed:
             out["closed"] = True
+        if self.boundary != "friction":
+            out["boundary"] = self.boundary
         return out
 
     @property
@@ -164,6 +181,7 @@ class CoastSet:
     def __init__(self, coasts: tuple[Coast, ...]):
         self.coasts = tuple(coasts)
         self.mu = self.coasts[0].mu
+        self.boundary = self.coasts[0].boundary
         parts = [c.geometry for c in self.coasts]
         self.geometry = CoastGeometry(
             segments=np.ascontiguousarray(np.vstack([g.segments for g in parts])),

@@ -62,6 +62,12 @@ class IceField:
         Seed of the random floe field.
     floes : tuple of Floe
         Explicit floes (used instead of a region).
+    thickness_amplitude : float
+        Amplitude of a sine perturbation of the floe thickness, m: the thickness at (x, y) is
+        ``physics.h_ice + thickness_amplitude (sin(kx x) + sin(ky y))`` (Mehlmann et al. 2021:
+        0.005 m on 0.3 m, kx = 6e-5, ky = 3e-5 m^-1). 0 (the default): uniform.
+    thickness_wavenumbers : (float, float)
+        ``(kx, ky)`` of that perturbation, m^-1.
     """
 
     spacing: float
@@ -72,8 +78,20 @@ class IceField:
     floe_diameter: tuple[float, float] = (4000.0, 10000.0)
     seed: int = 1997
     floes: tuple[Floe, ...] = ()
+    thickness_amplitude: float = 0.0
+    thickness_wavenumbers: tuple[float, float] = (0.0, 0.0)
 
-    KEYS = ("spacing", "concentration", "region", "velocity", "floe_diameter", "seed", "floes")
+    KEYS = (
+        "spacing",
+        "concentration",
+        "region",
+        "velocity",
+        "floe_diameter",
+        "seed",
+        "floes",
+        "thickness_amplitude",
+        "thickness_wavenumbers",
+    )
 
     @classmethod
     def from_mapping(cls, table: Mapping, path: str = "ice") -> IceField:
@@ -94,6 +112,15 @@ class IceField:
             raise SceneError(f"{path}.floes", table["floes"], "must be a list of floe tables")
         if "region" in table and floes:
             raise SceneError(f"{path}.floes", "...", "give either a region or explicit floes, not both")
+        amplitude = number(table.get("thickness_amplitude", 0.0), f"{path}.thickness_amplitude", lo=0, unit="m")
+        waves = table.get("thickness_wavenumbers", [0.0, 0.0])
+        if not isinstance(waves, (list, tuple)) or len(waves) != 2:
+            raise SceneError(f"{path}.thickness_wavenumbers", waves, "must be a pair [kx, ky] of numbers (m^-1)")
+        waves = tuple(
+            number(w, f"{path}.thickness_wavenumbers[{i}]", lo=0, hi=1.0, unit="m^-1") for i, w in enumerate(waves)
+        )
+        if "thickness_wavenumbers" in table and amplitude == 0.0:
+            raise SceneError(f"{path}.thickness_amplitude", None, "must be given (m) with thickness_wavenumbers")
         kind, region = "", ()
         if "region" in table:
             kind, region = _region(table["region"], f"{path}.region")
@@ -108,7 +135,16 @@ class IceField:
             floe_diameter=(dmin, dmax),
             seed=seed,
             floes=floes,
+            thickness_amplitude=amplitude,
+            thickness_wavenumbers=waves,
         )
+
+    def thickness(self, x, y, h_ice: float):
+        """The floe thickness at points (x, y), m: ``h_ice`` plus the sine perturbation."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        kx, ky = self.thickness_wavenumbers
+        return h_ice + self.thickness_amplitude * (np.sin(kx * x) + np.sin(ky * y))
 
     def _lattice_shape(self) -> tuple[float, float, int, int]:
         """Lower-left corner (m) and site counts (nx, ny) of the lattice over the region's bounds."""
@@ -175,6 +211,9 @@ class IceField:
             "floe_diameter": list(self.floe_diameter),
             "seed": self.seed,
         }
+        if self.thickness_amplitude:
+            out["thickness_amplitude"] = self.thickness_amplitude
+            out["thickness_wavenumbers"] = list(self.thickness_wavenumbers)
         if self.floes:
             out["floes"] = [dict(x=f.x, y=f.y, diameter=f.diameter, u=f.u, v=f.v) for f in self.floes]
         elif self.region_kind == "rectangle":

@@ -45,11 +45,17 @@ from .limits import Demand, RunLimits
 from .limits import check as check_demand
 from .markers import Box, Gate, Probe, read_boxes, read_gates, read_probes
 from .methods import METHOD_SECTIONS
+from .ocean import Ocean
 from .params import PHYSICS_LIMITS, PhysicalParams, Wind
+from .rheology import Rheology
 
 #: arrays of tables, not tables
 ARRAY_SECTIONS = ("probes", "boxes", "gates", "coasts")
-SECTIONS = ("scene", "physics", "wind", "domain", "coast", "ice", "time", "run") + ARRAY_SECTIONS + METHOD_SECTIONS
+SECTIONS = (
+    ("scene", "physics", "rheology", "wind", "ocean", "domain", "coast", "ice", "time", "run")
+    + ARRAY_SECTIONS
+    + METHOD_SECTIONS
+)
 #: Peak memory (B) and time (s) per lattice site of building and checking the lattice: measured
 #: with scenes.load of the straight coast at ice.spacing = 35 m (1.0e7 sites: 98 B, 0.75 us).
 LATTICE_BYTES_PER_SITE = 100.0
@@ -168,6 +174,10 @@ class Scene:
     gates: tuple[Gate, ...] = ()
     source: str = ""
     run: RunLimits = field(default_factory=RunLimits)
+    #: The continuum law (``[rheology]``; the paper's Mohr-Coulomb when absent).
+    rheology: Rheology = field(default_factory=Rheology)
+    #: The current under the ice (``[ocean]``; at rest when absent).
+    ocean: Ocean = field(default_factory=Ocean)
     #: What the scene took on the user's behalf that they might not expect (the paper's physics
     #: for keys of ``[physics]`` not given, no coast): one line each, said by ``broken-ice run``.
     notes: tuple[str, ...] = ()
@@ -199,7 +209,9 @@ class Scene:
         name = string(meta.get("name", Path(source).stem if source else "scene"), "scene.name")
         description = string(meta.get("description", ""), "scene.description")
         physics = PhysicalParams.from_mapping(data.get("physics", {}))
-        notes = _physics_note(data.get("physics", None))
+        rheology = Rheology.from_mapping(data.get("rheology", {}))
+        notes = _physics_note(data.get("physics", None), rheology)
+        ocean = Ocean.from_mapping(data.get("ocean", {}))
         if "wind" not in data:
             raise SceneError(
                 "wind",
@@ -248,6 +260,8 @@ class Scene:
             gates=gates,
             run=run,
             notes=notes,
+            rheology=rheology,
+            ocean=ocean,
         )
         if precheck is not None:
             precheck(scene)
@@ -359,6 +373,12 @@ class Scene:
         """Pack density rho * concentration, kg m^-3 (the initial SPH density rho_0)."""
         return self.physics.rho * self.ice.concentration
 
+    def floe_thickness(self, x, y):
+        """The floe thickness at points (x, y), m: ``physics.h_ice`` with the ice's sine
+        perturbation (uniform without one). The elliptical law's mean thickness at t = 0 is
+        this times ``ice.concentration``."""
+        return self.ice.thickness(x, y, self.physics.h_ice)
+
     def for_method(self, method: str) -> Scene:
         """The scene as ``method`` runs it: with the method's own end time (``time.t_end_<method>``)
         as ``time.t_end`` and no other method's. Runs, cache keys and outputs use this view, so a
@@ -375,12 +395,17 @@ class Scene:
         """The resolved scene as plain data; ``methods`` selects which numerics sections to keep."""
         out: dict[str, Any] = {
             "scene": {"name": self.name, "description": self.description},
-            "physics": dict(self.physics.__dict__),
-            "wind": dict(self.wind.__dict__),
+            "physics": self.physics.to_dict(),
+            "wind": self.wind.to_dict(),
             "domain": {k: v for k, v in self.domain.__dict__.items() if v is not None},
             "ice": self.ice.to_dict(),
             "time": self.time.to_dict(),
         }
+        # The new laws' sections only when a scene uses them: the paper's scenes read as before.
+        if self.rheology != Rheology():
+            out["rheology"] = self.rheology.to_dict()
+        if self.ocean != Ocean():
+            out["ocean"] = self.ocean.to_dict()
         if isinstance(self.coast, CoastSet):
             out["coasts"] = self.coast.to_dict()
         elif self.coast is not None:
@@ -403,9 +428,12 @@ class Scene:
         return json.dumps(data, sort_keys=True, separators=(",", ":"))
 
 
-def _physics_note(table) -> tuple[str, ...]:
-    """The warning that ``[physics]`` (absent, or without some keys) runs with the paper's values."""
+def _physics_note(table, rheology: Rheology) -> tuple[str, ...]:
+    """The warning that ``[physics]`` (absent, or without some keys) runs with the paper's values
+    (not for the Mohr-Coulomb friction when the law is elliptical: it is unused)."""
     keys = PhysicalParams.defaulted(table or {})
+    if rheology.elliptical:
+        keys = tuple(k for k in keys if k != "sin_phi")
     if not keys:
         return ()
     paper = PhysicalParams()
@@ -426,6 +454,12 @@ def _coasts(items, spacing: float, sin_phi: float) -> CoastSet:
             raise SceneError(f"coasts[{i}]", item, "must be a table like [coast]: points, land, closed, ...")
         coasts.append(Coast.from_mapping(item, default_radius=spacing, default_mu=sin_phi, path=f"coasts[{i}]"))
     for i, c in enumerate(coasts[1:], 1):
+        if c.boundary != coasts[0].boundary:
+            raise SceneError(
+                f"coasts[{i}].boundary",
+                c.boundary,
+                f"must equal coasts[0].boundary = {coasts[0].boundary!r}: the methods' walls have one law",
+            )
         if c.mu != coasts[0].mu:
             raise SceneError(
                 f"coasts[{i}].mu",
