@@ -134,7 +134,9 @@ def draw_all(
                 },
             }
         section.runs_behind = (len(wanted[m.NAME]), runs.wall(wanted[m.NAME]))
+        section.laws = laws(wanted[m.NAME])
         stamps[m.NAME]["runs_behind"] = list(section.runs_behind)
+        stamps[m.NAME]["laws"] = section.laws
         stamps[m.NAME]["quick"] = quick
         sections.append(section)
     if only or len(sections) < len(FIGURES):
@@ -171,7 +173,9 @@ def _with_kept(sections: list[Section], stamps: dict, out_dir: Path, quick: bool
         if not all(f.exists() for f in files):
             continue
         runs_behind = tuple(old["runs_behind"]) if old.get("runs_behind") else None
-        out.append(Section(**{**old["section"], "files": files}, kept=True, runs_behind=runs_behind))
+        out.append(
+            Section(**{**old["section"], "files": files}, kept=True, runs_behind=runs_behind, laws=old.get("laws", ""))
+        )
     return out
 
 
@@ -238,6 +242,35 @@ def _write_stamps(path: Path, stamps: dict) -> None:
     tmp.replace(path)
 
 
+def law_of(scene: scenes.Scene, method: str) -> str:
+    """The physics a run of ``method`` on ``scene`` uses: its rheology (the continua's) and drag."""
+    drag = "quadratic drag" if scene.physics.quadratic else "linear drag"
+    if method in ("dem", "pymunk"):
+        return f"discrete floes, {drag}"
+    r = scene.rheology
+    if r.elliptical:
+        law = (
+            f"elliptical VP (e = {r.e:g}, P* = {r.P_star:g} N m^-2, k_t = {r.k_t:g}, delta_min = {r.delta_min:g} s^-1)"
+        )
+    else:
+        law = f"Mohr-Coulomb (the paper's, sin phi = {scene.physics.sin_phi:g})"
+    return f"{law}, {drag}"
+
+
+def laws(cases) -> str:
+    """One line for REPORT.md: which law each method of a figure's runs uses."""
+    by_law: dict[str, list[str]] = {}
+    for c in cases:
+        try:
+            scene = scenes.load(c.scene, overrides=list(c.overrides))
+        except scenes.SceneError:
+            continue
+        methods = by_law.setdefault(law_of(scene, c.method), [])
+        if c.method not in methods:
+            methods.append(c.method)
+    return "; ".join(f"{', '.join(ms)}: {law}" for law, ms in by_law.items())
+
+
 def write_report(path: Path, sections: list[Section], runs: Runs, quick: bool, t_runs: float, t_all: float) -> None:
     lines = ["# broken-ice figures", ""]
     mode = (
@@ -261,6 +294,8 @@ def write_report(path: Path, sections: list[Section], runs: Runs, quick: bool, t
             lines += ["| quantity | ours | paper / analytic |", "|---|---|---|"]
             lines += [f"| {q} | {o} | {r} |" for q, o, r in s.numbers]
             lines.append("")
+        if s.laws:
+            lines += [f"Laws: {s.laws}.", ""]
         if s.runs_behind and s.runs_behind[0]:
             n, wall = s.runs_behind
             lines.append(f"Runs behind it: {n}, {wall:.1f} s of stepping wall time in all.")

@@ -38,6 +38,7 @@ class Section:
     kept: bool = False  # drawn by an earlier call and left as it was (``--only`` named others)
     runs_behind: tuple[int, float] | None = None  # number of runs and their stepping wall time, s
     raw: str | None = None  # kept as an earlier REPORT.md wrote it, verbatim (no stamp of it was left)
+    laws: str = ""  # which rheology and drag each method of its runs uses (figures.laws)
 
 
 class Runs:
