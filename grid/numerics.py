@@ -143,8 +143,12 @@ class GridNumerics:
         check_keys(table, set(KEYS), "grid")
         dx = number(table.get("dx", scene.ice.spacing), "grid.dx", lo=0, lo_open=True, hi=1e7, unit="m")
         rho_0 = scene.rho_pack
-        ufd, vfd = free_drift_velocity(scene.physics, scene.wind, mass_per_area=rho_0 * scene.physics.h_ice)
-        speed = math.hypot(ufd, vfd) if math.isfinite(ufd) else 0.0
+        if paper_forcing(scene):
+            ufd, vfd = free_drift_velocity(scene.physics, scene.wind, mass_per_area=rho_0 * scene.physics.h_ice)
+            speed = math.hypot(ufd, vfd) if math.isfinite(ufd) else 0.0
+        else:
+            ufd = vfd = math.nan
+            speed = _drift_bound(scene)
         speed = max(speed, _initial_speed(scene))
         reach = speed * scene.time.t_end
         x0, x1, y0, y1 = scene.ice.bounds()
@@ -174,6 +178,8 @@ class GridNumerics:
             bx0, bx1, by0, by1 = x0 - margin, x1 + margin, y0 - margin, y1 + margin
             if table.get("margin", "auto") == "auto" and len(scene.coasts) > 1 and math.isfinite(ufd):
                 bx0, bx1, by0, by1 = _downwind_coasts(scene, (bx0, bx1, by0, by1), (ufd, vfd))
+        if "box" not in table:
+            bx0, bx1, by0, by1 = _basin(scene, (bx0, bx1, by0, by1))
         i_lo = math.floor((bx0 - ax) / dx + 1e-9)
         i_hi = math.ceil((bx1 - ax) / dx - 1e-9)
         nx = i_hi - i_lo
@@ -293,6 +299,50 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
         "lengths": {"grid.dx": dx},
         "fields": FIELDS,
     }
+
+
+def paper_forcing(scene: Scene) -> bool:
+    """Whether the scene is forced as the paper's are: linear drag, a uniform wind, water at rest."""
+    ocean = getattr(scene, "ocean", None)
+    return (
+        not getattr(scene.physics, "quadratic", False)
+        and getattr(scene.wind, "uniform", True)
+        and (ocean is None or ocean.at_rest)
+    )
+
+
+def _drift_bound(scene: Scene) -> float:
+    """A bound of the free drift under the field's forcing (quadratic drag, a wind field, a
+    current), m/s, for the box: the drift without Coriolis (which only turns and slows it) under
+    the strongest wind, ``sqrt(rho_a C_da / (rho_w C_dw)) |U_a|`` or ``C_a |U_a| / C_w``, plus
+    the fastest current over the ice."""
+    phys, wind = scene.physics, scene.wind
+    if getattr(phys, "quadratic", False):
+        speed = math.sqrt(phys.rho_a * phys.C_da / (phys.rho_w * phys.C_dw)) * wind.speed
+    else:
+        speed = phys.C_a * wind.speed / phys.C_w
+    ocean = getattr(scene, "ocean", None)
+    if ocean is not None and not ocean.at_rest:
+        speed += ocean.max_speed(scene.ice.bounds())
+    return speed
+
+
+def _basin(scene: Scene, box) -> tuple[float, float, float, float]:
+    """The box cut to a closed coast's extent when the coast encloses the sea (a basin: land
+    all round it), so the box holds no land ring of the free-drift margin."""
+    coast = scene.coast
+    if coast is None or len(scene.coasts) != 1 or not getattr(coast, "closed", False):
+        return box
+    pts = np.asarray(coast.points, dtype=float)
+    x0, x1 = float(pts[:, 0].min()), float(pts[:, 0].max())
+    y0, y1 = float(pts[:, 1].min()), float(pts[:, 1].max())
+    d = 0.01 * max(x1 - x0, y1 - y0)
+    px = np.array([x0 - d, x1 + d, x0 - d, x1 + d])
+    py = np.array([y0 - d, y0 - d, y1 + d, y1 + d])
+    if np.any(coast.geometry.signed_distance(px, py) > 0):
+        return box   # sea outside the coast: an island
+    bx0, bx1, by0, by1 = box
+    return max(bx0, x0), min(bx1, x1), max(by0, y0), min(by1, y1)
 
 
 def coast_boundary(scene: Scene) -> str:

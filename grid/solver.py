@@ -16,6 +16,7 @@ import numpy as np
 import scenes
 
 from . import forcing, implicit, kernels, numerics
+from . import numerics as numerics_mod
 from . import mesh as mesh_mod
 from .advection import SCHEMES
 from .kernels import CONC_MIN, Params
@@ -64,7 +65,23 @@ class Simulation:
         self.num = num = numerics if isinstance(numerics, GridNumerics) else GridNumerics.from_scene(scene, numerics)
         self.mesh = m = mesh_mod.build(scene, num)
         phys = scene.physics
-        c = forcing.coefficients(phys, scene.wind)
+        if numerics_mod.paper_forcing(scene):
+            c = forcing.coefficients(phys, scene.wind)
+        elif is_elliptical(scene):   # its forcing is on the faces (grid.solver_elliptical)
+            c = {"tau_ax": 0.0, "tau_ay": 0.0, "f": phys.f, "cw_cos": 0.0, "cw_sin": 0.0}
+        else:
+            raise scenes.SceneError(
+                "physics.drag" if getattr(phys, "quadratic", False) else "wind.kind",
+                getattr(phys, "drag", None) if getattr(phys, "quadratic", False) else getattr(scene.wind, "kind", None),
+                "the grid's Mohr-Coulomb law runs the paper's forcing (linear drag, a uniform wind, water at "
+                'rest); quadratic drag, wind fields and currents run with [rheology] kind = "elliptical"',
+            )
+        if not is_elliptical(scene) and num.solver != "picard":
+            raise scenes.SceneError(
+                "grid.solver",
+                num.solver,
+                'mEVP carries the elliptical law ([rheology] kind = "elliptical"); the Mohr-Coulomb law runs "picard"',
+            )
         self.prm = Params(
             dx=num.dx,
             h=phys.h_ice,
