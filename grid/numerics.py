@@ -264,6 +264,10 @@ BYTES_PER_CELL = 7000.0
 #: cost is the sparse LU of the ice's faces, about 20 per step, and the empty cells of the box cost
 #: nearly nothing, so the ice cells and the planned steps are what it scales with.
 SECONDS_PER_ICE_CELL_STEP = 6.0e-3
+#: mEVP's wall time per cell of the box and per iteration, s: its loops visit every cell, so the
+#: box's cells times the iterations price a step (the 64 x 64 mehlmann_box: 0.41 ms of CPU per
+#: iteration, 100 ns per cell, rounded up; docs/grid.md, "mEVP")
+SECONDS_PER_CELL_ITERATION = 1.5e-7
 #: more cells than this and GridNumerics refuses the box
 MAX_CELLS = 4_000_000
 #: fields recorded per cell at each output (``Simulation.fields``: x y u v rho p eta mass area)
@@ -290,12 +294,17 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
             dt = min(num.dt_max, num.C * num.dx / num.free_drift_speed)
     ice_cells = max(1, math.ceil(scene.ice.area() / (dx * dx)))
     steps = math.ceil(scene.time.t_end / dt)
+    if table.get("solver", "picard") == "mevp":
+        iterations = integer(table.get("mevp_iterations", MEVP_ITERATIONS), "grid.mevp_iterations", lo=1, hi=1_000_000)
+        seconds = steps * cells * iterations * SECONDS_PER_CELL_ITERATION
+    else:
+        seconds = steps * min(ice_cells, cells) * SECONDS_PER_ICE_CELL_STEP
     return {
         "count": cells,
         "what": "cells",
         "bytes": cells * BYTES_PER_CELL,
         "steps": float(steps),
-        "seconds": steps * min(ice_cells, cells) * SECONDS_PER_ICE_CELL_STEP,
+        "seconds": seconds,
         "lengths": {"grid.dx": dx},
         "fields": FIELDS,
     }
