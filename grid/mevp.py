@@ -28,9 +28,10 @@ import math
 
 import numpy as np
 
-from . import elliptical, rheology
+from . import elliptical, forcing, kernels, momentum, rheology, walls
 from .jit import kernel
 from .kernels import wrap_j
+from .mesh import WALL
 
 
 @kernel
@@ -198,6 +199,119 @@ def solve(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, u, v, tax, tay, uwu, vw
                 w = (beta * mdt * wp + mdt * v_n[i, j] + div + rhs - cross * wx) / ((beta + 1.0) * mdt + own)
                 change = max(change, abs(w - wp))
                 v_new[i, j] = w
+        for i in range(nx + 1):
+            for j in range(ny):
+                u[i, j] = u_new[i, j] if uid[i, j] >= 0 else 0.0
+        for i in range(nx):
+            for j in range(nyv):
+                v[i, j] = v_new[i, j] if vid[i, j] >= 0 else 0.0
+    return change
+
+
+# -- the Mohr-Coulomb law (Eqs. 7-9) under mEVP ------------------------------------------------
+
+
+@kernel
+def solve_mohr_coulomb(rho_n, sea, uwater, vwater, ctype, cnx, cny, uid, vid, u_n, v_n, u, v, prm, dt,
+                       alpha, beta, iterations, sxx, syy, tau, work_p, work_slope, work_d, work_eta, work_exy,
+                       work_ok, work_kz, ru, rv, rho_k, lag_faces):
+    """mEVP for the paper's law: the same iteration with ``sigma(u^p)`` the stress the Picard step
+    of ``grid.momentum`` linearises about (Eq. 9's pressure of the continuity update of u^p, Eq. 8's
+    viscosity, the coast's Coulomb or no-slip coefficient), relaxed as the elliptical stresses are:
+    ``sxx, syy`` (Pa, compression positive, at centres) and ``tau`` (at corners), in and out. At a
+    fixed point this is the backward-Euler step ``grid.implicit`` solves. Returns the largest face
+    velocity change of the last iteration, m/s."""
+    nx, ny = prm.nx, prm.ny
+    nyv = v.shape[1]
+    nyc = tau.shape[1]
+    g = prm.h / prm.dx
+    m_ref = 0.5 * prm.rho_0 * prm.h
+    inv_a = 1.0 / alpha
+    u_new = u.copy()
+    v_new = v.copy()
+    change = 0.0
+    for it in range(iterations):
+        if it == 0 or not lag_faces:
+            kernels.face_densities(rho_n, sea, u, v, dt, prm, ru, rv)
+        kernels.continuity(rho_n, sea, ru, rv, u, v, dt, prm, rho_k)
+        momentum.linearise(rho_k, sea, u, v, uid, vid, ctype, cnx, cny, prm, work_p, work_slope, work_d,
+                           work_eta, work_exy, work_ok)
+        momentum.corner_coefficients(rho_k, sea, u, v, uid, vid, ctype, cnx, cny, prm, work_p, work_d, work_eta,
+                                     work_exy, work_ok, work_kz)
+        for i in range(nx):
+            for j in range(ny):
+                s_xx, s_yy = rheology.normal_stresses(work_p[i, j], work_eta[i, j], work_d[i, j])
+                sxx[i, j] += (s_xx - sxx[i, j]) * inv_a
+                syy[i, j] += (s_yy - syy[i, j]) * inv_a
+        for i in range(nx + 1):
+            for cj in range(nyc):
+                k = work_kz[i, cj]
+                t = 0.0
+                if k != 0.0:
+                    if ctype[i, cj] == WALL:
+                        t = k * walls.tangential_velocity(i, cj, cnx[i, cj], cny[i, cj], u, v, prm)
+                    else:
+                        jb = wrap_j(cj - 1, prm)
+                        ut = u[i, cj] if cj < ny else 0.0
+                        ub = u[i, jb] if cj > 0 or prm.periodic else 0.0
+                        vr = v[i, cj] if i < nx else 0.0
+                        vl = v[i - 1, cj] if i > 0 else 0.0
+                        t = -k * (ut - ub + vr - vl)
+                tau[i, cj] += (t - tau[i, cj]) * inv_a
+        change = 0.0
+        for kind in range(2):
+            imax = nx + 1 if kind == 0 else nx
+            jmax = ny if kind == 0 else nyv
+            for i in range(imax):
+                for j in range(jmax):
+                    r = uid[i, j] if kind == 0 else vid[i, j]
+                    if r < 0:
+                        continue
+                    if kind == 0:
+                        c1i, c1j, c2i, c2j, z1i, z1j, z2i, z2j = i - 1, j, i, j, i, j, i, wrap_j(j + 1, prm)
+                    else:
+                        c1i, c1j, c2i, c2j, z1i, z1j, z2i, z2j = i, wrap_j(j - 1, prm), i, j, i, j, i + 1, j
+                    r1 = rho_n[c1i, c1j]
+                    r2 = rho_n[c2i, c2j]
+                    m = forcing.face_mass(r1, r2, prm.h)
+                    a = forcing.ice_fraction(r1, r2, prm.rho_0)
+                    drag, turning = forcing.water_drag(a, prm.cw_cos, prm.cw_sin)
+                    cor = forcing.coriolis(m, prm.f) + turning
+                    wind = forcing.wind(a, prm.tau_ax if kind == 0 else prm.tau_ay)
+                    wp = u[i, j] if kind == 0 else v[i, j]
+                    w_old = u_n[i, j] if kind == 0 else v_n[i, j]
+                    # the cross faces, weighted by the density they carry (grid.momentum._cross)
+                    cross = 0.0
+                    if cor != 0.0:
+                        wsum = 0.0
+                        cnt = 0
+                        for q in range(4):
+                            c, rf = momentum._cross(kind, i, j, q, uid, vid, ru, rv, prm)
+                            if c >= 0:
+                                wsum += rf
+                                cnt += 1
+                        for q in range(4):
+                            c, rf = momentum._cross(kind, i, j, q, uid, vid, ru, rv, prm)
+                            if c >= 0:
+                                fi, fj, ok = elliptical._cross(kind, i, j, q, prm)
+                                wq = rf / wsum if wsum > 0.0 else 1.0 / cnt
+                                cross += wq * (v[fi, fj] if kind == 0 else u[fi, fj])
+                        cross *= -cor if kind == 0 else cor
+                    if kind == 0:
+                        stress = g * (sxx[c2i, c2j] - sxx[c1i, c1j]) + g * (tau[z2i, z2j] - tau[z1i, z1j])
+                    else:
+                        stress = g * (syy[c2i, c2j] - syy[c1i, c1j]) + g * (tau[z2i, z2j] - tau[z1i, z1j])
+                    mdt = m / dt
+                    # a face of little ice (the pack's edge) takes a beta as large as gives it the
+                    # pseudo-inertia of half a pack cell (Kimmritz et al.'s 2016 local beta): the
+                    # bound gamma grows as 1 / m, the fixed point does not depend on beta
+                    b = beta * max(1.0, m_ref / m)
+                    w = (b * mdt * wp + mdt * w_old + wind - cross - stress) / ((b + 1.0) * mdt + drag)
+                    change = max(change, abs(w - wp))
+                    if kind == 0:
+                        u_new[i, j] = w
+                    else:
+                        v_new[i, j] = w
         for i in range(nx + 1):
             for j in range(ny):
                 u[i, j] = u_new[i, j] if uid[i, j] >= 0 else 0.0

@@ -15,7 +15,7 @@ import numpy as np
 
 import scenes
 
-from . import forcing, implicit, kernels, numerics
+from . import forcing, implicit, kernels, mevp, numerics
 from . import numerics as numerics_mod
 from . import mesh as mesh_mod
 from .advection import SCHEMES
@@ -32,6 +32,7 @@ MAX_HALVINGS = 10
 #: as long (up to the advective limit and ``grid.dt_max``); a halved step's successors keep its size
 #: until then, so a stiff spell is not retried at the step that failed every time
 GROW_BELOW = 1.0 / 3.0
+LAG_FACES = True
 
 D_RHO, D_SPEED, D_ITER_MAX, D_CHANGE, D_DT_MIN, D_DT_MAX, D_GAP, D_UNKNOWNS, D_REMOVED = range(9)
 #: ist: steps, iterations of the steps taken, iterations of the attempts halved, halvings (all
@@ -76,12 +77,6 @@ class Simulation:
                 "the grid's Mohr-Coulomb law runs the paper's forcing (linear drag, a uniform wind, water at "
                 'rest); quadratic drag, wind fields and currents run with [rheology] kind = "elliptical"',
             )
-        if not is_elliptical(scene) and num.solver != "picard":
-            raise scenes.SceneError(
-                "grid.solver",
-                num.solver,
-                'mEVP carries the elliptical law ([rheology] kind = "elliptical"); the Mohr-Coulomb law runs "picard"',
-            )
         self.prm = Params(
             dx=num.dx,
             h=phys.h_ice,
@@ -116,6 +111,8 @@ class Simulation:
         self.n = int(self._cells.size)
         self.diag[D_GAP] = self._ice_gap(self.rho)
         self.params = self._resolved_params()
+        if num.solver == "mevp" and not is_elliptical(scene):
+            self._mevp_start()
 
     def _resolved_params(self) -> dict:
         d = self.num.to_dict()
@@ -179,19 +176,22 @@ class Simulation:
         for attempt in range(MAX_HALVINGS + 1):
             landing = t + dt >= t_target - 1e-9 * dt
             dt_try = t_target - t if landing else dt
-            rep = implicit.solve_step(
-                m,
-                prm,
-                self.work,
-                self.rho,
-                self.u,
-                self.v,
-                dt_try,
-                num.tol,
-                num.max_iter,
-                self._u_new,
-                self._v_new,
-            )
+            if num.solver == "mevp":
+                rep = self._mevp_step(dt_try)
+            else:
+                rep = implicit.solve_step(
+                    m,
+                    prm,
+                    self.work,
+                    self.rho,
+                    self.u,
+                    self.v,
+                    dt_try,
+                    num.tol,
+                    num.max_iter,
+                    self._u_new,
+                    self._v_new,
+                )
             why = self._rejected(rep, dt_try)
             if why is None:
                 break
@@ -214,6 +214,8 @@ class Simulation:
         self.u, self._u_new = self._u_new, self.u
         self.v, self._v_new = self._v_new, self.v
         self.eta[:] = self.work.eta
+        if num.solver == "mevp":
+            self.sxx[:], self.syy[:], self.tau[:] = self._mevp_stress
         # Mass below the threshold that makes a face an unknown is round-off, carried into open
         # water by round-off velocities; left there it crosses the threshold at a step that
         # round-off decides, differently on the two sides of a symmetric field, which then
@@ -238,6 +240,39 @@ class Simulation:
         d[D_GAP] = min(d[D_GAP], self._ice_gap(self.rho))
         d[D_UNKNOWNS] = max(d[D_UNKNOWNS], rep.n_unknowns)
         self._check(dt, rho_hi, speed)
+
+    def _mevp_start(self) -> None:
+        """The relaxed stresses of mEVP for the Mohr-Coulomb law (``grid.mevp``), carried from step
+        to step, and what its set-up states."""
+        m = self.mesh
+        self.sxx = np.zeros((m.nx, m.ny))
+        self.syy = np.zeros((m.nx, m.ny))
+        self.tau = np.zeros((m.nx + 1, m.ctype.shape[1]))
+        self._STATE = Simulation._STATE + ("sxx", "syy", "tau")
+        self.mevp_residual = math.nan
+        self.params["solver"] = (
+            f"backward Euler; mEVP (alpha {self.num.mevp_alpha:g}, beta {self.num.mevp_beta:g}, "
+            f"{self.num.mevp_iterations} iterations) about the Picard step's stress (Eq. 9 of the continuity "
+            "update, Eq. 8, the coast's coefficient)"
+        )
+
+    def _mevp_step(self, dt: float):
+        """One step's velocities by mEVP into ``_u_new, _v_new``, as a ``StepReport``."""
+        m, prm, w, num = self.mesh, self.prm, self.work, self.num
+        n = kernels.number_unknowns(self.rho, m.uwater, m.vwater, prm, w.uid, w.vid)
+        self._u_new[:] = self.u * (w.uid >= 0)
+        self._v_new[:] = self.v * (w.vid >= 0)
+        sxx, syy, tau = self.sxx.copy(), self.syy.copy(), self.tau.copy()
+        change = mevp.solve_mohr_coulomb(
+            self.rho, m.sea, m.uwater, m.vwater, m.ctype, m.cnx, m.cny, w.uid, w.vid, self.u, self.v,
+            self._u_new, self._v_new, prm, dt, num.mevp_alpha, num.mevp_beta, num.mevp_iterations, sxx, syy, tau,
+            w.p, w.slope, w.d, w.eta, w.exy, w.exy_ok, w.kz, w.ru, w.rv, w.rho_k, LAG_FACES)
+        self._mevp_stress = (sxx, syy, tau)
+        self.mevp_residual = change
+        if not math.isfinite(change):
+            return implicit.StepReport(num.mevp_iterations, False, change, n, ok=False,
+                                       reason="mEVP gave non-finite velocities")
+        return implicit.StepReport(num.mevp_iterations, True, change, n)
 
     def _rejected(self, rep, dt: float) -> str | None:
         """Why the solution of a step cannot be taken (None: it can; then ``_rho_new`` holds the
@@ -344,7 +379,7 @@ class Simulation:
     def diagnostics(self) -> dict:
         d, steps = self.diag, max(self.steps, 1)
         mass = float(self.rho.sum())
-        return {
+        out = {
             "rho_max_seen": float(d[D_RHO]),
             "rho_max_ratio": float(d[D_RHO] / self.num.rho_max),
             "rho_compression_max": float(d[D_RHO] / self.num.rho_0 - 1.0),
@@ -372,3 +407,8 @@ class Simulation:
             "mass_removed_rel": float(d[D_REMOVED]) / self.mass0 if self.mass0 else 0.0,
             "threads": 1,
         }
+        if self.num.solver == "mevp":
+            out["solver"] = "mevp"
+            out["mevp_iterations"] = self.num.mevp_iterations
+            out["mevp_residual_last_m_per_s"] = float(self.mevp_residual)
+        return out
