@@ -230,10 +230,11 @@ def test_bad_mevp_keys_are_refused_naming_field_value_and_range(key, value):
     assert "must be" in str(err.value)
 
 
-def test_mohr_coulomb_runs_picard_and_the_paper_forcing():
+def test_the_mohr_coulomb_law_keeps_the_paper_forcing_and_its_coast():
     with pytest.raises(scenes.SceneError) as err:
-        grid.Simulation(scenes.load("corner_coast", ["grid.solver=mevp"]))
-    assert err.value.field == "grid.solver"
+        grid.Simulation(scenes.load("corner_coast", ['physics.drag="quadratic"', "physics.rho_a=1.3", "physics.C_da=1.2e-3",
+                                                     "physics.rho_w=1026.0", "physics.C_dw=5.5e-3"]))
+    assert err.value.field == "physics.drag"
     with pytest.raises(scenes.SceneError) as err:
         grid.Simulation(scenes.load("corner_coast", ['rheology.kind="elliptical"']))
     assert err.value.field == "coast.boundary"  # the Coulomb wall is the Mohr-Coulomb law's
