@@ -6,7 +6,8 @@ see ``grid.implicit`` for the step, ``grid.numerics`` for the choices, docs/grid
 they measure.
 """
 
-from . import elliptical, kernels, mevp, momentum  # noqa: F401  (so the cache refresh sees their compiled functions)
+# imported so that the cache refresh sees their compiled functions
+from . import elliptical, kernels, mevp, momentum  # noqa: F401
 from .jit import refresh_stale_caches
 from .numerics import GridNumerics
 from .solver import Simulation

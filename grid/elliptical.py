@@ -299,8 +299,33 @@ def forcing_terms(kind, m, a, c, tau, uw, vw, prm):
 
 
 @kernel
-def assemble(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, uk, vk, tax, tay, uwu, vwu, uwv, vwv,
-             prm, dt, n, zeta, eta, P_r, cok, eta_z):
+def assemble(
+    h,
+    A,
+    sea,
+    uwater,
+    vwater,
+    uid,
+    vid,
+    u_n,
+    v_n,
+    uk,
+    vk,
+    tax,
+    tay,
+    uwu,
+    vwu,
+    uwv,
+    vwv,
+    prm,
+    dt,
+    n,
+    zeta,
+    eta,
+    P_r,
+    cok,
+    eta_z,
+):
     """The linear system of one Picard iteration about (uk, vk), rows scaled by their diagonal:
     ``(rows, cols, vals, b, diag)`` (COO, duplicates summed by the caller's conversion). zeta, eta,
     P_r, eta_z (from ``viscosities`` of the iterate) and the water drag's coefficient are lagged;
@@ -327,7 +352,9 @@ def assemble(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, uk, vk, tax, tay, uw
                 uw = uwu[i, j] if kind == 0 else uwv[i, j]
                 vw = vwu[i, j] if kind == 0 else vwv[i, j]
                 c = water_coefficient(wk, wx, uw, vw, kind, prm)
-                own, cross, rhs = forcing_terms(kind, m, a, c, tax[i, j] if kind == 0 else tay[i, j], uw, vw, prm)
+                own, cross, rhs = forcing_terms(
+                    kind, m, a, c, tax[i, j] if kind == 0 else tay[i, j], uw, vw, prm
+                )
                 # inertia and the drag along the face ...
                 coef = m / dt + own
                 nnz = _push(rows, cols, vals, nnz, r, r, coef)
@@ -350,12 +377,46 @@ def assemble(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, uk, vk, tax, tay, uw
                     cells = ((i, wrap_j(j - 1, prm), -1.0), (i, j, 1.0))
                     corners = ((i, j, -1.0), (i + 1, j, 1.0))
                 for ci, cj, sgn in cells:
-                    nnz = _normal_stress(kind, r, ci, cj, sgn / dx, uid, vid, zeta, eta, P_r, prm,
-                                         rows, cols, vals, nnz, diag, b)
+                    nnz = _normal_stress(
+                        kind,
+                        r,
+                        ci,
+                        cj,
+                        sgn / dx,
+                        uid,
+                        vid,
+                        zeta,
+                        eta,
+                        P_r,
+                        prm,
+                        rows,
+                        cols,
+                        vals,
+                        nnz,
+                        diag,
+                        b,
+                    )
                 for zi, zj, sgn in corners:
                     if cok[zi, zj]:
-                        nnz = _shear_stress(r, zi, zj, sgn / dx, h, sea, uwater, vwater, uid, vid, eta_z,
-                                            prm, rows, cols, vals, nnz, diag)
+                        nnz = _shear_stress(
+                            r,
+                            zi,
+                            zj,
+                            sgn / dx,
+                            h,
+                            sea,
+                            uwater,
+                            vwater,
+                            uid,
+                            vid,
+                            eta_z,
+                            prm,
+                            rows,
+                            cols,
+                            vals,
+                            nnz,
+                            diag,
+                        )
     for q in range(nnz):
         vals[q] /= diag[rows[q]]
     for r in range(n):
@@ -371,7 +432,7 @@ def _normal_stress(kind, r, ci, cj, g, uid, vid, zeta, eta, P_r, prm, rows, cols
     et = eta[ci, cj]
     if z == 0.0 and P_r[ci, cj] == 0.0:
         return nnz
-    c11 = (z + et) if kind == 0 else (z - et)   # coefficient of e11
+    c11 = (z + et) if kind == 0 else (z - et)  # coefficient of e11
     c22 = (z - et) if kind == 0 else (z + et)
     jn = wrap_j(cj + 1, prm)
     for fid, coef in ((uid[ci + 1, cj], c11), (uid[ci, cj], -c11), (vid[ci, jn], c22), (vid[ci, cj], -c22)):

@@ -35,8 +35,33 @@ from .mesh import WALL
 
 
 @kernel
-def solve(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, u, v, tax, tay, uwu, vwu, uwv, vwv, prm, dt,
-          alpha, beta, iterations, s1, s2, s12):
+def solve(
+    h,
+    A,
+    sea,
+    uwater,
+    vwater,
+    uid,
+    vid,
+    u_n,
+    v_n,
+    u,
+    v,
+    tax,
+    tay,
+    uwu,
+    vwu,
+    uwv,
+    vwv,
+    prm,
+    dt,
+    alpha,
+    beta,
+    iterations,
+    s1,
+    s2,
+    s12,
+):
     """``iterations`` mEVP iterations of one step from the iterate (u, v) (in: the start of the
     iteration, out: the step's velocities; u_n, v_n the previous step's) and the stresses (s1 =
     s11 + s22, s2 = s11 - s22 at centres, s12 at corners; in and out). Returns the largest face
@@ -57,7 +82,9 @@ def solve(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, u, v, tax, tay, uwu, vw
     inv_k = np.zeros((nx + 1, nyc))
     for i in range(nx + 1):
         for cj in range(nyc):
-            ok, cut, cub, cvr, cvl, jt, jb, ir, il = elliptical.corner_stencil(i, cj, h, sea, uwater, vwater, prm)
+            ok, cut, cub, cvr, cvl, jt, jb, ir, il = elliptical.corner_stencil(
+                i, cj, h, sea, uwater, vwater, prm
+            )
             if not ok:
                 continue
             k = 0
@@ -125,8 +152,12 @@ def solve(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, u, v, tax, tay, uwu, vw
             for cj in range(nyc):
                 if inv_k[i, cj] == 0.0:
                     continue
-                e12[i, cj] = (cc[i, cj, 0] * u[i, ci[i, cj, 0]] + cc[i, cj, 1] * u[i, ci[i, cj, 1]]
-                              + cc[i, cj, 2] * v[ci[i, cj, 2], cj] + cc[i, cj, 3] * v[ci[i, cj, 3], cj])
+                e12[i, cj] = (
+                    cc[i, cj, 0] * u[i, ci[i, cj, 0]]
+                    + cc[i, cj, 1] * u[i, ci[i, cj, 1]]
+                    + cc[i, cj, 2] * v[ci[i, cj, 2], cj]
+                    + cc[i, cj, 3] * v[ci[i, cj, 3], cj]
+                )
         # the centres' stresses
         for i in range(nx):
             for j in range(ny):
@@ -175,10 +206,14 @@ def solve(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, u, v, tax, tay, uwu, vw
                 for q in range(4):
                     wx += xu_w[i, j, q] * v[xu_i[i, j, q], xu_j[i, j, q]]
                 c = elliptical.water_coefficient(wp, wx, uwu[i, j], vwu[i, j], 0, prm)
-                own, cross, rhs = elliptical.forcing_terms(0, mu_[i, j], au_[i, j], c, tax[i, j], uwu[i, j],
-                                                           vwu[i, j], prm)
-                div = (0.5 * (s1[i, j] + s2[i, j] - s1[i - 1, j] - s2[i - 1, j])
-                       + s12[i, wrap_j(j + 1, prm)] - s12[i, j]) * inv_dx
+                own, cross, rhs = elliptical.forcing_terms(
+                    0, mu_[i, j], au_[i, j], c, tax[i, j], uwu[i, j], vwu[i, j], prm
+                )
+                div = (
+                    0.5 * (s1[i, j] + s2[i, j] - s1[i - 1, j] - s2[i - 1, j])
+                    + s12[i, wrap_j(j + 1, prm)]
+                    - s12[i, j]
+                ) * inv_dx
                 w = (beta * mdt * wp + mdt * u_n[i, j] + div + rhs - cross * wx) / ((beta + 1.0) * mdt + own)
                 change = max(change, abs(w - wp))
                 u_new[i, j] = w
@@ -192,10 +227,13 @@ def solve(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, u, v, tax, tay, uwu, vw
                 for q in range(4):
                     wx += xv_w[i, j, q] * u[xv_i[i, j, q], xv_j[i, j, q]]
                 c = elliptical.water_coefficient(wp, wx, uwv[i, j], vwv[i, j], 1, prm)
-                own, cross, rhs = elliptical.forcing_terms(1, mv_[i, j], av_[i, j], c, tay[i, j], uwv[i, j],
-                                                           vwv[i, j], prm)
+                own, cross, rhs = elliptical.forcing_terms(
+                    1, mv_[i, j], av_[i, j], c, tay[i, j], uwv[i, j], vwv[i, j], prm
+                )
                 jb = wrap_j(j - 1, prm)
-                div = (0.5 * (s1[i, j] - s2[i, j] - s1[i, jb] + s2[i, jb]) + s12[i + 1, j] - s12[i, j]) * inv_dx
+                div = (
+                    0.5 * (s1[i, j] - s2[i, j] - s1[i, jb] + s2[i, jb]) + s12[i + 1, j] - s12[i, j]
+                ) * inv_dx
                 w = (beta * mdt * wp + mdt * v_n[i, j] + div + rhs - cross * wx) / ((beta + 1.0) * mdt + own)
                 change = max(change, abs(w - wp))
                 v_new[i, j] = w
@@ -212,9 +250,40 @@ def solve(h, A, sea, uwater, vwater, uid, vid, u_n, v_n, u, v, tax, tay, uwu, vw
 
 
 @kernel
-def solve_mohr_coulomb(rho_n, sea, uwater, vwater, ctype, cnx, cny, uid, vid, u_n, v_n, u, v, prm, dt,
-                       alpha, beta, iterations, sxx, syy, tau, work_p, work_slope, work_d, work_eta, work_exy,
-                       work_ok, work_kz, ru, rv, rho_k, lag_faces):
+def solve_mohr_coulomb(
+    rho_n,
+    sea,
+    uwater,
+    vwater,
+    ctype,
+    cnx,
+    cny,
+    uid,
+    vid,
+    u_n,
+    v_n,
+    u,
+    v,
+    prm,
+    dt,
+    alpha,
+    beta,
+    iterations,
+    sxx,
+    syy,
+    tau,
+    work_p,
+    work_slope,
+    work_d,
+    work_eta,
+    work_exy,
+    work_ok,
+    work_kz,
+    ru,
+    rv,
+    rho_k,
+    lag_faces,
+):
     """mEVP for the paper's law: the same iteration with ``sigma(u^p)`` the stress the Picard step
     of ``grid.momentum`` linearises about (Eq. 9's pressure of the continuity update of u^p, Eq. 8's
     viscosity, the coast's Coulomb or no-slip coefficient), relaxed as the elliptical stresses are:
@@ -234,10 +303,42 @@ def solve_mohr_coulomb(rho_n, sea, uwater, vwater, ctype, cnx, cny, uid, vid, u_
         if it == 0 or not lag_faces:
             kernels.face_densities(rho_n, sea, u, v, dt, prm, ru, rv)
         kernels.continuity(rho_n, sea, ru, rv, u, v, dt, prm, rho_k)
-        momentum.linearise(rho_k, sea, u, v, uid, vid, ctype, cnx, cny, prm, work_p, work_slope, work_d,
-                           work_eta, work_exy, work_ok)
-        momentum.corner_coefficients(rho_k, sea, u, v, uid, vid, ctype, cnx, cny, prm, work_p, work_d, work_eta,
-                                     work_exy, work_ok, work_kz)
+        momentum.linearise(
+            rho_k,
+            sea,
+            u,
+            v,
+            uid,
+            vid,
+            ctype,
+            cnx,
+            cny,
+            prm,
+            work_p,
+            work_slope,
+            work_d,
+            work_eta,
+            work_exy,
+            work_ok,
+        )
+        momentum.corner_coefficients(
+            rho_k,
+            sea,
+            u,
+            v,
+            uid,
+            vid,
+            ctype,
+            cnx,
+            cny,
+            prm,
+            work_p,
+            work_d,
+            work_eta,
+            work_exy,
+            work_ok,
+            work_kz,
+        )
         for i in range(nx):
             for j in range(ny):
                 s_xx, s_yy = rheology.normal_stresses(work_p[i, j], work_eta[i, j], work_d[i, j])

@@ -85,8 +85,8 @@ SOLVERS = ("picard", "mevp")
 #: (2015) ask (the iteration's memory is ``(1 - 1/alpha)^p``; veris takes 400 at alpha = 500)
 MEVP_ALPHA, MEVP_BETA, MEVP_ITERATIONS = 300.0, 300.0, 500
 #: the constant c of Kimmritz et al.'s (2015) bound ``gamma = c zeta dt / (m dx^2)`` on our C
-#: grid: the spectral radius of the discrete viscous operator at uniform zeta, eta = zeta / e^2,
-#: times ``dx^2 / zeta`` (measured by power iteration on the Picard rows: docs/grid.md)
+#: grid: the spectral radius of ``dt M^-1`` times the discrete viscous operator at zeta_max,
+#: times ``m dx^2 / (zeta_max dt)`` (measured on the Picard rows: docs/grid.md)
 MEVP_C_GRID = 9.9
 MARGIN_FACTOR = 1.25
 #: cells added to the free-drift distance: the edge's numerical spread and the box-edge check
@@ -144,7 +144,8 @@ class GridNumerics:
         dx = number(table.get("dx", scene.ice.spacing), "grid.dx", lo=0, lo_open=True, hi=1e7, unit="m")
         rho_0 = scene.rho_pack
         if paper_forcing(scene):
-            ufd, vfd = free_drift_velocity(scene.physics, scene.wind, mass_per_area=rho_0 * scene.physics.h_ice)
+            mass = rho_0 * scene.physics.h_ice
+            ufd, vfd = free_drift_velocity(scene.physics, scene.wind, mass_per_area=mass)
             speed = math.hypot(ufd, vfd) if math.isfinite(ufd) else 0.0
         else:
             ufd = vfd = math.nan
@@ -215,7 +216,8 @@ class GridNumerics:
                 raise SceneError(
                     "grid.coast_bc",
                     table["coast_bc"],
-                    f"contradicts coast.boundary = {boundary!r} (leave grid.coast_bc out: the scene's law is used)",
+                    f"contradicts coast.boundary = {boundary!r} "
+                    "(leave grid.coast_bc out: the scene's law is used)",
                 )
             coast_bc = "no_slip" if boundary == "no_slip" else "coulomb"
             if boundary == "free_slip":
@@ -265,8 +267,8 @@ BYTES_PER_CELL = 7000.0
 #: nearly nothing, so the ice cells and the planned steps are what it scales with.
 SECONDS_PER_ICE_CELL_STEP = 6.0e-3
 #: mEVP's wall time per cell of the box and per iteration, s: its loops visit every cell, so the
-#: box's cells times the iterations price a step (the 64 x 64 mehlmann_box: 0.41 ms of CPU per
-#: iteration, 100 ns per cell, rounded up; docs/grid.md, "mEVP")
+#: box's cells times the iterations price a step (measured on mehlmann_box and rounded up for the
+#: shared machine: docs/grid.md, "Where the code's numbers come from")
 SECONDS_PER_CELL_ITERATION = 1.5e-7
 #: more cells than this and GridNumerics refuses the box
 MAX_CELLS = 4_000_000
@@ -295,7 +297,9 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
     ice_cells = max(1, math.ceil(scene.ice.area() / (dx * dx)))
     steps = math.ceil(scene.time.t_end / dt)
     if table.get("solver", "picard") == "mevp":
-        iterations = integer(table.get("mevp_iterations", MEVP_ITERATIONS), "grid.mevp_iterations", lo=1, hi=1_000_000)
+        iterations = integer(
+            table.get("mevp_iterations", MEVP_ITERATIONS), "grid.mevp_iterations", lo=1, hi=1_000_000
+        )
         seconds = steps * cells * iterations * SECONDS_PER_CELL_ITERATION
     else:
         seconds = steps * min(ice_cells, cells) * SECONDS_PER_ICE_CELL_STEP

@@ -16,8 +16,8 @@ import numpy as np
 import scenes
 
 from . import forcing, implicit, kernels, mevp, numerics
-from . import numerics as numerics_mod
 from . import mesh as mesh_mod
+from . import numerics as numerics_mod
 from .advection import SCHEMES
 from .kernels import CONC_MIN, Params
 from .numerics import GridNumerics
@@ -63,7 +63,10 @@ class Simulation:
     def __init__(self, scene: scenes.Scene, numerics: dict | None = None):
         self.scene = scene
         # a resolved GridNumerics is taken as it is (a test's hand-made lattice: the one-cell channel)
-        self.num = num = numerics if isinstance(numerics, GridNumerics) else GridNumerics.from_scene(scene, numerics)
+        if isinstance(numerics, GridNumerics):
+            self.num = num = numerics
+        else:
+            self.num = num = GridNumerics.from_scene(scene, numerics)
         self.mesh = m = mesh_mod.build(scene, num)
         phys = scene.physics
         if numerics_mod.paper_forcing(scene):
@@ -71,9 +74,10 @@ class Simulation:
         elif is_elliptical(scene):   # its forcing is on the faces (grid.solver_elliptical)
             c = {"tau_ax": 0.0, "tau_ay": 0.0, "f": phys.f, "cw_cos": 0.0, "cw_sin": 0.0}
         else:
+            quadratic = getattr(phys, "quadratic", False)
             raise scenes.SceneError(
-                "physics.drag" if getattr(phys, "quadratic", False) else "wind.kind",
-                getattr(phys, "drag", None) if getattr(phys, "quadratic", False) else getattr(scene.wind, "kind", None),
+                "physics.drag" if quadratic else "wind.kind",
+                phys.drag if quadratic else getattr(scene.wind, "kind", None),
                 "the grid's Mohr-Coulomb law runs the paper's forcing (linear drag, a uniform wind, water at "
                 'rest); quadratic drag, wind fields and currents run with [rheology] kind = "elliptical"',
             )
@@ -265,7 +269,8 @@ class Simulation:
         sxx, syy, tau = self.sxx.copy(), self.syy.copy(), self.tau.copy()
         change = mevp.solve_mohr_coulomb(
             self.rho, m.sea, m.uwater, m.vwater, m.ctype, m.cnx, m.cny, w.uid, w.vid, self.u, self.v,
-            self._u_new, self._v_new, prm, dt, num.mevp_alpha, num.mevp_beta, num.mevp_iterations, sxx, syy, tau,
+            self._u_new, self._v_new, prm, dt, num.mevp_alpha, num.mevp_beta, num.mevp_iterations,
+            sxx, syy, tau,
             w.p, w.slope, w.d, w.eta, w.exy, w.exy_ok, w.kz, w.ru, w.rv, w.rho_k, LAG_FACES)
         self._mevp_stress = (sxx, syy, tau)
         self.mevp_residual = change

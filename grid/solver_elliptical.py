@@ -124,7 +124,8 @@ class EllipticalSimulation(Simulation):
         num = self.num
         d = {
             "rheology": "elliptical",
-            "solver": "backward Euler; " + (
+            "solver": "backward Euler; "
+            + (
                 f"mEVP (alpha {num.mevp_alpha:g}, beta {num.mevp_beta:g}, {num.mevp_iterations} iterations)"
                 if num.solver == "mevp"
                 else "Picard (zeta, eta, P_r, water drag lagged) + Anderson(3); SuperLU"
@@ -162,7 +163,7 @@ class EllipticalSimulation(Simulation):
 
     # -- the step --------------------------------------------------------------------------------
     def _step(self, t_target: float) -> None:
-        num, prm, m, w = self.num, self.prm, self.mesh, self.w
+        num, m, w = self.num, self.mesh, self.w
         t = self.t
         dt = min(self._planned_dt(), self.st[2])
         n = elliptical.number_unknowns(self.h, m.uwater, m.vwater, self.ep, w.uid, w.vid)
@@ -188,7 +189,9 @@ class EllipticalSimulation(Simulation):
             dt = 0.5 * dt_try
         if attempt > 0:
             self.st[2] = dt
-        elif (num.solver == "mevp" or iterations <= GROW_BELOW * num.max_iter) and dt_try >= (1.0 - 1e-9) * dt:
+        elif (num.solver == "mevp" or iterations <= GROW_BELOW * num.max_iter) and dt_try >= (
+            1.0 - 1e-9
+        ) * dt:
             self.st[2] = min(max(self.st[2], 2.0 * dt), num.dt_max)
         dt = dt_try
         self.u, w.u_new = w.u_new, self.u
@@ -234,9 +237,32 @@ class EllipticalSimulation(Simulation):
             w.vk[:] = self.v * (w.vid >= 0)
             w.s1[:], w.s2[:], w.s12[:] = self.s1, self.s2, self.s12
             change = mevp.solve(
-                self.h, self.A, m.sea, m.uwater, m.vwater, w.uid, w.vid, self.u, self.v, w.uk, w.vk,
-                w.tax, w.tay, w.uwu, w.vwu, w.uwv, w.vwv, ep, dt, num.mevp_alpha, num.mevp_beta,
-                num.mevp_iterations, w.s1, w.s2, w.s12)
+                self.h,
+                self.A,
+                m.sea,
+                m.uwater,
+                m.vwater,
+                w.uid,
+                w.vid,
+                self.u,
+                self.v,
+                w.uk,
+                w.vk,
+                w.tax,
+                w.tay,
+                w.uwu,
+                w.vwu,
+                w.uwv,
+                w.vwv,
+                ep,
+                dt,
+                num.mevp_alpha,
+                num.mevp_beta,
+                num.mevp_iterations,
+                w.s1,
+                w.s2,
+                w.s12,
+            )
             w.u_new[:] = w.uk
             w.v_new[:] = w.vk
             self.mevp_residual = change
@@ -269,7 +295,9 @@ class EllipticalSimulation(Simulation):
         if not (np.all(np.isfinite(self.u)) and np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.h))):
             return self._fail(dt, "a non-finite velocity or thickness")
         if speed > self.num.max_speed:
-            return self._fail(dt, f"a speed above grid.max_speed ({speed:.4g} m/s > {self.num.max_speed:g} m/s)")
+            return self._fail(
+                dt, f"a speed above grid.max_speed ({speed:.4g} m/s > {self.num.max_speed:g} m/s)"
+            )
         if np.any(self.h[self.mesh.sea == 0] != 0.0):
             return self._fail(dt, "ice on a land cell")
 
@@ -278,8 +306,25 @@ class EllipticalSimulation(Simulation):
         """Strength, viscosities, strain rates and the stress (the VP stress of the velocities under
         Picard, the iterated one under mEVP) on the cells; s12 at the corners."""
         m, w, ep = self.mesh, self.w, self.ep
-        elliptical.viscosities(self.h, self.A, m.sea, m.uwater, m.vwater, self.u, self.v, ep, w.P, w.zeta,
-                               w.eta, w.P_r, w.e11, w.e22, w.e12, w.cok, w.eta_z)
+        elliptical.viscosities(
+            self.h,
+            self.A,
+            m.sea,
+            m.uwater,
+            m.vwater,
+            self.u,
+            self.v,
+            ep,
+            w.P,
+            w.zeta,
+            w.eta,
+            w.P_r,
+            w.e11,
+            w.e22,
+            w.e12,
+            w.cok,
+            w.eta_z,
+        )
         s11, s22, s12 = np.zeros_like(self.h), np.zeros_like(self.h), np.zeros_like(self.s12)
         if self.num.solver == "mevp":
             s11[:] = 0.5 * (self.s1 + self.s2)
@@ -298,7 +343,9 @@ class EllipticalSimulation(Simulation):
         jn = (np.arange(m.ny) + 1) % nyc
         # corner values to centres: the mean of the four (s12) and of the four squares (e12)
         c12 = 0.25 * (s12[:-1, : m.ny] + s12[1:, : m.ny] + s12[:-1, jn] + s12[1:, jn])
-        e12sq = 0.25 * (w.e12[:-1, : m.ny] ** 2 + w.e12[1:, : m.ny] ** 2 + w.e12[:-1, jn] ** 2 + w.e12[1:, jn] ** 2)
+        e12sq = 0.25 * (
+            w.e12[:-1, : m.ny] ** 2 + w.e12[1:, : m.ny] ** 2 + w.e12[:-1, jn] ** 2 + w.e12[1:, jn] ** 2
+        )
         ice = self.h > H_MIN
         shear = np.where(ice, np.sqrt((w.e11 - w.e22) ** 2 + 4.0 * e12sq), 0.0)
         div = np.where(ice, w.e11 + w.e22, 0.0)
@@ -364,7 +411,11 @@ class _Work:
         self.uid = np.full((nx + 1, ny), -1, np.int64)
         self.vid = np.full((nx, nyv), -1, np.int64)
         for name, shape in (("u", (nx + 1, ny)), ("v", (nx, nyv))):
-            for k in ("uk", "u_new", "ru", "tax", "uwu", "vwu") if name == "u" else ("vk", "v_new", "rv", "tay", "uwv", "vwv"):
+            for k in (
+                ("uk", "u_new", "ru", "tax", "uwu", "vwu")
+                if name == "u"
+                else ("vk", "v_new", "rv", "tay", "uwv", "vwv")
+            ):
                 setattr(self, k, np.zeros(shape))
         for k in ("P", "zeta", "eta", "P_r", "e11", "e22", "s1", "s2", "h_new", "A_new"):
             setattr(self, k, np.zeros((nx, ny)))
@@ -398,14 +449,54 @@ class _PicardSystem:
     def linearise(self, x, pressure_at_start: bool = False):
         s, w, m, ep = self.sim, self.sim.w, self.sim.mesh, self.sim.ep
         kernels.scatter(x, w.uid, w.vid, w.uk, w.vk)
-        elliptical.viscosities(s.h, s.A, m.sea, m.uwater, m.vwater, w.uk, w.vk, ep, w.P, w.zeta, w.eta, w.P_r,
-                               w.e11, w.e22, w.e12, w.cok, w.eta_z)
+        elliptical.viscosities(
+            s.h,
+            s.A,
+            m.sea,
+            m.uwater,
+            m.vwater,
+            w.uk,
+            w.vk,
+            ep,
+            w.P,
+            w.zeta,
+            w.eta,
+            w.P_r,
+            w.e11,
+            w.e22,
+            w.e12,
+            w.cok,
+            w.eta_z,
+        )
         rows, cols, vals, b, diag = elliptical.assemble(
-            s.h, s.A, m.sea, m.uwater, m.vwater, w.uid, w.vid, s.u, s.v, w.uk, w.vk, w.tax, w.tay, w.uwu, w.vwu,
-            w.uwv, w.vwv, ep, self.dt, self.n, w.zeta, w.eta, w.P_r, w.cok, w.eta_z)
+            s.h,
+            s.A,
+            m.sea,
+            m.uwater,
+            m.vwater,
+            w.uid,
+            w.vid,
+            s.u,
+            s.v,
+            w.uk,
+            w.vk,
+            w.tax,
+            w.tay,
+            w.uwu,
+            w.vwu,
+            w.uwv,
+            w.vwv,
+            ep,
+            self.dt,
+            self.n,
+            w.zeta,
+            w.eta,
+            w.P_r,
+            w.cok,
+            w.eta_z,
+        )
         return sp.csc_matrix((vals, (rows, cols)), shape=(self.n, self.n)), b, diag
 
     def solve(self, a, b):
         self.factorisations += 1
         return implicit.splu(a, permc_spec="COLAMD").solve(b)
-

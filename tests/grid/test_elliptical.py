@@ -67,8 +67,18 @@ def test_free_drift_with_quadratic_drag(solver):
     )
     sim = simulate(sc, {"solver": solver, "dt_max": 600.0, "tol": 1e-8, "max_iter": 200}, 6 * 3600.0)
     ua, va = analytic.quadratic_free_drift_velocity(
-        U_a=10.0 * math.cos(math.pi / 4), V_a=10.0 * math.sin(math.pi / 4), m=900.0, f=1.46e-4, rho_a=1.3,
-        C_da=1.2e-3, rho_w=1026.0, C_dw=5.5e-3, alpha_deg=10.0, beta_deg=15.0, U_w=0.05, V_w=-0.02,
+        U_a=10.0 * math.cos(math.pi / 4),
+        V_a=10.0 * math.sin(math.pi / 4),
+        m=900.0,
+        f=1.46e-4,
+        rho_a=1.3,
+        C_da=1.2e-3,
+        rho_w=1026.0,
+        C_dw=5.5e-3,
+        alpha_deg=10.0,
+        beta_deg=15.0,
+        U_w=0.05,
+        V_w=-0.02,
         geostrophic_tilt=True,
     )
     f = sim.fields()
@@ -93,7 +103,12 @@ def strip(factor, k_t):
         {"speed": math.sqrt(tau / (1.3 * 1.2e-3)), "zeta_deg": 0.0},
         {"spacing": dx, "region": {"kind": "rectangle", "x": [0.0, W], "y": [0.0, dx]}},
         rheology={"k_t": k_t},
-        coast={"points": [[W, -3e5], [W, 3e5]], "land": "right", "corners": "sharp", "boundary": "free_slip"},
+        coast={
+            "points": [[W, -3e5], [W, 3e5]],
+            "land": "right",
+            "corners": "sharp",
+            "boundary": "free_slip",
+        },
     )
     return sc, tau, dx
 
@@ -120,7 +135,9 @@ def test_the_free_edge_carries_the_uniaxial_compressive_strength(k_t):
     against the water drag on its side faces, so its centre carries a small s22 (2-3 % of s11 at
     5 km), which the ellipse lets add some 5 % to |s11|."""
     sc, tau, dx = strip(0.7, k_t)
-    r = strip_row(simulate(sc, {"solver": "picard", "dt_max": 600.0, "tol": 1e-7, "max_iter": 300}, 3 * 3600.0), dx)
+    r = strip_row(
+        simulate(sc, {"solver": "picard", "dt_max": 600.0, "tol": 1e-7, "max_iter": 300}, 3 * 3600.0), dx
+    )
     assert np.all(np.abs(r["s11"] / (-tau * r["x"]) - 1.0) < 1e-3)
     assert np.all(np.abs(r["s22"]) < 1e-3 * np.abs(r["s11"]))
     assert np.all(np.abs(r["u"]) < 1e-3)  # creeping
@@ -138,20 +155,34 @@ def test_the_free_edge_carries_the_uniaxial_compressive_strength(k_t):
 # -- the one-cell channel (CICE issue 687) --------------------------------------------------------
 
 DY = 20000.0
-CHANNEL = ae.ChannelParams(P=27500.0, e=2.0, k_t=0.0, delta_min=2e-9, width=DY, rho_a=1.2, C_da=1.2e-3,
-                           rho_w=1026.0, C_dw=5.5e-3)
+CHANNEL = ae.ChannelParams(
+    P=27500.0, e=2.0, k_t=0.0, delta_min=2e-9, width=DY, rho_a=1.2, C_da=1.2e-3, rho_w=1026.0, C_dw=5.5e-3
+)
 
 
 def channel(U_a):
     """Ice one cell (Dy = 20 km) wide, periodic along y, between the box's west edge and a no-slip
     coast at x = Dy (both no-slip walls on the C grid), the wind along the channel."""
     return scene(
-        {"f": 0.0, "alpha_deg": 0.0, "beta_deg": 0.0, "drag": "quadratic", "rho_a": 1.2, "C_da": 1.2e-3,
-         "rho_w": 1026.0, "C_dw": 5.5e-3},
+        {
+            "f": 0.0,
+            "alpha_deg": 0.0,
+            "beta_deg": 0.0,
+            "drag": "quadratic",
+            "rho_a": 1.2,
+            "C_da": 1.2e-3,
+            "rho_w": 1026.0,
+            "C_dw": 5.5e-3,
+        },
         {"speed": U_a, "zeta_deg": 90.0},
         {"spacing": DY, "region": {"kind": "rectangle", "x": [0.0, DY], "y": [0.0, 4 * DY]}},
         domain={"periodic_y": 4 * DY},
-        coast={"points": [[DY, -1e5], [DY, 2e5]], "land": "right", "corners": "sharp", "boundary": "no_slip"},
+        coast={
+            "points": [[DY, -1e5], [DY, 2e5]],
+            "land": "right",
+            "corners": "sharp",
+            "boundary": "no_slip",
+        },
     )
 
 
@@ -163,8 +194,12 @@ def test_the_one_cell_channel_of_cice_issue_687(solver, factor):
     analytic's 21.85 m/s for the issue's parameters."""
     U_star = ae.channel_threshold_wind(CHANNEL)
     assert U_star == pytest.approx(21.85, abs=0.01)
-    sim = simulate(channel(factor * U_star), {"solver": solver, "dt_max": 600.0, "tol": 1e-9, "max_iter": 200,
-                                                "margin": 1e6}, 6 * 3600.0, {"x0": 0.0, "nx": 1})
+    sim = simulate(
+        channel(factor * U_star),
+        {"solver": solver, "dt_max": 600.0, "tol": 1e-9, "max_iter": 200, "margin": 1e6},
+        6 * 3600.0,
+        {"x0": 0.0, "nx": 1},
+    )
     v = sim.fields()["v"]
     assert np.all(np.abs(v / ae.channel_speed(factor * U_star, CHANNEL) - 1.0) < 0.01)
     delta = 2.0 * v / (2.0 * DY)  # 2 u / (e Dy), e = 2
@@ -180,20 +215,41 @@ def test_mevp_converges_to_the_picard_step_as_its_iterations_grow():
     the largest face difference from Picard's converged step falls with the iterations, to
     round-off at 10^4."""
     sc = scene(
-        {"f": 1.46e-4, "alpha_deg": 0.0, "beta_deg": 0.0, "drag": "quadratic", "rho_a": 1.2, "C_da": 1.2e-3,
-         "rho_w": 1026.0, "C_dw": 5.5e-3},
+        {
+            "f": 1.46e-4,
+            "alpha_deg": 0.0,
+            "beta_deg": 0.0,
+            "drag": "quadratic",
+            "rho_a": 1.2,
+            "C_da": 1.2e-3,
+            "rho_w": 1026.0,
+            "C_dw": 5.5e-3,
+        },
         {"speed": 40.0, "zeta_deg": 80.0},
-        {"spacing": DY, "region": {"kind": "rectangle", "x": [0.0, 4 * DY], "y": [0.0, 4 * DY]},
-         "thickness_amplitude": 0.2, "thickness_wavenumbers": [1e-4, 7e-5]},
+        {
+            "spacing": DY,
+            "region": {"kind": "rectangle", "x": [0.0, 4 * DY], "y": [0.0, 4 * DY]},
+            "thickness_amplitude": 0.2,
+            "thickness_wavenumbers": [1e-4, 7e-5],
+        },
         domain={"periodic_y": 4 * DY},
-        coast={"points": [[4 * DY, -1e5], [4 * DY, 2e5]], "land": "right", "corners": "sharp", "boundary": "no_slip"},
+        coast={
+            "points": [[4 * DY, -1e5], [4 * DY, 2e5]],
+            "land": "right",
+            "corners": "sharp",
+            "boundary": "no_slip",
+        },
     )
     box = {"x0": 0.0, "nx": 4}
-    ref = simulate(sc, {"solver": "picard", "dt_max": 600.0, "tol": 1e-12, "max_iter": 500, "margin": 1e6}, 600.0, box)
+    ref = simulate(
+        sc, {"solver": "picard", "dt_max": 600.0, "tol": 1e-12, "max_iter": 500, "margin": 1e6}, 600.0, box
+    )
     assert ref.diagnostics()["halvings"] == 0
     errors = []
     for it in (100, 1000, 3000, 10000):
-        s = simulate(sc, {"solver": "mevp", "dt_max": 600.0, "mevp_iterations": it, "margin": 1e6}, 600.0, box)
+        s = simulate(
+            sc, {"solver": "mevp", "dt_max": 600.0, "mevp_iterations": it, "margin": 1e6}, 600.0, box
+        )
         errors.append(max(np.abs(s.u - ref.u).max(), np.abs(s.v - ref.v).max()))
     assert errors == sorted(errors, reverse=True)
     assert errors[-1] < 1e-9 * np.abs(ref.v).max()
@@ -232,8 +288,18 @@ def test_bad_mevp_keys_are_refused_naming_field_value_and_range(key, value):
 
 def test_the_mohr_coulomb_law_keeps_the_paper_forcing_and_its_coast():
     with pytest.raises(scenes.SceneError) as err:
-        grid.Simulation(scenes.load("corner_coast", ['physics.drag="quadratic"', "physics.rho_a=1.3", "physics.C_da=1.2e-3",
-                                                     "physics.rho_w=1026.0", "physics.C_dw=5.5e-3"]))
+        grid.Simulation(
+            scenes.load(
+                "corner_coast",
+                [
+                    'physics.drag="quadratic"',
+                    "physics.rho_a=1.3",
+                    "physics.C_da=1.2e-3",
+                    "physics.rho_w=1026.0",
+                    "physics.C_dw=5.5e-3",
+                ],
+            )
+        )
     assert err.value.field == "physics.drag"
     with pytest.raises(scenes.SceneError) as err:
         grid.Simulation(scenes.load("corner_coast", ['rheology.kind="elliptical"']))
@@ -249,21 +315,35 @@ def test_the_mevp_bound_is_checked_at_set_up():
     assert sim.mevp_gamma == pytest.approx(9.9 * 27500.0 * 120.0 / (2 * 2e-9 * 900.0 * 8000.0**2))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        grid.Simulation(box_scene(["grid.solver=mevp", "grid.dt_max=120.0", "grid.mevp_alpha=500.0",
-                                   "grid.mevp_beta=500.0"]))
+        grid.Simulation(
+            box_scene(
+                ["grid.solver=mevp", "grid.dt_max=120.0", "grid.mevp_alpha=500.0", "grid.mevp_beta=500.0"]
+            )
+        )
 
 
 def test_the_estimate_prices_mevp_by_iterations_and_cells():
     base = grid.Simulation.estimate(box_scene(["grid.solver=mevp", "grid.dt_max=120.0"]))
-    more = grid.Simulation.estimate(box_scene(["grid.solver=mevp", "grid.dt_max=120.0", "grid.mevp_iterations=1000"]))
+    more = grid.Simulation.estimate(
+        box_scene(["grid.solver=mevp", "grid.dt_max=120.0", "grid.mevp_iterations=1000"])
+    )
     assert base["count"] == 64 * 64
     assert base["steps"] == 1440
     assert more["seconds"] == pytest.approx(2.0 * base["seconds"])
 
 
 def test_the_box_runs_and_reports_its_solver():
-    sim = grid.Simulation(box_scene(["grid.solver=mevp", "grid.dt_max=120.0", "grid.mevp_iterations=50",
-                                     "grid.mevp_alpha=500.0", "grid.mevp_beta=500.0"]))
+    sim = grid.Simulation(
+        box_scene(
+            [
+                "grid.solver=mevp",
+                "grid.dt_max=120.0",
+                "grid.mevp_iterations=50",
+                "grid.mevp_alpha=500.0",
+                "grid.mevp_beta=500.0",
+            ]
+        )
+    )
     assert (sim.mesh.nx, sim.mesh.ny) == (64, 64)  # the basin's box: the coast's extent
     assert sim.advance(600.0, 10)
     d = sim.diagnostics()
@@ -293,4 +373,6 @@ def test_the_grid_law_is_analytics(reg):
         za, etaa, pra = ae.viscosities(e11, e22, e12, h, A, regularisation=reg, **kw)
         assert (z, eta, pr) == pytest.approx((za, etaa, pra), rel=1e-12)
         s11 = (z + eta) * e11 + (z - eta) * e22 - 0.5 * pr
-        assert s11 == pytest.approx(ae.stress(e11, e22, e12, h, A, regularisation=reg, **kw)[0], rel=1e-10, abs=1e-9)
+        assert s11 == pytest.approx(
+            ae.stress(e11, e22, e12, h, A, regularisation=reg, **kw)[0], rel=1e-10, abs=1e-9
+        )
