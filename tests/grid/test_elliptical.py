@@ -376,3 +376,19 @@ def test_the_grid_law_is_analytics(reg):
         assert s11 == pytest.approx(
             ae.stress(e11, e22, e12, h, A, regularisation=reg, **kw)[0], rel=1e-10, abs=1e-9
         )
+
+
+@pytest.mark.parametrize("solver", ["picard", "mevp"])
+def test_an_elliptical_checkpoint_resumes_bit_for_bit(solver):
+    sets = [f"grid.solver={solver}", "grid.dt_max=120.0", "grid.mevp_iterations=40", "grid.mevp_alpha=500.0",
+            "grid.mevp_beta=500.0", "ice.spacing=32000.0"]
+    a = grid.Simulation(box_scene(sets))
+    a.advance(240.0, 10)
+    saved = a.state()
+    a.advance(480.0, 10)
+    b = grid.Simulation(box_scene(sets))
+    b.restore(saved)
+    b.advance(480.0, 10)
+    fa, fb = a.fields(), b.fields()
+    for k in fa:
+        assert np.array_equal(fa[k], fb[k]), k
