@@ -31,8 +31,9 @@ RUNS = (
 GATE = "mouth"
 
 
-def cases(quick: bool):
-    return [case(STRAIT, method, quick=quick, **sets) for _, _, method, sets in RUNS]
+def cases(quick: bool, runs_spec=RUNS, base=None):
+    """The strait's runs of ``runs_spec`` with the overrides ``base`` (``section__key`` keywords) under each."""
+    return [case(STRAIT, method, quick=quick, **{**(base or {}), **sets}) for _, _, method, sets in runs_spec]
 
 
 def _map(result, bounds):
@@ -42,10 +43,10 @@ def _map(result, bounds):
     return gx, gy, np.hypot(f["u"], f["v"])
 
 
-def verdicts(runs, quick: bool) -> list[dict]:
+def verdicts(runs, quick: bool, runs_spec=RUNS, base=None) -> list[dict]:
     """Per method: its label, colour, run and the gate's summary (arch or flow, when, where)."""
     out = []
-    for (label, colour, _, _), c in zip(RUNS, cases(quick)):
+    for (label, colour, _, _), c in zip(runs_spec, cases(quick, runs_spec, base)):
         run = runs[c]
         out.append(
             {"label": label, "colour": colour, "run": run, "gate": (run.summary.get("gates") or {}).get(GATE, {})}
@@ -54,7 +55,13 @@ def verdicts(runs, quick: bool) -> list[dict]:
 
 
 def draw(runs, out_dir, quick: bool) -> Section:
-    items = verdicts(runs, quick)
+    return draw_strait(runs, out_dir, quick, name=NAME, title="The strait: arch or flow at the channel's mouth")
+
+
+def draw_strait(runs, out_dir, quick: bool, *, name: str, title: str, runs_spec=RUNS, base=None, law="") -> Section:
+    """The strait's figure and REPORT section for the runs ``runs_spec`` on the scene with ``base``
+    overrides; ``law`` names the physics in the section's text."""
+    items = verdicts(runs, quick, runs_spec, base)
     scene = items[0]["run"].result.scene
     gate = next(g for g in scene.gates if g.name == GATE)
     x0, x1, y0, y1 = scene.ice.bounds()
@@ -112,7 +119,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         title="(f) the flux against the arch criterion",
     )
     rel.legend(fontsize=8, loc="lower left")
-    path = save(fig, out_dir, NAME)
+    path = save(fig, out_dir, name)
     numbers = []
     for it in items:
         g, summary = it["gate"], it["run"].summary
@@ -136,10 +143,10 @@ def draw(runs, out_dir, quick: bool) -> Section:
             )
         )
     return Section(
-        NAME,
-        "The strait: arch or flow at the channel's mouth",
+        name,
+        title,
         [path],
-        "(a-d) speed at the end (SPH and DEM kernel-averaged with h = Delta, the grid on its cells; blank "
+        law + "(a-d) speed at the end (SPH and DEM kernel-averaged with h = Delta, the grid on its cells; blank "
         "where the ice covers less than half the sea), the coasts (black), the 1/2 ice edge (red), the gate "
         "(magenta) and, where the ice arched, the arch's mean position (white dashes, comparisons/arch.py); "
         "(e) the mass flux through the gate; (f) its magnitude over its first-day peak, with the arch "

@@ -1,0 +1,64 @@
+"""The strait with the sea-ice field's law (docs/rheology.md, docs/strait.md): the `strait` scene
+run with Hibler's elliptical rheology at e = 2, quadratic drag, free-slip coasts and compact ice,
+as Marquis et al. (2024) run their SPH arch, by SPH (explicit and implicit stress) and the grid
+(Picard and mEVP). A cohesionless Mohr-Coulomb pack never arched in the strait (strait_arch,
+arch_regime_map); the ellipse has a finite uniaxial compressive strength (analytic.elliptical),
+so an arch is possible: does each method form one at 5.3 m/s?"""
+
+from __future__ import annotations
+
+from .common import Section
+from .strait_arch import cases as _cases
+from .strait_arch import draw_strait
+from .strait_arch import verdicts as _verdicts
+
+NAME = "strait_elliptical"
+
+#: The strait's file with the field's law: Marquis et al.'s e = 2, their free-slip walls, compact
+#: ice (A = 1: the strength exp(-C (1 - A)) of the file's 0.8 would be 2 % of compact ice's), the
+#: field's quadratic drag coefficients and no turning angles (SIMP has none); P*, C and delta_min
+#: at the scene defaults (2.75e4 N m^-2, 20, 2e-9 s^-1).
+ELLIPTICAL = {
+    "rheology__kind": "elliptical",
+    "rheology__e": 2.0,
+    "physics__drag": "quadratic",
+    "physics__rho_a": 1.3,
+    "physics__C_da": 1.2e-3,
+    "physics__rho_w": 1026.0,
+    "physics__C_dw": 5.5e-3,
+    "physics__alpha_deg": 0.0,
+    "physics__beta_deg": 0.0,
+    "coasts__0__boundary": "free_slip",
+    "coasts__1__boundary": "free_slip",
+    "ice__concentration": 1.0,
+}
+
+#: (label, colour, method, numerics overrides)
+RUNS = (
+    ("SPH explicit", "C0", "sph", {}),
+    ("SPH implicit", "C2", "sph", {"sph__stress": "implicit", "sph__C": 1.0}),
+    ("grid Picard", "C3", "grid", {"grid__solver": "picard"}),
+    ("grid mEVP", "C4", "grid", {"grid__solver": "mevp"}),
+)
+
+
+def cases(quick: bool):
+    return _cases(quick, RUNS, ELLIPTICAL)
+
+
+def verdicts(runs, quick: bool) -> list[dict]:
+    return _verdicts(runs, quick, RUNS, ELLIPTICAL)
+
+
+def draw(runs, out_dir, quick: bool) -> Section:
+    return draw_strait(
+        runs,
+        out_dir,
+        quick,
+        name=NAME,
+        title="The strait with the elliptical law (e = 2, free slip, quadratic drag): arch or flow",
+        runs_spec=RUNS,
+        base=ELLIPTICAL,
+        law="Elliptical VP at e = 2 with free-slip coasts, quadratic drag and compact ice (Marquis et al. "
+        "2024's set-up on our strait's geometry). ",
+    )
