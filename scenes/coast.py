@@ -155,8 +155,9 @@ class Coast:
             "land": self.land,
             "corners": self.corners,
             "corner_radius": self.corner_radius,
-            "mu": self.mu,
         }
+        if self.boundary == "friction":
+            out["mu"] = self.mu  # the other laws have no friction (a scene giving one is refused)
         if self.closed:
             out["closed"] = True
         if self.boundary != "friction":

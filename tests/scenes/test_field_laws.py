@@ -201,3 +201,11 @@ def test_the_discrete_methods_refuse_the_field_laws_by_name(method):
         with pytest.raises(scenes.SceneError) as err:
             cls(scenes.load("straight_coast", overrides=overrides))
         assert err.value.field == field
+
+
+@pytest.mark.parametrize("name", ["mehlmann_box", "straight_coast", "strait"])
+def test_a_scene_reads_back_from_its_own_dict(name):
+    """A run writes its scene as plain data and a resume or a cached read loads it again."""
+    s = scenes.load(name, overrides=["rheology.kind=elliptical"] if name == "strait" else [])
+    again = scenes.Scene.from_dict(s.to_dict())
+    assert again.physical_key() == s.physical_key()
