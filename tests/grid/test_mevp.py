@@ -14,3 +14,17 @@ def test_mevp_carries_the_straight_coast_to_eqs_41_and_39():
     assert s["v_rel_error"] < 0.01  # Eq. 41 (Picard at 7 km: 0.58 %, docs/grid.md)
     assert s["p_slope_rel_error"] < 0.01  # Eq. 39
     assert result.diagnostics["solver"] == "mevp" and result.diagnostics["mevp_iterations"] == 500
+
+
+def test_the_scene_coast_boundary_is_the_grid_coast_law():
+    """``coast.boundary = "no_slip"`` runs today's ``grid.coast_bc = "no_slip"`` bit for bit, and
+    ``"free_slip"`` the Coulomb wall with mu = 0 (no tangential stress)."""
+    short = ["time.t_end=7200.0"]
+    a = runner.execute(scenes.load("straight_coast", short + ['coast.boundary="no_slip"']), "grid", None)
+    b = runner.execute(scenes.load("straight_coast", short + ['grid.coast_bc="no_slip"']), "grid", None)
+    for k in a.fields:
+        assert a.fields[k].tobytes() == b.fields[k].tobytes(), k
+    c = runner.execute(scenes.load("straight_coast", short + ['coast.boundary="free_slip"']), "grid", None)
+    d = runner.execute(scenes.load("straight_coast", short + ["coast.mu=0.0"]), "grid", None)
+    for k in c.fields:
+        assert c.fields[k].tobytes() == d.fields[k].tobytes(), k
