@@ -25,7 +25,25 @@ import scipy.sparse as sp
 import scenes
 
 from . import elliptical, implicit, kernels, mevp, rheology
-from .solver import GROW_BELOW, MAX_HALVINGS, Simulation
+from .numerics import MEVP_C_GRID, coast_boundary
+from .solver import (
+    D_CHANGE,
+    D_DT_MAX,
+    D_DT_MIN,
+    D_ITER_MAX,
+    D_REMOVED,
+    D_RHO,
+    D_SPEED,
+    D_UNKNOWNS,
+    GROW_BELOW,
+    I_HALVINGS,
+    I_ITER,
+    I_ITER_LOST,
+    I_STEPS,
+    I_UNCONVERGED,
+    MAX_HALVINGS,
+    Simulation,
+)
 
 #: a cell with less mean thickness than this is open water, m (its faces are not solved)
 H_MIN = 1e-9
@@ -88,7 +106,7 @@ class EllipticalSimulation(Simulation):
         self.h[m.sea == 0] = 0.0
         self.A[m.sea == 0] = 0.0
         self.mass0 = float(self.h.sum())
-        self.diag[0] = float(self.h.max())
+        self.diag[D_RHO] = float(self.h.max())  # the thickest cell, m
         nyc = m.ctype.shape[1]
         self.s1 = np.zeros((m.nx, m.ny))
         self.s2 = np.zeros((m.nx, m.ny))
@@ -98,7 +116,7 @@ class EllipticalSimulation(Simulation):
         self.mevp_residual = math.nan
         self.mevp_gamma = math.nan
         if num.solver == "mevp":
-            self.mevp_gamma = mevp_gamma(scene, num.dt_max, m.dx, _c_grid())
+            self.mevp_gamma = mevp_gamma(scene, num.dt_max, m.dx, MEVP_C_GRID)
             if num.mevp_alpha * num.mevp_beta < self.mevp_gamma:
                 warnings.warn(
                     f"grid.mevp_alpha * grid.mevp_beta = {num.mevp_alpha * num.mevp_beta:.4g} is below "
@@ -109,8 +127,6 @@ class EllipticalSimulation(Simulation):
         self.params.update(self._elliptical_params())
 
     def _boundary(self) -> str:
-        from .numerics import coast_boundary
-
         b = coast_boundary(self.scene)
         if self.scene.coast is not None and b == "friction":
             raise scenes.SceneError(
@@ -133,7 +149,7 @@ class EllipticalSimulation(Simulation):
         }
         if num.solver == "mevp":
             d["mevp_gamma"] = self.mevp_gamma
-            d["mevp_c_grid"] = _c_grid()
+            d["mevp_c_grid"] = MEVP_C_GRID
         return d
 
     # -- forcing -------------------------------------------------------------------------------
@@ -183,9 +199,9 @@ class EllipticalSimulation(Simulation):
                 break
             if attempt == MAX_HALVINGS:
                 return self._fail(dt_try, why + f", even after {MAX_HALVINGS} halvings of the step")
-            self.ist[4] += 0 if converged else 1
-            self.ist[2] += iterations
-            self.ist[3] += 1
+            self.ist[I_UNCONVERGED] += 0 if converged else 1
+            self.ist[I_ITER_LOST] += iterations
+            self.ist[I_HALVINGS] += 1
             dt = 0.5 * dt_try
         if attempt > 0:
             self.st[2] = dt
@@ -202,24 +218,24 @@ class EllipticalSimulation(Simulation):
         self.A, w.A_new = w.A_new, self.A
         np.minimum(self.A, 1.0, out=self.A)  # ridging: A capped, h keeps the volume
         below = self.h <= H_MIN
-        self.diag[8] += float(self.h[below].sum())
+        self.diag[D_REMOVED] += float(self.h[below].sum())
         self.h[below] = 0.0
         self.A[below] = 0.0
         self.rho = self.h  # for the base class's checks (ice on land, at the box edge)
         self.st[0] = t_target if landing else t + dt
         self.st[1] = dt
-        self.ist[0] += 1
-        self.ist[1] += iterations
+        self.ist[I_STEPS] += 1
+        self.ist[I_ITER] += iterations
         d = self.diag
         speed = kernels.max_speed(self.u, self.v)
-        d[0] = max(d[0], float(self.h.max()))
-        d[1] = max(d[1], speed)
-        d[2] = max(d[2], iterations)
-        d[3] = max(d[3], change if iterations else 0.0)
+        d[D_RHO] = max(d[D_RHO], float(self.h.max()))
+        d[D_SPEED] = max(d[D_SPEED], speed)
+        d[D_ITER_MAX] = max(d[D_ITER_MAX], iterations)
+        d[D_CHANGE] = max(d[D_CHANGE], change if iterations else 0.0)
         if not landing:
-            d[4] = min(d[4], dt)
-            d[5] = max(d[5], dt)
-        d[7] = max(d[7], n)
+            d[D_DT_MIN] = min(d[D_DT_MIN], dt)
+            d[D_DT_MAX] = max(d[D_DT_MAX], dt)
+        d[D_UNKNOWNS] = max(d[D_UNKNOWNS], n)
         self._check_elliptical(dt, speed)
 
     def _solve(self, n: int, dt: float):
@@ -380,20 +396,20 @@ class EllipticalSimulation(Simulation):
         out = {
             "rheology": "elliptical",
             "solver": self.num.solver,
-            "h_max_seen_m": float(d[0]),
-            "speed_max_seen": float(d[1]),
-            "dt_min_s": float(d[4]) if math.isfinite(d[4]) else None,
-            "dt_max_s": float(d[5]),
-            "iterations": int(self.ist[1]),
-            "iterations_per_step": float(self.ist[1] / steps),
-            "iterations_max": int(d[2]),
-            "iterations_halved_attempts": int(self.ist[2]),
-            "halvings": int(self.ist[3]),
-            "halvings_unconverged": int(self.ist[4]),
-            "last_change_max_m_per_s": float(d[3]),
-            "unknowns_max": int(d[7]),
-            "volume_rel_change": (vol + float(d[8]) - self.mass0) / self.mass0 if self.mass0 else 0.0,
-            "volume_removed_rel": float(d[8]) / self.mass0 if self.mass0 else 0.0,
+            "h_max_seen_m": float(d[D_RHO]),
+            "speed_max_seen": float(d[D_SPEED]),
+            "dt_min_s": float(d[D_DT_MIN]) if math.isfinite(d[D_DT_MIN]) else None,
+            "dt_max_s": float(d[D_DT_MAX]),
+            "iterations": int(self.ist[I_ITER]),
+            "iterations_per_step": float(self.ist[I_ITER] / steps),
+            "iterations_max": int(d[D_ITER_MAX]),
+            "iterations_halved_attempts": int(self.ist[I_ITER_LOST]),
+            "halvings": int(self.ist[I_HALVINGS]),
+            "halvings_unconverged": int(self.ist[I_UNCONVERGED]),
+            "last_change_max_m_per_s": float(d[D_CHANGE]),
+            "unknowns_max": int(d[D_UNKNOWNS]),
+            "volume_rel_change": (vol + float(d[D_REMOVED]) - self.mass0) / self.mass0 if self.mass0 else 0.0,
+            "volume_removed_rel": float(d[D_REMOVED]) / self.mass0 if self.mass0 else 0.0,
             "A_max": float(self.A.max()),
             "threads": 1,
         }
@@ -432,11 +448,6 @@ def _face_positions(m):
     yv = m.y0 + m.dx * np.arange(m.nyv)[None, :] + 0.0 * xv
     return (xu, yu), (xv, yv)
 
-
-def _c_grid() -> float:
-    from .numerics import MEVP_C_GRID
-
-    return MEVP_C_GRID
 
 
 class _PicardSystem:
