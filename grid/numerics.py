@@ -33,6 +33,14 @@ Keys (defaults in brackets):
 * ``max_speed`` [5 m/s]: faster ice stops the run as unstable.
 * ``threads`` [0]: accepted for the common interface; every kernel is serial and SuperLU runs
   on one thread, so no result depends on it.
+* ``solver`` ["picard"]: the step's nonlinear solve, ``"picard"`` (``grid.implicit``: sparse LU
+  solves, the step halved until it converges) or ``"mevp"`` (the modified EVP of Bouillon et al.
+  2013 and Kimmritz et al. 2015, ``grid.mevp``: a fixed number of explicit pseudo-time
+  iterations, one compiled kernel per step), for both laws. ``mevp_alpha`` [300] in [1, 1e8] and
+  ``mevp_beta`` [300] in (0, 1e8]: CICE's ``arlx``, ``brlx`` for its revised EVP
+  (ice_init.F90:422-424); ``mevp_iterations`` [500]: more than alpha, as Kimmritz et al. ask
+  (veris: 400 at alpha = beta = 500). Set-up warns when ``alpha beta`` is below Kimmritz et al.'s
+  ``gamma = c zeta_max dt / (m dx^2)`` (``MEVP_C_GRID``; the elliptical law's, from the scene).
 
 Choices and why (docs/grid.md has the measurements):
 
