@@ -10,6 +10,7 @@ holds no ice. Land cells hold no ice by construction and are not output.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -254,6 +255,17 @@ class Simulation:
         self.tau = np.zeros((m.nx + 1, m.ctype.shape[1]))
         self._STATE = Simulation._STATE + ("sxx", "syy", "tau")
         self.mevp_residual = math.nan
+        # Kimmritz et al.'s bound with Eq. 8's largest viscosity: the stress per unit thickness
+        # times h over the mass rho h, so h cancels
+        num = self.num
+        self.mevp_gamma = numerics.MEVP_C_GRID * num.eta_max * num.dt_max / (num.rho_0 * m.dx * m.dx)
+        if num.mevp_alpha * num.mevp_beta < self.mevp_gamma:
+            warnings.warn(
+                f"grid.mevp_alpha * grid.mevp_beta = {num.mevp_alpha * num.mevp_beta:.4g} is below Kimmritz "
+                f"et al.'s gamma = {self.mevp_gamma:.4g} (eta_max, dt = grid.dt_max, dx, rho_0): mEVP may not "
+                "converge in its iterations (docs/grid.md)",
+                stacklevel=3,
+            )
         self.params["solver"] = (
             f"backward Euler; mEVP (alpha {self.num.mevp_alpha:g}, beta {self.num.mevp_beta:g}, "
             f"{self.num.mevp_iterations} iterations) about the Picard step's stress (Eq. 9 of the continuity "
@@ -416,4 +428,5 @@ class Simulation:
             out["solver"] = "mevp"
             out["mevp_iterations"] = self.num.mevp_iterations
             out["mevp_residual_last_m_per_s"] = float(self.mevp_residual)
+            out["mevp_gamma"] = float(self.mevp_gamma)
         return out
