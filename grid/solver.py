@@ -208,10 +208,11 @@ class Simulation:
                 self.ist[I_UNCONVERGED] += 1
             dt = 0.5 * dt_try
         # the controller: a halved step's size is kept, an easy step's doubled (not after a step
-        # cut short to land on an output time: its ease says nothing about the planned size)
+        # cut short to land on an output time: its ease says nothing about the planned size); an
+        # mEVP step, its iterations fixed, counts as easy (it is halved only for the advection)
         if attempt > 0:
             self.st[2] = dt
-        elif rep.iterations <= GROW_BELOW * num.max_iter and dt_try >= (1.0 - 1e-9) * dt:
+        elif (num.solver == "mevp" or rep.iterations <= GROW_BELOW * num.max_iter) and dt_try >= (1.0 - 1e-9) * dt:
             self.st[2] = min(max(self.st[2], 2.0 * dt), num.dt_max)
         dt = dt_try
         # commit
