@@ -212,7 +212,9 @@ class Simulation:
         # mEVP step, its iterations fixed, counts as easy (it is halved only for the advection)
         if attempt > 0:
             self.st[2] = dt
-        elif (num.solver == "mevp" or rep.iterations <= GROW_BELOW * num.max_iter) and dt_try >= (1.0 - 1e-9) * dt:
+        elif (num.solver == "mevp" or rep.iterations <= GROW_BELOW * num.max_iter) and dt_try >= (
+            1.0 - 1e-9
+        ) * dt:
             self.st[2] = min(max(self.st[2], 2.0 * dt), num.dt_max)
         dt = dt_try
         # commit
