@@ -172,7 +172,7 @@ class Box:
         self.steps = 0
 
     def step(self) -> None:
-        """One step of ``dt``, the wind taken at the step's start."""
+        """One step of ``dt``, the wind taken at the step's end (as our grid takes its forcing)."""
         from veris.advection import Advection
         from veris.area_mass import AreaWS, SeaIceMass
         from veris.clean_up import clean_up_advection, ridging
@@ -180,7 +180,7 @@ class Box:
         from veris.dynsolver import IceVelocities, WindForcingXY
 
         state, vs = self.state, self.state.variables
-        ua, va = self.wind(self.xc, self.yc, self.t)
+        ua, va = self.wind(self.xc, self.yc, (self.steps + 1) * self.dt)
         with vs.unlock():
             vs.uWind, vs.vWind = np.asarray(ua, float), np.asarray(va, float)
             vs.AreaW, vs.AreaS = AreaWS(state)

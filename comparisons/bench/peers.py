@@ -1,6 +1,7 @@
 """Benchmarks against peers: the DEM against the pymunk rigid-body baseline, the SPH step against a
 plain numpy step (:mod:`comparisons.baselines.sph_numpy`) and the SPH pair loops against PySPH's
-(:mod:`comparisons.baselines.pysph_peer`, the optional extra ``[peers]``)."""
+(:mod:`comparisons.baselines.pysph_peer`, the optional extra ``[peers]``), and the grid's mEVP step
+against veris's (:mod:`comparisons.baselines.veris_peer`, the optional extra ``[veris]``)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ import numpy as np
 
 import scenes
 
-from ..baselines import pysph_peer, sph_numpy
+from .. import peer_compare
+from ..baselines import pysph_peer, sph_numpy, veris_peer
 from ..methods import simulation_class
 from .sph import count_pairs, disordered_sim, passes, patch_scene
 from .timing import all_threads, set_threads
@@ -138,3 +140,42 @@ def bench_pysph(n: int, reps: int, min_total: float) -> dict:
         ),
         "sph_vs_pysph_drho_max_rel_diff": float(np.abs(sim.drho - ref["drho"]).max() / np.abs(ref["drho"]).max()),
     }
+
+
+def bench_veris(quick: bool) -> dict:
+    """Our grid's mEVP step against veris's at equal cells, step and iterations on
+    ``mehlmann_box`` (64 x 64 cells of 8 km, 400 iterations; ``--quick``: 32 x 32, 100), against
+    the faster of veris's numpy and JAX backends.
+
+    Each code is timed over steps after the first (veris's first compiles on JAX; ours compiles
+    before it is timed), from rest: the cost of a fixed number of mEVP iterations does not depend
+    on the state. veris runs in a child process per backend (veros fixes its backend at import).
+    """
+    if not veris_peer.available():
+        return {
+            "grid_vs_veris_speedup": None,
+            "veris_note": "skipped: veris is not installed (pip install '.[veris]')",
+        }
+    num = peer_compare.Numerics(iterations=100, dx=16000.0) if quick else peer_compare.Numerics()
+    steps = 3 if quick else 10
+    scene = peer_compare.load_scene(num)
+    spec = peer_compare.veris_spec(scene, num)
+    out = {"veris_version": veris_peer.version(), "veris_cells": spec["n"] ** 2, "veris_iterations": num.iterations}
+    per_step = {}
+    for backend in veris_peer.backends():
+        res = veris_peer.run_child(scene.to_dict(), spec, [0.0, (steps + 1) * num.dt], backend)
+        per_step[backend] = res["info"]["wall_per_step_s"]
+        out[f"veris_{backend}_step_s"] = per_step[backend]
+    fastest = min(per_step, key=per_step.get)
+    out["veris_fastest_backend"] = fastest
+    sim = simulation_class("grid")(scene, scene.numerics("grid"))
+    sim.advance(num.dt, 1)  # compile, and the first step
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        s0 = sim.steps
+        sim.advance(sim.t + steps * num.dt, steps)
+        best = min(best, (time.perf_counter() - t0) / max(sim.steps - s0, 1))
+    out["grid_mevp_step_s"] = best
+    out["grid_vs_veris_speedup"] = per_step[fastest] / best
+    return out
