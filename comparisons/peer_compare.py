@@ -56,6 +56,7 @@ class Numerics:
     beta: float = BETA
     iterations: int = ITERATIONS
     t_end: float | None = None  # s; the scene's end by default
+    output_interval: float | None = None  # s; the scene's by default
 
 
 def grid_overrides(num: Numerics) -> tuple[str, ...]:
@@ -72,6 +73,8 @@ def grid_overrides(num: Numerics) -> tuple[str, ...]:
     }
     if num.t_end is not None:
         sets["time.t_end"] = num.t_end
+    if num.output_interval is not None:
+        sets["time.output_interval"] = num.output_interval
     return tuple(sorted(f"{k}={fmt(v)}" for k, v in sets.items()))
 
 
@@ -139,6 +142,16 @@ def veris_spec(scene: scenes.Scene, num: Numerics) -> dict:
     }
 
 
+def scene_dict(scene: scenes.Scene) -> dict:
+    """``scene.to_dict()`` that reads back: the coast's ``mu`` left out where its boundary is not
+    "friction" (to_dict writes it always, from_dict refuses it there)."""
+    d = scene.to_dict()
+    for c in [d["coast"]] if isinstance(d.get("coast"), dict) else d.get("coasts", []) or []:
+        if isinstance(c, dict) and c.get("boundary", "friction") != "friction":
+            c.pop("mu", None)
+    return d
+
+
 def output_times(scene: scenes.Scene, dt: float) -> np.ndarray:
     """The scene's output times, which veris reaches in whole steps."""
     times = np.asarray(scene.time.output_times(), float)
@@ -188,12 +201,12 @@ def veris_run(
         if not compute or not veris_peer.available():
             return None
         spec = veris_spec(scene, num)
-        res = veris_peer.run_child(scene.to_dict(), spec, output_times(scene, num.dt), backend)
+        res = veris_peer.run_child(scene_dict(scene), spec, output_times(scene, num.dt), backend)
         tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
         tmp.mkdir(parents=True, exist_ok=True)
         np.savez(tmp / "snapshots.npz", **res["arrays"])
         plain = {k: v for k, v in spec.items() if k not in ("h0", "A0")}
-        (tmp / "params.json").write_text(json.dumps({"scene": scene.to_dict(), "spec": plain}, indent=1, default=float))
+        (tmp / "params.json").write_text(json.dumps({"scene": scene_dict(scene), "spec": plain}, indent=1, default=float))
         (tmp / "run.json").write_text(json.dumps(res["info"], indent=1))
         if path.exists():
             shutil.rmtree(path)

@@ -163,7 +163,7 @@ def bench_veris(quick: bool) -> dict:
     out = {"veris_version": veris_peer.version(), "veris_cells": spec["n"] ** 2, "veris_iterations": num.iterations}
     per_step = {}
     for backend in veris_peer.backends():
-        res = veris_peer.run_child(scene.to_dict(), spec, [0.0, (steps + 1) * num.dt], backend)
+        res = veris_peer.run_child(peer_compare.scene_dict(scene), spec, [0.0, (steps + 1) * num.dt], backend)
         per_step[backend] = res["info"]["wall_per_step_s"]
         out[f"veris_{backend}_step_s"] = per_step[backend]
     fastest = min(per_step, key=per_step.get)

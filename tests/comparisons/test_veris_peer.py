@@ -52,6 +52,13 @@ def test_veris_free_drift_matches_the_closed_form():
     assert a["v"][-1][centre][0] == pytest.approx(v, rel=1e-6)
 
 
+def _needs_the_scene():
+    from importlib import resources
+
+    if not resources.files("scenes").joinpath("data", "mehlmann_box.toml").is_file():
+        pytest.skip("the scene mehlmann_box is not in this tree yet")
+
+
 def _result(fields, t, dx=8000.0):
     n = int(round(math.sqrt(fields["x"].shape[1])))
     return types.SimpleNamespace(
@@ -118,8 +125,9 @@ def test_veris_box_run_in_our_format(tmp_path):
     format's fields, read as a grid, with the spec and veris's version recorded, cached."""
     pytest.importorskip("veris")
     pytest.importorskip("jax")
-    pytest.importorskip("scenes.rheology")
-    num = pc.Numerics(dx=16000.0, dt=600.0, alpha=100.0, beta=100.0, iterations=20, t_end=1200.0)
+    _needs_the_scene()
+    num = pc.Numerics(dx=16000.0, dt=600.0, alpha=100.0, beta=100.0, iterations=20, t_end=1200.0,
+                      output_interval=600.0)
     scene = pc.load_scene(num)
     spec = pc.veris_spec(scene, num)
     assert spec["n"] == 32 and spec["h0"].shape == (32, 32)
@@ -135,7 +143,7 @@ def test_veris_box_run_in_our_format(tmp_path):
 def test_veris_spec_refuses_what_veris_cannot_run():
     import scenes
 
-    pytest.importorskip("scenes.rheology")
+    _needs_the_scene()
     scene = scenes.load("mehlmann_box")  # regularisation "max": veris has only the sum
     with pytest.raises(scenes.SceneError, match="rheology.regularisation"):
         pc.veris_spec(scene, pc.Numerics())
