@@ -25,7 +25,9 @@ import scenes
 from . import budget
 from .methods import simulation_class
 
-SNAPSHOT_FIELDS = ("x", "y", "u", "v", "rho", "p", "eta", "r", "omega", "mass")
+# h, A (mean thickness, concentration) and shear (s^-1) are the elliptical law's (issue 25); a run
+# without them records what it has, as before
+SNAPSHOT_FIELDS = ("x", "y", "u", "v", "rho", "p", "eta", "r", "omega", "mass", "h", "A", "shear")
 CHECKPOINT_NAME = "checkpoint.npz"
 CHECKPOINT_VERSION = 1
 
