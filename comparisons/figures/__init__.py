@@ -52,11 +52,12 @@ FIGURES = (
     "corner_speed_vs_accuracy",
     "strait_arch",
     "arch_regime_map",
+    "mehlmann_box",
 )
 
 
 #: figures whose runs take hours: drawn by ``--long``, ``--only`` or ``--quick`` (see ``modules``)
-LONG_FIGURES = ("corner_speed_vs_accuracy", "arch_regime_map")
+LONG_FIGURES = ("corner_speed_vs_accuracy", "arch_regime_map", "mehlmann_box")
 
 
 def style() -> None:
