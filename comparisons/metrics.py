@@ -109,6 +109,13 @@ def energy(result) -> dict:
     if is_grid(result):  # grid cells: each holds its own amount of ice
         mass = result.fields["mass"]
     ke = 0.5 * np.sum(mass * (result.fields["u"] ** 2 + result.fields["v"] ** 2), axis=1)
+    finite = ke[np.isfinite(ke)]
+    if not getattr(scene.wind, "uniform", True):  # a vortex (mehlmann_box) has no one free drift
+        return {
+            "ke_max_J": float(finite.max()) if finite.size else None,
+            "ke_final_J": float(ke[-1]) if np.isfinite(ke[-1]) else None,
+            "ke_max_over_free_drift": None,
+        }
     u_fd, v_fd = analytic.free_drift_velocity(
         scene.physics, scene.wind, concentration=1.0 if floes else scene.ice.concentration
     )
