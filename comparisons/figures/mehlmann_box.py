@@ -72,6 +72,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
                 im = ax.imshow(np.clip(val, s_lo, None), origin="lower", extent=extent,
                                norm=LogNorm(vmin=s_lo, vmax=s_hi), cmap="magma")  # fmt: skip
             map_axes(ax, bounds, title=f"({letter}) {label}: {title}", ylabel="y (km)" if col == 0 else None)
+            ax.grid(False)
             if col == 1:
                 fig.colorbar(im, ax=ax, shrink=0.85, label=title)
     so = pc.series(ours)
