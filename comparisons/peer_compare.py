@@ -93,20 +93,26 @@ def veris_spec(scene: scenes.Scene, num: Numerics) -> dict:
     cannot run as the scene says (naming the field)."""
     r, phys = scene.rheology, scene.physics
     if not r.elliptical:
-        raise scenes.SceneError("rheology.kind", r.kind, 'veris carries the elliptical law only ("elliptical")')
+        raise scenes.SceneError("rheology.kind", r.kind, 'veris has the elliptical law only ("elliptical")')
     if getattr(r, "regularisation", "sum") != "sum":
-        raise scenes.SceneError("rheology.regularisation", r.regularisation, 'veris regularises Delta by "sum" only')
+        raise scenes.SceneError(
+            "rheology.regularisation", r.regularisation, 'veris regularises Delta by "sum" only'
+        )
     if r.e != 2.0:
-        raise scenes.SceneError("rheology.e", r.e, "veris's mEVP stress update holds 1/e^2 = 1/4 as a constant")
+        raise scenes.SceneError("rheology.e", r.e, "veris's mEVP holds 1/e^2 = 1/4 as a constant (e = 2)")
     if not phys.quadratic:
         raise scenes.SceneError("physics.drag", phys.drag, 'veris has quadratic drag only ("quadratic")')
     coast = scene.coast
     if coast is None or getattr(coast, "boundary", "friction") != "no_slip":
-        raise scenes.SceneError("coast.boundary", getattr(coast, "boundary", None), 'the veris box is closed, "no_slip"')
+        boundary = getattr(coast, "boundary", None)
+        raise scenes.SceneError("coast.boundary", boundary, 'the veris box is closed, "no_slip"')
     x0, x1, y0, y1 = scene.ice.bounds()
     nx, ny = round((x1 - x0) / num.dx), round((y1 - y0) / num.dx)
-    if nx != ny or abs(nx * num.dx - (x1 - x0)) > 1e-6 * num.dx or abs(ny * num.dx - (y1 - y0)) > 1e-6 * num.dx:
-        raise scenes.SceneError("grid.dx", num.dx, f"must cut the square box {x1 - x0:g} x {y1 - y0:g} m into whole cells")
+    whole = abs(nx * num.dx - (x1 - x0)) <= 1e-6 * num.dx and abs(ny * num.dx - (y1 - y0)) <= 1e-6 * num.dx
+    if nx != ny or not whole:
+        raise scenes.SceneError(
+            "grid.dx", num.dx, f"must cut the square box {x1 - x0:g} x {y1 - y0:g} m into whole cells"
+        )
     n = nx
     ic = x0 + (np.arange(n) + 0.5) * num.dx
     jc = y0 + (np.arange(n) + 0.5) * num.dx
@@ -157,7 +163,9 @@ def output_times(scene: scenes.Scene, dt: float) -> np.ndarray:
     times = np.asarray(scene.time.output_times(), float)
     k = np.rint(times / dt)
     if np.any(np.abs(k * dt - times) > 1e-9 * dt):
-        raise scenes.SceneError("time.output_interval", scene.time.output_interval, f"must be a multiple of dt = {dt} s")
+        raise scenes.SceneError(
+            "time.output_interval", scene.time.output_interval, f"must be a multiple of dt = {dt} s"
+        )
     return times
 
 
@@ -206,7 +214,8 @@ def veris_run(
         tmp.mkdir(parents=True, exist_ok=True)
         np.savez(tmp / "snapshots.npz", **res["arrays"])
         plain = {k: v for k, v in spec.items() if k not in ("h0", "A0")}
-        (tmp / "params.json").write_text(json.dumps({"scene": scene_dict(scene), "spec": plain}, indent=1, default=float))
+        doc = {"scene": scene_dict(scene), "spec": plain}
+        (tmp / "params.json").write_text(json.dumps(doc, indent=1, default=float))
         (tmp / "run.json").write_text(json.dumps(res["info"], indent=1))
         if path.exists():
             shutil.rmtree(path)
@@ -258,7 +267,9 @@ def series(result) -> dict[str, np.ndarray]:
     speed = np.hypot(f["u"], f["v"])
     ice = f["mass"] > 0
     area = np.broadcast_to(result.area, speed.shape)
-    mean = np.array([np.average(s[m], weights=a[m]) if m.any() else np.nan for s, m, a in zip(speed, ice, area)])
+    mean = np.array(
+        [np.average(s[m], weights=a[m]) if m.any() else np.nan for s, m, a in zip(speed, ice, area)]
+    )
     ke = 0.5 * (f["mass"] * speed**2).sum(axis=1)
     return {"t": np.asarray(result.t, float), "mean_speed": mean, "kinetic_energy": ke}
 
@@ -321,7 +332,9 @@ def compare(ours, veris, t_compare: float | None = None) -> dict:
     ms_o, ms_v = out["mean_speed_ours"], out["mean_speed_veris"]
     ke_o, ke_v = out["kinetic_energy_ours"], out["kinetic_energy_veris"]
     moving = ms_v > 0
-    out["mean_speed_max_rel_diff"] = float(np.max(np.abs(ms_o[moving] / ms_v[moving] - 1))) if moving.any() else np.nan
+    out["mean_speed_max_rel_diff"] = (
+        float(np.max(np.abs(ms_o[moving] / ms_v[moving] - 1))) if moving.any() else np.nan
+    )
     out["kinetic_energy_max_rel_diff"] = (
         float(np.max(np.abs(ke_o[moving] / ke_v[moving] - 1))) if moving.any() else np.nan
     )
@@ -346,7 +359,8 @@ def rows(numbers: dict) -> list[tuple[str, str, float, str]]:
     out = []
     for name in ("h", "shear", "A"):
         for stat, value in numbers[name].items():
-            unit = "1" if stat in ("pattern_correlation", "pattern_correlation_log10", "ks_distance") else UNITS[name]
+            dimensionless = stat in ("pattern_correlation", "pattern_correlation_log10", "ks_distance")
+            unit = "1" if dimensionless else UNITS[name]
             out.append((name, stat, value, unit))
     for key in ("mean_speed_max_rel_diff", "kinetic_energy_max_rel_diff"):
         out.append((key.rsplit("_max", 1)[0], "max_rel_diff", numbers[key], "1"))

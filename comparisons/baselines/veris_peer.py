@@ -117,7 +117,8 @@ class Box:
             s.deltatDyn, s.recip_deltatDyn = dt, 1.0 / dt
             s.deltatTherm, s.recip_deltatTherm = dt, 1.0 / dt  # advection steps with deltatTherm
             s.useEVP, s.useFreedrift, s.useAdaptiveEVP = True, False, False
-            s.evpAlpha, s.evpBeta, s.nEVPsteps = float(spec["alpha"]), float(spec["beta"]), int(spec["iterations"])
+            s.evpAlpha, s.evpBeta = float(spec["alpha"]), float(spec["beta"])
+            s.nEVPsteps = int(spec["iterations"])
             s.noSlip, s.secondOrderBC = True, False
             s.useRelativeWind = False
             s.rhoIce, s.rhoAir, s.rhoSea = float(spec["rho_i"]), float(spec["rho_a"]), float(spec["rho_w"])
@@ -302,7 +303,9 @@ def _child(args: list[str]) -> None:
     out.with_suffix(".json").write_text(json.dumps(res["info"]))
 
 
-def run_child(scene_dict: dict, spec: dict, output_times, backend: str, timeout_s: float | None = None) -> dict:
+def run_child(
+    scene_dict: dict, spec: dict, output_times, backend: str, timeout_s: float | None = None
+) -> dict:
     """Run :func:`simulate` in a child process on ``backend`` ("numpy" or "jax") and return what
     it returned (``arrays`` and ``info``). ``spec`` holds ``h0`` and ``A0`` as arrays."""
     if backend not in backends():
@@ -311,7 +314,12 @@ def run_child(scene_dict: dict, spec: dict, output_times, backend: str, timeout_
         tmp = Path(tmp)
         np.savez(tmp / "initial.npz", h0=np.asarray(spec["h0"], float), A0=np.asarray(spec["A0"], float))
         plain = {k: v for k, v in spec.items() if k not in ("h0", "A0")}
-        job = {"scene": scene_dict, "spec": plain, "initial": str(tmp / "initial.npz"), "output_times": list(output_times)}
+        job = {
+            "scene": scene_dict,
+            "spec": plain,
+            "initial": str(tmp / "initial.npz"),
+            "output_times": list(output_times),
+        }
         (tmp / "job.json").write_text(json.dumps(job, default=float))
         env = {**os.environ, "VEROS_BACKEND": backend, "VEROS_LOGLEVEL": "warning"}
         root = str(Path(__file__).resolve().parents[2])

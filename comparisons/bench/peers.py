@@ -160,7 +160,11 @@ def bench_veris(quick: bool) -> dict:
     steps = 3 if quick else 10
     scene = peer_compare.load_scene(num)
     spec = peer_compare.veris_spec(scene, num)
-    out = {"veris_version": veris_peer.version(), "veris_cells": spec["n"] ** 2, "veris_iterations": num.iterations}
+    out = {
+        "veris_version": veris_peer.version(),
+        "veris_cells": spec["n"] ** 2,
+        "veris_iterations": num.iterations,
+    }
     per_step = {}
     for backend in veris_peer.backends():
         res = veris_peer.run_child(peer_compare.scene_dict(scene), spec, [0.0, (steps + 1) * num.dt], backend)

@@ -44,7 +44,9 @@ def draw(runs, out_dir, quick: bool) -> Section:
     gs = fig.add_gridspec(2, 3)
     x0, x1, y0, y1 = ours.scene.ice.bounds()
     bounds = (x0, x1, y0, y1)
-    runs_shown = [("our grid (mEVP)", ours)] + ([("veris " + veris_peer.PINNED, veris)] if veris is not None else [])
+    runs_shown = [("our grid (mEVP)", ours)]
+    if veris is not None:
+        runs_shown.append(("veris " + veris_peer.PINNED, veris))
     maps = {}
     for label, r in runs_shown:
         k = int(np.argmin(np.abs(np.asarray(r.t) - t_cmp)))
@@ -56,14 +58,16 @@ def draw(runs, out_dir, quick: bool) -> Section:
     s_hi = colour_top(s_all, 0.999)
     s_lo = max(s_hi * 1e-4, 1e-12)
     extent = (x0 / 1e3, x1 / 1e3, y0 / 1e3, y1 / 1e3)
-    for col, (label, _) in enumerate([("veris " + veris_peer.PINNED, None), ("our grid (mEVP)", None)]):
-        for row, (name, title) in enumerate((("h", "mean thickness h (m)"), ("shear", "shear deformation (s$^{-1}$)"))):
+    for col, label in enumerate(("veris " + veris_peer.PINNED, "our grid (mEVP)")):
+        rows = (("h", "mean thickness h (m)"), ("shear", "shear deformation (s$^{-1}$)"))
+        for row, (name, title) in enumerate(rows):
             ax = fig.add_subplot(gs[row, col])
-            letter = "abde"[2 * row + col] if col < 2 else ""
+            letter = "abde"[2 * row + col]
+            ylabel = "y (km)" if col == 0 else None
             if label not in maps:
                 ax.text(0.5, 0.5, "veris not installed\n(pip install '.[veris]')", ha="center", va="center",
                         transform=ax.transAxes)  # fmt: skip
-                map_axes(ax, bounds, title=f"({letter}) {label}: {title}", ylabel="y (km)" if col == 0 else None)
+                map_axes(ax, bounds, title=f"({letter}) {label}: {title}", ylabel=ylabel)
                 continue
             val = maps[label][name]
             if name == "h":
@@ -71,7 +75,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
             else:
                 im = ax.imshow(np.clip(val, s_lo, None), origin="lower", extent=extent,
                                norm=LogNorm(vmin=s_lo, vmax=s_hi), cmap="magma")  # fmt: skip
-            map_axes(ax, bounds, title=f"({letter}) {label}: {title}", ylabel="y (km)" if col == 0 else None)
+            map_axes(ax, bounds, title=f"({letter}) {label}: {title}", ylabel=ylabel)
             ax.grid(False)
             if col == 1:
                 fig.colorbar(im, ax=ax, shrink=0.85, label=title)

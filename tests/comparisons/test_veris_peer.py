@@ -62,7 +62,8 @@ def _needs_the_scene():
 def _result(fields, t, dx=8000.0):
     n = int(round(math.sqrt(fields["x"].shape[1])))
     return types.SimpleNamespace(
-        fields=fields, t=np.asarray(t), area=np.full(n * n, dx * dx), method="x", params={"dx": dx, "x0": 0.0, "y0": 0.0}
+        fields=fields, t=np.asarray(t), area=np.full(n * n, dx * dx), method="x",
+        params={"dx": dx, "x0": 0.0, "y0": 0.0},
     )
 
 
@@ -149,3 +150,28 @@ def test_veris_spec_refuses_what_veris_cannot_run():
         pc.veris_spec(scene, pc.Numerics())
     with pytest.raises(scenes.SceneError, match="grid.dx"):
         pc.veris_spec(pc.load_scene(), pc.Numerics(dx=7000.0))
+
+
+@pytest.mark.parametrize("with_veris", [True, False])
+def test_figure_draws_with_and_without_veris(tmp_path, monkeypatch, with_veris):
+    """The figure from two synthetic runs on the scene's 64 x 64 cells (veris's panels say it is
+    not installed when its run is missing), with its CSV when veris is there."""
+    _needs_the_scene()
+    from comparisons.figures import mehlmann_box, style
+
+    rng = np.random.default_rng(3)
+    scene = pc.load_scene()
+    f = _fields(64, rng)
+    ours = types.SimpleNamespace(**vars(_result(f, [0.0, 86400.0, 172800.0])), scene=scene, steps=1440)
+    theirs = _result({**f, "h": f["h"] * 1.01}, [0.0, 86400.0, 172800.0])
+    theirs.diagnostics = {"veris_version": "0.1.2", "backend": "jax", "wall_per_step_s": 0.2}
+    theirs.params["n"] = 64
+    monkeypatch.setattr(pc, "veris_run", lambda *a, **k: theirs if with_veris else None)
+    run = types.SimpleNamespace(result=ours, path=tmp_path / "grid" / "mehlmann_box" / "x", summary={"wall_time_s": 72.0})
+    runs = {mehlmann_box.cases(False)[0]: run}
+    style()
+    section = mehlmann_box.draw(runs, tmp_path, quick=False)
+    names = sorted(p.name for p in section.files)
+    assert names == (["mehlmann_box.csv", "mehlmann_box.png"] if with_veris else ["mehlmann_box.png"])
+    if with_veris:
+        assert "0.05 / 0.2 (jax)" in section.numbers[-1][1]
