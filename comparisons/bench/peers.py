@@ -165,11 +165,16 @@ def bench_veris(quick: bool) -> dict:
         "veris_cells": spec["n"] ** 2,
         "veris_iterations": num.iterations,
     }
-    per_step = {}
+    per_step, speeds = {}, {}
     for backend in veris_peer.backends():
         res = veris_peer.run_child(peer_compare.scene_dict(scene), spec, [0.0, (steps + 1) * num.dt], backend)
         per_step[backend] = res["info"]["wall_per_step_s"]
+        speeds[backend] = np.hypot(res["arrays"]["u"][-1], res["arrays"]["v"][-1])
         out[f"veris_{backend}_step_s"] = per_step[backend]
+    if len(speeds) == 2:  # the two backends compute the same steps (to round-off)
+        out["veris_jax_vs_numpy_max_rel_diff"] = float(
+            np.abs(speeds["jax"] - speeds["numpy"]).max() / speeds["numpy"].max()
+        )
     fastest = min(per_step, key=per_step.get)
     out["veris_fastest_backend"] = fastest
     sim = simulation_class("grid")(scene, scene.numerics("grid"))

@@ -49,6 +49,7 @@ ROWS = [
     ("veris_numpy_step_s", "  veris numpy, per step (64 x 64, 400 iterations; --quick 32 x 32, 100)", "s", ".3g"),
     ("veris_jax_step_s", "  veris JAX, per step", "s", ".3g"),
     ("grid_mevp_step_s", "  our grid, per step", "s", ".3g"),
+    ("veris_jax_vs_numpy_max_rel_diff", "  veris: max |speed_jax - speed_numpy| / max speed", "", ".1e"),
     ("auto_steps", "dt = auto: steps to the C = 0.005 profile", "", "d"),
     ("cfl_0005_steps", "  C = 0.005 steps", "", "d"),
     ("auto_step_ratio", "  ratio", "x", ".1f"),
