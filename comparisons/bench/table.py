@@ -46,7 +46,7 @@ ROWS = [
     ("pysph_pairs_per_s_per_core", "  PySPH pair interactions per core", "1/s", ".3g"),
     ("sph_vs_pysph_max_rel_diff", "  max |a - a_pysph| / max |a|", "", ".1e"),
     ("grid_vs_veris_speedup", "grid mEVP step / veris's (its faster backend), mehlmann_box", "x", ".1f"),
-    ("veris_numpy_step_s", "  veris numpy, per step (64 x 64, 400 iterations; --quick 32 x 32, 100)", "s", ".3g"),
+    ("veris_numpy_step_s", "  veris numpy, per step (64 x 64, 400 its; --quick 32 x 32, 100)", "s", ".3g"),
     ("veris_jax_step_s", "  veris JAX, per step", "s", ".3g"),
     ("grid_mevp_step_s", "  our grid, per step", "s", ".3g"),
     ("veris_jax_vs_numpy_max_rel_diff", "  veris: max |speed_jax - speed_numpy| / max speed", "", ".1e"),
