@@ -151,11 +151,8 @@ def bench_veris(quick: bool) -> dict:
     before it is timed), from rest: the cost of a fixed number of mEVP iterations does not depend
     on the state. veris runs in a child process per backend (veros fixes its backend at import).
     """
-    if not veris_peer.available():
-        return {
-            "grid_vs_veris_speedup": None,
-            "veris_note": "skipped: veris is not installed (pip install '.[veris]')",
-        }
+    if not veris_peer.available():  # the key is left out (the bench's keys are never None) with the reason
+        return {"veris_note": "skipped: veris is not installed (pip install '.[veris]')"}
     num = peer_compare.Numerics(iterations=100, dx=16000.0) if quick else peer_compare.Numerics()
     steps = 3 if quick else 10
     scene = peer_compare.load_scene(num)

@@ -52,6 +52,13 @@ def test_bench_quick_writes_every_key(tmp_path):
         assert "sph_vs_pysph_speedup" in res and res["sph_vs_pysph_max_rel_diff"] < 1e-11
     else:
         assert "sph_vs_pysph_speedup" not in res and "pysph_note" in res
+    # veris: the grid's mEVP against it, absent only when the [veris] extra is not installed
+    from comparisons.baselines import veris_peer
+
+    if veris_peer.available():
+        assert res["grid_vs_veris_speedup"] > 0 and res["veris_iterations"] == 100
+    else:
+        assert "grid_vs_veris_speedup" not in res and "veris_note" in res
     assert not [k for k in res if k.endswith("_note") and "failed" in str(res[k])]
     # every key the table lists that the run wrote holds a number or a text, never None
     assert not [k for k in res if res[k] is None], [k for k in res if res[k] is None]

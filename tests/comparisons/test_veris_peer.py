@@ -118,7 +118,7 @@ def test_bench_without_veris_says_why(monkeypatch):
 
     monkeypatch.setattr(veris_peer, "available", lambda: False)
     res = peers.bench_veris(quick=True)
-    assert res["grid_vs_veris_speedup"] is None and "not installed" in res["veris_note"]
+    assert "grid_vs_veris_speedup" not in res and "not installed" in res["veris_note"]
 
 
 def test_veris_box_run_in_our_format(tmp_path):
