@@ -148,16 +148,6 @@ def veris_spec(scene: scenes.Scene, num: Numerics) -> dict:
     }
 
 
-def scene_dict(scene: scenes.Scene) -> dict:
-    """``scene.to_dict()`` that reads back: the coast's ``mu`` left out where its boundary is not
-    "friction" (to_dict writes it always, from_dict refuses it there)."""
-    d = scene.to_dict()
-    for c in [d["coast"]] if isinstance(d.get("coast"), dict) else d.get("coasts", []) or []:
-        if isinstance(c, dict) and c.get("boundary", "friction") != "friction":
-            c.pop("mu", None)
-    return d
-
-
 def output_times(scene: scenes.Scene, dt: float) -> np.ndarray:
     """The scene's output times, which veris reaches in whole steps."""
     times = np.asarray(scene.time.output_times(), float)
@@ -209,12 +199,12 @@ def veris_run(
         if not compute or not veris_peer.available():
             return None
         spec = veris_spec(scene, num)
-        res = veris_peer.run_child(scene_dict(scene), spec, output_times(scene, num.dt), backend)
+        res = veris_peer.run_child(scene.to_dict(), spec, output_times(scene, num.dt), backend)
         tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
         tmp.mkdir(parents=True, exist_ok=True)
         np.savez(tmp / "snapshots.npz", **res["arrays"])
         plain = {k: v for k, v in spec.items() if k not in ("h0", "A0")}
-        doc = {"scene": scene_dict(scene), "spec": plain}
+        doc = {"scene": scene.to_dict(), "spec": plain}
         (tmp / "params.json").write_text(json.dumps(doc, indent=1, default=float))
         (tmp / "run.json").write_text(json.dumps(res["info"], indent=1))
         if path.exists():

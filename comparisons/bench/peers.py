@@ -164,7 +164,7 @@ def bench_veris(quick: bool) -> dict:
     }
     per_step, speeds = {}, {}
     for backend in veris_peer.backends():
-        res = veris_peer.run_child(peer_compare.scene_dict(scene), spec, [0.0, (steps + 1) * num.dt], backend)
+        res = veris_peer.run_child(scene.to_dict(), spec, [0.0, (steps + 1) * num.dt], backend)
         per_step[backend] = res["info"]["wall_per_step_s"]
         speeds[backend] = np.hypot(res["arrays"]["u"][-1], res["arrays"]["v"][-1])
         out[f"veris_{backend}_step_s"] = per_step[backend]
