@@ -74,8 +74,8 @@ def _combine(kb, m, yv, su, sv):
 
 
 @serial
-def gmres(x, y, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, ru, rv, du, dv, zu, zv, wu, wv,
-          sxx, syy, txy, kb, hs, red, rtol):
+def gmres(x, y, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, ru, rv, du, dv, zu, zv, wu,
+          wv, sxx, syy, txy, kb, hs, red, rtol):
     """Solve ``A_k d = R`` (R in ru, rv) for d (into du, dv) from d = 0 by right-preconditioned
     GMRES, at most ``kb.shape[0] - 1`` iterations, until the residual has fallen by ``rtol``.
     Classical Gram-Schmidt with one re-orthogonalisation (two passes over memory).
@@ -103,8 +103,8 @@ def gmres(x, y, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, r
     h2 = np.zeros(m + 1)
     for j in range(m):
         _precondition(co, kb[j, 0], kb[j, 1], zu, zv)
-        gradient_pass(x, y, zu, zv, zu, zv, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, False, co,
-                      sxx, syy, txy)
+        gradient_pass(x, y, zu, zv, zu, zv, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, False,
+                      co, sxx, syy, txy)
         divergence_pass(x, y, zu, zv, zu, zv, nl_start, nl, nl_img, nl_g, prm, dt, False, co, sxx, syy, txy,
                         wu, wv, red)
         for b in range(j + 1):

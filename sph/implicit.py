@@ -69,6 +69,7 @@ from .implicit_operator import (
     RHOK,
     diagonal_blocks,
     divergence_pass,
+    field_terms,
     gradient_pass,
     kernel_gradients,
 )
@@ -129,19 +130,19 @@ def start_step(rho, mass, vol, u, v, un, vn, up, vp):
 
 
 @serial
-def evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, sxx, syy,
-              txy, ru, rv, red):
+def evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt,
+                      co, sxx, syy, txy, ru, rv, red):
     """The residual R at the iterate (u, v), which becomes the linearisation point (``co``);
     ``(up, vp)`` the previous iterate. Returns ``(max |R|, sum R.R)``."""
-    gradient_pass(x, y, u, v, up, vp, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, True, co, sxx, syy,
-                  txy)
+    gradient_pass(x, y, u, v, up, vp, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, True, co,
+                  sxx, syy, txy)
     divergence_pass(x, y, u, v, un, vn, nl_start, nl, nl_img, nl_g, prm, dt, True, co, sxx, syy, txy, ru, rv, red)
     return chunk_max(red, 0), chunk_sum(red, 1)
 
 
 @serial
-def implicit_step(x, y, u, v, ax, ay, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, vec, kb, hs,
-                  red, out):
+def implicit_step(x, y, u, v, ax, ay, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, t, co, vec,
+                  kb, hs, red, out):
     """One implicit step at the current positions: ``(u, v)`` from v_n to v_{n+1} in place, and
     ``co[RHOK]``, ``co[PK]``, ``co[ETA]`` the density, pressure and viscosity it ends with.
 
@@ -150,18 +151,21 @@ def implicit_step(x, y, u, v, ax, ay, rho, vol, nl_start, nl, nl_img, nl_g, prm,
 
     ``vec`` holds the work vectors (rows ``V_*``); ``vec[V_UN], vec[V_VN]`` keep v_n. Returns True
     when the largest residual fell below ``prm.implicit_tol``; ``out`` holds the linearisations
-    taken, the GMRES iterations and the final largest |R| (m s^-1).
+    taken, the GMRES iterations and the final largest |R| (m s^-1). ``t``: the time the step ends
+    at (the field's wind); ``vpm, apm`` the elliptical law's state (``sph.solver``).
     """
     un, vn, ru, rv, du, dv = vec[V_UN], vec[V_VN], vec[V_RU], vec[V_RV], vec[V_DU], vec[V_DV]
     up, vp = vec[V_UP], vec[V_VP]
     zu, zv, wu, wv, sxx, syy, txy = vec[V_ZU], vec[V_ZV], vec[V_WU], vec[V_WV], vec[V_SXX], vec[V_SYY], vec[V_TXY]
     kernel_gradients(x, y, nl_start, nl, nl_img, prm, nl_g)
     start_step(rho, prm.mass, vol, u, v, un, vn, up, vp)
+    if prm.field_forcing:
+        field_terms(x, y, rho, vpm, apm, prm, t, co)
     _add_scaled(u, v, ax, ay, dt)
     krylov = 0
     it = 0
-    res, ss = evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt,
-                                co, sxx, syy, txy, ru, rv, red)
+    res, ss = evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs,
+                                arcs, dt, co, sxx, syy, txy, ru, rv, red)
     forcing = prm.krylov_rtol
     ss_last = ss
     while res > prm.implicit_tol and it < prm.implicit_max_iter:
@@ -173,21 +177,21 @@ def implicit_step(x, y, u, v, ax, ay, rho, vol, nl_start, nl, nl_img, nl_g, prm,
             forcing = min(prm.krylov_rtol, max(ew, safe if safe > 0.1 else 0.0, 0.5 * prm.implicit_tol / res))
         ss_last = ss
         diagonal_blocks(x, y, vol, nl_start, nl, nl_img, nl_g, prm, dt, co)
-        krylov += gmres(x, y, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, ru, rv, du, dv,
+        krylov += gmres(x, y, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, ru, rv, du, dv,
                         zu, zv, wu, wv, sxx, syy, txy, kb, hs, red, forcing)
         # Backtracking on |R|^2: halve the correction until the residual falls (Armijo), at most
         # MAX_HALVINGS times. The last evaluation is the next linearisation point.
         lam = 1.0
         _copy(u, v, up, vp)
         _add_scaled(u, v, du, dv, lam)
-        res_new, ss_new = evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs,
-                                            arcs, dt, co, sxx, syy, txy, ru, rv, red)
+        res_new, ss_new = evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g,
+                                            prm, segs, arcs, dt, co, sxx, syy, txy, ru, rv, red)
         halvings = 0
         while not ss_new <= (1.0 - 1e-4 * lam) ** 2 * ss and halvings < MAX_HALVINGS:
             lam *= 0.5
             _add_scaled(u, v, du, dv, -lam)
-            res_new, ss_new = evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, nl_start, nl, nl_img, nl_g, prm,
-                                                segs, arcs, dt, co, sxx, syy, txy, ru, rv, red)
+            res_new, ss_new = evaluate_residual(x, y, u, v, up, vp, un, vn, rho, vol, vpm, apm, nl_start, nl, nl_img,
+                                                nl_g, prm, segs, arcs, dt, co, sxx, syy, txy, ru, rv, red)
             halvings += 1
         res = res_new
         ss = ss_new
@@ -212,9 +216,10 @@ def _displacement(x, y, x_ref, y_ref):
 
 
 @parallel
-def _finish(x, y, u, v, rho, p, eta, ax, ay, drho, co, un, vn, segs, arcs, verts, prm, dt, flags, red):
+def _finish(x, y, u, v, rho, apm, p, eta, ax, ay, drho, co, un, vn, segs, arcs, verts, prm, dt, flags, red):
     """After the solve: density, pressure and viscosity the step ends with, positions moved with
-    v_{n+1}, and the checks of ``sph.stepping`` per particle (reductions per chunk into ``red``).
+    v_{n+1}, and the checks of ``sph.stepping`` per particle (reductions per chunk into ``red``);
+    elliptical, the concentration capped at 1 by ridging (``apm`` lowered, the thickness kept).
     ``ax, ay`` keep ``(v_{n+1} - v_n) / dt`` and ``drho`` the density rate, for the outputs."""
     n = x.shape[0]
     nchunk = red.shape[0]
@@ -235,6 +240,8 @@ def _finish(x, y, u, v, rho, p, eta, ax, ay, drho, co, un, vn, segs, arcs, verts
             ax[i] = (ui - un[i]) / dt
             ay[i] = (vi - vn[i]) / dt
             rho[i] = rk
+            if prm.elliptical and apm[i] * rk > 1.0:
+                apm[i] = 1.0 / rk
             p[i] = co[PK, i]
             eta[i] = co[ETA, i]
             x[i] += dt * ui
@@ -266,7 +273,7 @@ N_IDIAG = 6
 
 @serial
 def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
-            scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, vol, p, eta, flags, diag, idiag,
+            scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, vol, vpm, apm, p, eta, flags, diag, idiag,
             segs, arcs, verts, prm, co, vec, kb, hs, red, t_target, max_steps):
     """Take up to ``max_steps`` implicit steps towards ``t_target``, landing on it exactly.
 
@@ -291,9 +298,13 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
                 return taken, CODE_GRID, 0, cell_start, nl, nl_img, nl_g
             permute(p, perm, scratch_f)
             permute(eta, perm, scratch_f)
+            if prm.field_forcing:
+                permute(vpm, perm, scratch_f)
+                permute(apm, perm, scratch_f)
             ist[1] += 1
-        converged = implicit_step(x, y, u, v, ax, ay, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, co, vec,
-                                  kb, hs, red, out)
+        t_end = t_target if landing else t + dt
+        converged = implicit_step(x, y, u, v, ax, ay, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt,
+                                  t_end, co, vec, kb, hs, red, out)
         idiag[I_STEPS] += 1
         idiag[I_ITER_SUM] += out[O_ITER]
         idiag[I_ITER_MAX] = max(idiag[I_ITER_MAX], out[O_ITER])
@@ -304,7 +315,7 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
             red[0, 0] = out[O_RES]
             return taken, CODE_SOLVE, 0, cell_start, nl, nl_img, nl_g
         idiag[I_RES_MAX] = max(idiag[I_RES_MAX], out[O_RES])
-        _finish(x, y, u, v, rho, p, eta, ax, ay, drho, co, vec[V_UN], vec[V_VN], segs, arcs, verts, prm, dt, flags,
+        _finish(x, y, u, v, rho, apm, p, eta, ax, ay, drho, co, vec[V_UN], vec[V_VN], segs, arcs, verts, prm, dt, flags,
                 red)
         n_bad, err_hi, fastest = close_step(red, diag, dt, landing)
         st[0] = t_target if landing else t + dt

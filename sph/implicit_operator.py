@@ -23,16 +23,17 @@ import math
 
 from numba import prange
 
-from . import eos, forcing, rheology, walls
+from . import elliptical, eos, forcing, rheology, walls
 from .jit import inline, parallel, prefer_512_bit_vectors
 from .kernels import stress_divergence
 from .smoothing import kernel_and_gradient_factor
 from .stepping import N_CHUNKS, chunk
 
-# Rows of the per-particle coefficient array ``co`` (set at each linearisation point).
+# Rows of the per-particle coefficient array ``co`` (set at each linearisation point; T11..T33,
+# the elliptical law's tangent, and WAX..OCV, the field's wind and current, once a step).
 (ETA, EPERP, EPAR, DHX, DHY, KPD, ZETA, RINV2, B11, B12, B21, B22, CU, CV, FU, FV, PK, RHOK,
- M11, M12, M21, M22) = range(22)
-N_CO = 22
+ M11, M12, M21, M22, T11, T12, T13, T21, T22, T23, T31, T32, T33, WAX, WAY, OCU, OCV) = range(35)
+N_CO = 35
 
 #: Coulomb wall friction is regularised below this tangential speed, m/s: a particle that friction
 #: holds creeps along the wall at less than it (``sph.walls.implicit_wall_terms``). The
@@ -102,6 +103,70 @@ def _linear_stress(e_perp, e_par, dhx, dhy, kpd, zeta, gxx, gxy, gyx, gyy):
 
 
 @inline
+def _elliptical_linear_stress(co, i, gxx, gxy, gyx, gyy):
+    """The elliptical law's linearised stress of a velocity perturbation (gradient g) at particle
+    ``i``: ``co[T11..T33]`` is the tangent ``d(s11, s22, s12) / d(e11, e22, e12)`` times ``-k``
+    (``sph.elliptical.tangent``; k = 1 / (rho_i vpm), our compression-positive per-thickness
+    stress), so this is ``(sigma_xx, sigma_yy, tau_xy)`` in the units of ``_linear_stress``."""
+    e12 = 0.5 * (gxy + gyx)
+    return (co[T11, i] * gxx + co[T12, i] * gyy + co[T13, i] * e12,
+            co[T21, i] * gxx + co[T22, i] * gyy + co[T23, i] * e12,
+            co[T31, i] * gxx + co[T32, i] * gyy + co[T33, i] * e12)
+
+
+@parallel
+def field_terms(x, y, rho, vpm, apm, prm, t, co):
+    """Once a step, with the field's forcing: the air stress per unit mass at the time the step
+    ends, ``t`` (rows WAX, WAY, m s^-2), and the ocean current (OCU, OCV, m s^-1) at each particle,
+    its mass and concentration those the step starts with."""
+    for i in prange(x.shape[0]):
+        A = min(1.0, apm[i] * rho[i])
+        M = prm.rho_i * vpm[i] * rho[i]
+        ua, va = forcing.wind_velocity(x[i], y[i], t, prm)
+        tx, ty = forcing.air_stress(ua, va, A, prm)
+        co[WAX, i] = tx / M
+        co[WAY, i] = ty / M
+        uw, vw = forcing.ocean_velocity(x[i], y[i], prm)
+        co[OCU, i] = uw
+        co[OCV, i] = vw
+
+
+@inline
+def _field_local_terms(i, xi, yi, ui, vi, up, vp, rho_n, vpm_i, apm_i, co, segs, arcs, prm, dt, newton, mu):
+    """``_local_terms`` with the field's forcing (``sph.forcing.field_forcing``): Coriolis on
+    ``w - U_w`` with the tilt, the air stress of ``field_terms``, the water drag as its tangent
+    (quadratic: ``sph.forcing.water_drag_tangent``, exact at w_k), and the walls."""
+    M = prm.rho_i * vpm_i * rho_n
+    A = min(1.0, apm_i * rho_n)
+    uw = co[OCU, i]
+    vw = co[OCV, i]
+    cu, cv, b11, b12, b21, b22 = forcing.water_drag_tangent(ui, vi, uw, vw, A, M, prm, newton)
+    cu += co[WAX, i]
+    cv += co[WAY, i]
+    fu = 0.0
+    fv = 0.0
+    if prm.has_coriolis:
+        m11, m12, m21, m22 = forcing.coriolis_matrix(prm.f)
+        b11 += m11
+        b12 += m12
+        b21 += m21
+        b22 += m22
+        if prm.tilt:
+            cu -= prm.f * vw
+            cv += prm.f * uw
+    if prm.has_walls:
+        wcx, wcy, m11, m12, m21, m22, fu, fv = walls.implicit_wall_terms(
+            xi, yi, ui, vi, up, vp, segs, arcs, prm.half_delta, prm.beta_over_m, mu, dt, V_FLOOR, newton)
+        cu += wcx
+        cv += wcy
+        b11 += m11
+        b12 += m12
+        b21 += m21
+        b22 += m22
+    return cu, cv, b11, b12, b21, b22, fu, fv
+
+
+@inline
 def _local_terms(i, xi, yi, ui, vi, up, vp, rho_n, segs, arcs, prm, dt, newton, mu):
     """Coriolis, water drag, wind and walls at velocity w as the model ``c + B w``, and ``f``, what
     the acceleration at ``w = (ui, vi)`` differs from it by (walls predicted to stick, see
@@ -168,9 +233,51 @@ def _velocity_gradient(i, x, y, u, v, vol, nl_start, nl, nl_img, nl_g, period):
     return gxx, gxy, gyx, gyy
 
 
+@inline
+def _elliptical_linearisation(i, x, y, u, v, u_prev, v_prev, rho, vpm, apm, segs, arcs, prm, dt, co, gxx, gxy, gyx,
+                              gyy):
+    """``gradient_pass``'s linearisation at particle ``i`` for the elliptical law: the stress at
+    the iterate as ``(sigma_xx, sigma_yy, tau_xy, 1 / rho_n^2)`` (ours: ``-s k``), the tangent, the
+    density the step ends with, P, the shear viscosity and the local terms into ``co``."""
+    rho_n = rho[i]
+    exy = 0.5 * (gxy + gyx)
+    P = elliptical.strength(vpm[i] * rho_n, min(1.0, apm[i] * rho_n), prm.P_star, prm.C_strength)
+    s11, s22, s12, zeta, e, delta = elliptical.stress(gxx, gyy, exy, P, prm.inv_e2, prm.k_t, prm.ell_delta_min,
+                                                      prm.ell_reg)
+    t11, t12, t13, t21, t22, t23, t31, t32, t33 = elliptical.tangent(gxx, gyy, exy, P, prm.inv_e2, prm.k_t,
+                                                                     prm.ell_delta_min, prm.ell_reg, prm.newton)
+    k = -1.0 / (prm.rho_i * vpm[i])
+    co[T11, i] = k * t11
+    co[T12, i] = k * t12
+    co[T13, i] = k * t13
+    co[T21, i] = k * t21
+    co[T22, i] = k * t22
+    co[T23, i] = k * t23
+    co[T31, i] = k * t31
+    co[T32, i] = k * t32
+    co[T33, i] = k * t33
+    co[ETA, i] = e
+    co[ZETA, i] = zeta
+    r2inv = 1.0 / (rho_n * rho_n)
+    co[RINV2, i] = r2inv
+    co[PK, i] = P
+    co[RHOK, i] = rho_n * (1.0 - dt * (gxx + gyy))
+    cu, cv, b11, b12, b21, b22, fu, fv = _field_local_terms(i, x[i], y[i], u[i], v[i], u_prev[i], v_prev[i], rho_n,
+                                                            vpm[i], apm[i], co, segs, arcs, prm, dt, prm.newton, prm.mu)
+    co[CU, i] = cu
+    co[CV, i] = cv
+    co[FU, i] = fu
+    co[FV, i] = fv
+    co[B11, i] = b11
+    co[B12, i] = b12
+    co[B21, i] = b21
+    co[B22, i] = b22
+    return k * s11, k * s22, k * s12, r2inv
+
+
 @parallel
-def gradient_pass(x, y, u, v, u_prev, v_prev, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, linearise,
-                  co, sxx, syy, txy):
+def gradient_pass(x, y, u, v, u_prev, v_prev, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt,
+                  linearise, co, sxx, syy, txy):
     """Eq. 24's sums for the velocity field (u, v), then the stress over rho_n^2 into sxx, syy, txy.
 
     ``linearise = True`` (at an iterate w_k): the density the step would end with, its pressure
@@ -178,6 +285,10 @@ def gradient_pass(x, y, u, v, u_prev, v_prev, rho, vol, nl_start, nl, nl_img, nl
     coefficients and the local terms ``c + B w`` into ``co`` (``u_prev, v_prev``: the previous
     iterate, for the walls' friction). ``linearise = False`` (a Krylov vector): the stress of the
     perturbation with the coefficients in ``co`` held.
+
+    Elliptical (``prm.elliptical``): the law's stress (``sph.elliptical.stress``) with P lagged,
+    from the thickness and concentration the step starts with (``vpm``, ``apm``), and its tangent
+    (``sph.elliptical.tangent``) into ``co[T11..T33]``.
     """
     n = x.shape[0]
     nchunk = min(N_CHUNKS, n)
@@ -187,7 +298,14 @@ def gradient_pass(x, y, u, v, u_prev, v_prev, rho, vol, nl_start, nl, nl_img, nl
         lo, hi = chunk(c, nchunk, n)
         for i in range(lo, hi):
             gxx, gxy, gyx, gyy = _velocity_gradient(i, x, y, u, v, vol, nl_start, nl, nl_img, nl_g, period)
-            if linearise:
+            if prm.elliptical:
+                if linearise:
+                    a_s, a_y, a_t, r2inv = _elliptical_linearisation(i, x, y, u, v, u_prev, v_prev, rho, vpm, apm,
+                                                                     segs, arcs, prm, dt, co, gxx, gxy, gyx, gyy)
+                else:
+                    a_s, a_y, a_t = _elliptical_linear_stress(co, i, gxx, gxy, gyx, gyy)
+                    r2inv = co[RINV2, i]
+            elif linearise:
                 rho_n = rho[i]
                 rho_k = rho_n * (1.0 - dt * (gxx + gyy))
                 pk, c2 = _pressure_and_slope(rho_k, prm)
@@ -217,8 +335,13 @@ def gradient_pass(x, y, u, v, u_prev, v_prev, rho, vol, nl_start, nl, nl_img, nl
                 co[RINV2, i] = r2inv
                 co[PK, i] = pk
                 co[RHOK, i] = rho_k
-                cu, cv, b11, b12, b21, b22, fu, fv = _local_terms(i, x[i], y[i], u[i], v[i], u_prev[i], v_prev[i], rho_n,
-                                                                  segs, arcs, prm, dt, prm.newton, prm.mu)
+                if prm.field_forcing:
+                    cu, cv, b11, b12, b21, b22, fu, fv = _field_local_terms(
+                        i, x[i], y[i], u[i], v[i], u_prev[i], v_prev[i], rho_n, vpm[i], apm[i], co, segs, arcs, prm,
+                        dt, prm.newton, prm.mu)
+                else:
+                    cu, cv, b11, b12, b21, b22, fu, fv = _local_terms(i, x[i], y[i], u[i], v[i], u_prev[i], v_prev[i],
+                                                                      rho_n, segs, arcs, prm, dt, prm.newton, prm.mu)
                 co[CU, i] = cu
                 co[CV, i] = cv
                 co[FU, i] = fu
@@ -317,6 +440,14 @@ def diagonal_blocks(x, y, vol, nl_start, nl, nl_img, nl_g, prm, dt, co):
                 spx += gx
                 spy += gy
                 w = mass * vi * co[RINV2, j]
+                if prm.elliptical:
+                    a_s, a_y, a_t = _elliptical_linear_stress(co, j, gx, gy, 0.0, 0.0)
+                    d11 += w * (a_s * gx + a_t * gy)
+                    d21 += w * (a_t * gx + a_y * gy)
+                    a_s, a_y, a_t = _elliptical_linear_stress(co, j, 0.0, 0.0, gx, gy)
+                    d12 += w * (a_s * gx + a_t * gy)
+                    d22 += w * (a_t * gx + a_y * gy)
+                    continue
                 ep, ea, hx, hy, kp, z = co[EPERP, j], co[EPAR, j], co[DHX, j], co[DHY, j], co[KPD, j], co[ZETA, j]
                 a_s, a_y, a_t = _linear_stress(ep, ea, hx, hy, kp, z, gx, gy, 0.0, 0.0)      # column x: e_x (x) g
                 d11 += w * (a_s * gx + a_t * gy)
@@ -325,13 +456,21 @@ def diagonal_blocks(x, y, vol, nl_start, nl, nl_img, nl_g, prm, dt, co):
                 d12 += w * (a_s * gx + a_t * gy)
                 d22 += w * (a_t * gx + a_y * gy)
             w = -mass * co[RINV2, i]
-            ep, ea, hx, hy, kp, z = co[EPERP, i], co[EPAR, i], co[DHX, i], co[DHY, i], co[KPD, i], co[ZETA, i]
-            a_s, a_y, a_t = _linear_stress(ep, ea, hx, hy, kp, z, -sx, -sy, 0.0, 0.0)
-            d11 += w * (a_s * spx + a_t * spy)
-            d21 += w * (a_t * spx + a_y * spy)
-            a_s, a_y, a_t = _linear_stress(ep, ea, hx, hy, kp, z, 0.0, 0.0, -sx, -sy)
-            d12 += w * (a_s * spx + a_t * spy)
-            d22 += w * (a_t * spx + a_y * spy)
+            if prm.elliptical:
+                a_s, a_y, a_t = _elliptical_linear_stress(co, i, -sx, -sy, 0.0, 0.0)
+                d11 += w * (a_s * spx + a_t * spy)
+                d21 += w * (a_t * spx + a_y * spy)
+                a_s, a_y, a_t = _elliptical_linear_stress(co, i, 0.0, 0.0, -sx, -sy)
+                d12 += w * (a_s * spx + a_t * spy)
+                d22 += w * (a_t * spx + a_y * spy)
+            else:
+                ep, ea, hx, hy, kp, z = co[EPERP, i], co[EPAR, i], co[DHX, i], co[DHY, i], co[KPD, i], co[ZETA, i]
+                a_s, a_y, a_t = _linear_stress(ep, ea, hx, hy, kp, z, -sx, -sy, 0.0, 0.0)
+                d11 += w * (a_s * spx + a_t * spy)
+                d21 += w * (a_t * spx + a_y * spy)
+                a_s, a_y, a_t = _linear_stress(ep, ea, hx, hy, kp, z, 0.0, 0.0, -sx, -sy)
+                d12 += w * (a_s * spx + a_t * spy)
+                d22 += w * (a_t * spx + a_y * spy)
             m11 = 1.0 - dt * (d11 + co[B11, i])
             m12 = -dt * (d12 + co[B12, i])
             m21 = -dt * (d21 + co[B21, i])

@@ -30,7 +30,7 @@ import math
 import numpy as np
 from numba import prange
 
-from . import eos, forcing, rheology, walls
+from . import elliptical, eos, forcing, rheology, walls
 from .jit import inline, parallel, parallel_fma, parallel_strict, prefer_512_bit_vectors, serial
 from .neighbours import permute, resort_and_relist
 from .smoothing import kernel_and_gradient_factor
@@ -39,6 +39,7 @@ from .stepping import (
     CODE_GRID,
     CODE_OK,
     DT_AUTO,
+    DT_FIXED,
     N_CHUNKS,
     N_RED,
     chunk,
@@ -128,6 +129,92 @@ def strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, 
             txy[i] = t_xy * r2inv
 
 
+@parallel_fma
+def elliptical_strain_pass(x, y, u, v, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy,
+                           txy):
+    """Pass 1 of an elliptical run (``sph.elliptical``): Eq. 24 and Eq. 19 as ``strain_pass``, then
+    the particle's mean thickness ``h = vpm rho`` and concentration ``A = apm rho``, capped at 1 by
+    ridging (``apm`` lowered, h kept: the volume stays), the strength P, and the stress of the
+    elliptical law with the explicit path's floor of Delta, stored as ``-s k / rho^2`` with
+    ``k = 1 / (rho_i vpm) = rho / (rho_i h)`` (compression positive, per unit thickness, as
+    Eq. 21 wants it). ``p`` gets P (N m^-1), ``eta`` the shear viscosity (N s m^-1)."""
+    n = x.shape[0]
+    nchunk = min(N_CHUNKS, n)
+    period = prm.period
+    for c in prange(nchunk):
+        prefer_512_bit_vectors()
+        lo, hi = chunk(c, nchunk, n)
+        for i in range(lo, hi):
+            xi = x[i]
+            yi = y[i]
+            ui = u[i]
+            vi = v[i]
+            dudx = 0.0
+            dudy = 0.0
+            dvdx = 0.0
+            dvdy = 0.0
+            for k in range(nl_start[i], nl_start[i + 1]):
+                j = nl[k]
+                a, b, cc, d, nl_g[k] = _velocity_gradient_term(xi - x[j], yi - (y[j] + nl_img[k] * period),
+                                                               u[j] - ui, v[j] - vi, vol[j], prm)
+                dudx += a
+                dudy += b
+                dvdx += cc
+                dvdy += d
+            exy = 0.5 * (dvdx + dudy)
+            ri = rho[i]
+            drho[i] = -ri * (dudx + dvdy)
+            A = apm[i] * ri
+            if A > 1.0:   # ridging: the area beyond A = 1 goes into thickness
+                A = 1.0
+                apm[i] = 1.0 / ri
+            P = elliptical.strength(vpm[i] * ri, A, prm.P_star, prm.C_strength)
+            s11, s22, s12, zeta, e, delta = elliptical.stress(dudx, dvdy, exy, P, prm.inv_e2, prm.k_t,
+                                                              prm.ell_delta_min_x, prm.ell_reg)
+            scale = -1.0 / (prm.rho_i * vpm[i] * ri * ri)
+            p[i] = P
+            eta[i] = e
+            sxx[i] = s11 * scale
+            syy[i] = s22 * scale
+            txy[i] = s12 * scale
+
+
+@parallel
+def elliptical_fields(x, y, u, v, rho, vpm, apm, nl_start, nl, nl_img, prm, delta_min, out):
+    """For the output of an elliptical run at the current state: per particle into the rows of
+    ``out`` the strength P (N m^-1), ``sigma_I = (s1 + s2) / 2`` and ``sigma_II = (s1 - s2) / 2``
+    >= 0 (N m^-1, tension positive; s1 >= s2 the principal stresses), the shear rate
+    ``sqrt((e11 - e22)^2 + 4 e12^2)`` and the divergence ``e11 + e22`` (s^-1), from Eq. 24 with
+    the kernel gradients at the current positions and Delta floored at ``delta_min``."""
+    n = x.shape[0]
+    period = prm.period
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        dudx = 0.0
+        dudy = 0.0
+        dvdx = 0.0
+        dvdy = 0.0
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl[k]
+            dx = xi - x[j]
+            dy = yi - (y[j] + nl_img[k] * period)
+            a, b, cc, d, g = _velocity_gradient_term(dx, dy, u[j] - u[i], v[j] - v[i], prm.mass / rho[j], prm)
+            dudx += a
+            dudy += b
+            dvdx += cc
+            dvdy += d
+        exy = 0.5 * (dvdx + dudy)
+        P = elliptical.strength(vpm[i] * rho[i], min(1.0, apm[i] * rho[i]), prm.P_star, prm.C_strength)
+        s11, s22, s12, zeta, e, delta = elliptical.stress(dudx, dvdy, exy, P, prm.inv_e2, prm.k_t, delta_min,
+                                                          prm.ell_reg)
+        out[0, i] = P
+        out[1, i] = 0.5 * (s11 + s22)
+        out[2, i] = math.sqrt(0.25 * (s11 - s22) * (s11 - s22) + s12 * s12)
+        out[3, i] = math.sqrt((dudx - dvdy) * (dudx - dvdy) + 4.0 * exy * exy)
+        out[4, i] = dudx + dvdy
+
+
 # -- pass 2: the acceleration ------------------------------------------------------------------
 
 @inline
@@ -213,6 +300,39 @@ def force_pass(x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, 
                                          dt)
 
 
+@inline
+def _field_acceleration(i, x, y, u, v, rho, vpm, apm, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt,
+                        t):
+    """``a_i = stress divergence + Coriolis + air stress + water stress + walls`` with the field's
+    forcing (``sph.forcing.field_forcing``) at time ``t``: the particle's ice mass per area
+    ``M = rho_i h = rho_i vpm rho`` and concentration ``A = min(1, apm rho)``."""
+    div_x, div_y = stress_divergence(i, x, y, nl_start, nl, nl_img, nl_g, True, prm.period, sxx, syy, txy)
+    ri = rho[i]
+    fx, fy = forcing.field_forcing(x[i], y[i], u[i], v[i], t, prm.rho_i * vpm[i] * ri, min(1.0, apm[i] * ri), prm)
+    axi = -prm.mass * div_x + fx
+    ayi = -prm.mass * div_y + fy
+    if prm.has_walls:
+        wax, way = walls.wall_acceleration(x[i], y[i], u[i], v[i], segs, arcs, prm.half_delta,
+                                           prm.beta_over_m, prm.mu, dt, prm.capped)
+        axi += wax
+        ayi += way
+    return axi, ayi
+
+
+@parallel
+def field_force_pass(x, y, u, v, rho, vpm, apm, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt, t, ax,
+                     ay):
+    """The acceleration of every particle with the field's forcing (``_field_acceleration``)."""
+    n = x.shape[0]
+    nchunk = min(N_CHUNKS, n)
+    for c in prange(nchunk):
+        prefer_512_bit_vectors()
+        lo, hi = chunk(c, nchunk, n)
+        for i in range(lo, hi):
+            ax[i], ay[i] = _field_acceleration(i, x, y, u, v, rho, vpm, apm, nl_start, nl, nl_img, nl_g, prm, sxx, syy,
+                                               txy, segs, arcs, dt, t)
+
+
 # -- the time loop -------------------------------------------------------------------------------
 # Three parallel regions per step: (1) Verlet drift and kick, density, volumes, displacement since
 # the last sort; (2) pass 1; (3) pass 2 fused with the closing kick, the checks and the signal
@@ -245,13 +365,14 @@ def _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, mass, dt):
 
 
 @inline
-def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs,
-                 verts, prm, dt, half, flags, red):
+def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, vpm, apm, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g,
+                 segs, arcs, verts, prm, dt, t, half, flags, red):
     """Pass 2 for the particles of chunk ``c``, then Eq. 28 and per-particle checks.
 
     Writes the chunk's reductions for diagnostics and dt control, and ``max (c + |v|)`` for
     the next step, to ``red[c]`` (``sph.stepping.tally``). The local error estimate
-    ``dt/2 |a_{n+1} - a_n|`` uses ``ax`` before it is overwritten.
+    ``dt/2 |a_{n+1} - a_n|`` uses ``ax`` before it is overwritten. ``t`` is the time the step
+    ends at (the field's wind, ``prm.field_forcing``).
     """
     n = x.shape[0]
     rho_hi = 0.0
@@ -264,7 +385,12 @@ def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_s
     n_bad = 0
     lo, hi = chunk(c, nchunk, n)
     for i in range(lo, hi):
-        axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt)
+        if prm.field_forcing:
+            axi, ayi = _field_acceleration(i, x, y, u, v, rho, vpm, apm, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy,
+                                           segs, arcs, dt, t)
+        else:
+            axi, ayi = _acceleration(i, x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs,
+                                     dt)
         dax = axi - ax[i]
         day = ayi - ay[i]
         ax[i] = axi
@@ -294,8 +420,8 @@ def _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_s
 
 
 @parallel
-def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts,
-                      prm, dt, flags, red):
+def _force_kick_check(x, y, u, v, ax, ay, rho, vpm, apm, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs,
+                      arcs, verts, prm, dt, t, flags, red):
     """``_close_chunk`` over chunks in parallel. The reductions are by hand over chunks rather
     than by prange: numba's parfor reduction analysis fails on a prange body that inlines a loop
     with reductions of its own."""
@@ -303,8 +429,8 @@ def _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, 
     nchunk = red.shape[0]
     for c in prange(nchunk):
         prefer_512_bit_vectors()
-        _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs,
-                     verts, prm, dt, half, flags, red)
+        _close_chunk(c, nchunk, x, y, u, v, ax, ay, rho, vpm, apm, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g,
+                     segs, arcs, verts, prm, dt, t, half, flags, red)
 
 
 @parallel_strict
@@ -314,24 +440,33 @@ def _volumes(rho, mass, vol):
 
 
 @serial
-def evaluate(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, drho, p, eta, sxx, syy, txy, ax,
-             ay):
-    """Both passes at the current state (used to prime the loop and by tests)."""
+def evaluate(x, y, u, v, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, segs, arcs, dt, t, drho, p, eta, sxx, syy,
+             txy, ax, ay):
+    """Both passes at the current state, time ``t`` (used to prime the loop and by tests)."""
     _volumes(rho, prm.mass, vol)
-    strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)
-    force_pass(x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt, ax, ay)
+    if prm.elliptical:
+        elliptical_strain_pass(x, y, u, v, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy,
+                               txy)
+    else:
+        strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)
+    if prm.field_forcing:
+        field_force_pass(x, y, u, v, rho, vpm, apm, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt, t,
+                         ax, ay)
+    else:
+        force_pass(x, y, u, v, rho, nl_start, nl, nl_img, nl_g, prm, sxx, syy, txy, segs, arcs, dt, ax, ay)
 
 
 @serial
 def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, cell_start, keys, perm,
-            scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, vol, p, eta, sxx, syy, txy, flags, diag,
-            segs, arcs, verts, prm, t_target, max_steps):
+            scratch_f, scratch_i, grid_f, grid_i, nl_start, nl, nl_img, nl_g, vol, vpm, apm, p, eta, sxx, syy, txy, flags,
+            diag, segs, arcs, verts, prm, t_target, max_steps):
     """Take up to ``max_steps`` steps towards ``t_target``, landing on it exactly.
 
     ``st = [t, dt_next, dt_last]`` and ``ist = [steps, sorts]`` are updated in place; ``diag`` holds
     running statistics ``[rho_max, speed_max, min_gap, dt_min, dt_max, n_capped, n_pressed,
     err_max]``. Returns ``(steps_taken, code, internal index of the failing particle, cell_start,
-    nl, nl_img, nl_g)``, the last four possibly new, larger buffers.
+    nl, nl_img, nl_g)``, the last four possibly new, larger buffers. ``vpm, apm``: the elliptical
+    law's volume and ice area per unit mass (``sph.solver``), permuted with the particles.
     """
     taken = 0
     red = np.zeros((min(N_CHUNKS, max(x.shape[0], 1)), N_RED))
@@ -339,6 +474,8 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
     while taken < max_steps and st[0] < t_target:
         t = st[0]
         planned = planned_step(prm, fastest, st[1])
+        if prm.elliptical and prm.dt_mode != DT_FIXED:
+            planned = min(planned, prm.dt_visc)   # the viscous limit (sph.numerics, "explicit step")
         dt, landing = landing_step(t, planned, t_target)
         moved2 = _kick_drift(x, y, u, v, ax, ay, rho, drho, vol, x_ref, y_ref, prm.mass, dt)
         if moved2 > 0.25 * prm.skin * prm.skin:
@@ -348,12 +485,20 @@ def advance(st, ist, x, y, u, v, ax, ay, rho, drho, order, x_ref, y_ref, pcell, 
             if not ok:
                 return taken, CODE_GRID, 0, cell_start, nl, nl_img, nl_g
             permute(vol, perm, scratch_f)
+            if prm.field_forcing:
+                permute(vpm, perm, scratch_f)
+                permute(apm, perm, scratch_f)
             ist[1] += 1
-        strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)
-        _force_kick_check(x, y, u, v, ax, ay, rho, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs, arcs, verts,
-                          prm, dt, flags, red)
+        if prm.elliptical:
+            elliptical_strain_pass(x, y, u, v, rho, vol, vpm, apm, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx,
+                                   syy, txy)
+        else:
+            strain_pass(x, y, u, v, rho, vol, nl_start, nl, nl_img, nl_g, prm, drho, p, eta, sxx, syy, txy)
+        t_end = t_target if landing else t + dt
+        _force_kick_check(x, y, u, v, ax, ay, rho, vpm, apm, p, eta, sxx, syy, txy, nl_start, nl, nl_img, nl_g, segs,
+                          arcs, verts, prm, dt, t_end, flags, red)
         n_bad, err_hi, fastest = close_step(red, diag, dt, landing)
-        st[0] = t_target if landing else t + dt
+        st[0] = t_end
         st[2] = dt
         ist[0] += 1
         taken += 1

@@ -76,7 +76,13 @@ KEYS = (
     "implicit_max_iter",
     "krylov_dim",
     "krylov_rtol",
+    "explicit_delta_min",
 )
+
+#: The explicit elliptical path's step, as a fraction of ``rho_i h^2 / zeta_max`` (zeta_max the
+#: law's largest bulk viscosity per unit ice mass, ``elliptical_viscous_step``): the largest
+#: stable fraction measured on a disturbed pack is in docs/sph.md ("The explicit step").
+VISCOUS_STEP_FRACTION = 0.1
 
 
 @dataclass(frozen=True)
@@ -146,6 +152,7 @@ class SPHNumerics:
     implicit_max_iter: int = 100
     krylov_dim: int = 30
     krylov_rtol: float = 0.25
+    explicit_delta_min: float | None = None
 
     @classmethod
     def from_scene(cls, scene: Scene, table: Mapping | None = None) -> SPHNumerics:
@@ -219,12 +226,41 @@ class SPHNumerics:
             krylov_rtol=number(
                 table.get("krylov_rtol", 0.25), "sph.krylov_rtol", lo=0, lo_open=True, hi=1.0, hi_open=True
             ),
+            explicit_delta_min=_explicit_delta_min(scene, table, stress),
         )
 
     def to_dict(self) -> dict:
         d = asdict(self)
         d["dt"] = self.dt_fixed if self.dt_mode == "fixed" else self.dt_mode
+        if d["explicit_delta_min"] is None:   # a Mohr-Coulomb run's resolved numerics as they were
+            del d["explicit_delta_min"]
         return d
+
+
+def _explicit_delta_min(scene: Scene, table: Mapping, stress: str) -> float | None:
+    """``sph.explicit_delta_min`` (s^-1): the floor of Delta on the explicit elliptical path, at
+    least the law's ``rheology.delta_min`` (its default); a larger one caps zeta at
+    ``(1 + k_t) P / (2 explicit_delta_min)`` (MITgcm's ``SEAICE_zetaMaxFac = 1 / (2
+    explicit_delta_min)``) and lengthens the viscous step limit in proportion. None for a run it
+    does not apply to; refused where it does not apply."""
+    rh = getattr(scene, "rheology", None)
+    elliptical = rh is not None and rh.kind == "elliptical"
+    if "explicit_delta_min" not in table:
+        return rh.delta_min if elliptical and stress == "explicit" else None
+    if not elliptical or stress != "explicit":
+        raise SceneError("sph.explicit_delta_min", table["explicit_delta_min"],
+                         'is for the explicit path of rheology.kind = "elliptical" (sph.stress = "explicit")')
+    return number(table["explicit_delta_min"], "sph.explicit_delta_min", lo=rh.delta_min, hi=1.0, unit="s^-1")
+
+
+def elliptical_viscous_step(*, h: float, rho_i: float, P_star: float, k_t: float, e: float,
+                            delta_min: float) -> float:
+    """The explicit elliptical path's step, s: ``VISCOUS_STEP_FRACTION h^2 M / (zeta_max (1 + e^-2))``
+    with ``M / zeta_max = 2 rho_i delta_min / ((1 + k_t) P_star)`` at its smallest (A = 1; the
+    ratio does not depend on h), the viscous limit of Eq. 34 with the law's largest viscosity
+    ``zeta + eta`` (the normal stress's) at the floor of Delta ``delta_min``."""
+    m_over_zeta = 2.0 * rho_i * delta_min / ((1.0 + k_t) * P_star)
+    return VISCOUS_STEP_FRACTION * h * h * m_over_zeta / (1.0 + 1.0 / (e * e))
 
 
 # -- the cost estimate ---------------------------------------------------------------------------
@@ -256,10 +292,17 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
     # eos.sound_speed is a numba kernel: its plain Python body, with its parameters named (its
     # order, rho_0 before rho_max, is not that of analytic.sound_speed).
     c0 = eos.sound_speed.py_func(num.rho_0, gamma=num.gamma, rho_0=num.rho_0, rho_max=num.rho_max)
+    rh = getattr(scene, "rheology", None)
+    elliptical = rh is not None and rh.kind == "elliptical"
+    if elliptical:   # no equation of state: the strength's wave speed (sph.solver), to within 0.1 %
+        c0 = math.sqrt(rh.P_star / scene.physics.rho)
     if num.dt_mode == "fixed":
         dt = num.dt_fixed
     else:
         dt = (num.C if num.dt_mode == "cfl" else num.auto_C_max) * num.h / c0  # Eq. 29 at rest
+        if elliptical and num.stress == "explicit":
+            dt = min(dt, elliptical_viscous_step(h=num.h, rho_i=scene.physics.rho, P_star=rh.P_star, k_t=rh.k_t,
+                                                 e=rh.e, delta_min=num.explicit_delta_min))
     steps = math.ceil(scene.time.t_end / dt)
     rate = SPH_SECONDS_PER_PARTICLE_STEP[1 if n < PARALLEL_MIN_PARTICLES or num.threads == 1 else "all"]
     return {

@@ -15,7 +15,7 @@ import numpy as np
 
 import scenes
 
-from . import implicit, implicit_operator, kernels, neighbours, stepping
+from . import elliptical, forcing, implicit, implicit_operator, kernels, neighbours, stepping
 from . import numerics as _numerics
 from .numerics import PARALLEL_MIN_PARTICLES, SPHNumerics
 from .stepping import Params
@@ -31,6 +31,61 @@ _WHY = {
     stepping.CODE_GRID: "the particles spread over an unreasonably large area",
     stepping.CODE_SOLVE: "the implicit solve did not converge",
 }
+
+#: the elliptical run's rho_max (``Params.rho_max``), in units of rho_0: the ice thickened a
+#: thousandfold by convergence stops the run (there is no equation of state to bound it)
+ELLIPTICAL_RHO_MAX = 1000.0
+
+
+def field_setup(scene: scenes.Scene) -> dict:
+    """What a scene asks of the field's physics (issue 25), read with today's defaults where the
+    scene has no such section: the rheology, the drag, the wind and the ocean as ``Params``
+    fields, and the coast boundary's wall friction ``mu``. Raises ``SceneError`` for a coast
+    boundary SPH cannot model."""
+    phys, wind = scene.physics, scene.wind
+    rh = getattr(scene, "rheology", None)
+    ell = rh is not None and rh.kind == "elliptical"
+    quadratic = getattr(phys, "drag", "linear") == "quadratic"
+    vortex = getattr(wind, "kind", "uniform") == "vortex"
+    ocean = getattr(scene, "ocean", None)
+    ocean_kind = {None: forcing.OCEAN_REST, "rest": forcing.OCEAN_REST, "uniform": forcing.OCEAN_UNIFORM,
+                  "gyre": forcing.OCEAN_GYRE}[getattr(ocean, "kind", None)]
+    d = dict(
+        elliptical=ell, field_forcing=ell or quadratic or vortex or ocean_kind != forcing.OCEAN_REST,
+        rho_i=phys.rho, P_star=rh.P_star if ell else 0.0, C_strength=rh.C_strength if ell else 0.0,
+        inv_e2=1.0 / rh.e**2 if ell else 0.0, k_t=rh.k_t if ell else 0.0,
+        ell_delta_min=rh.delta_min if ell else 0.0, ell_delta_min_x=rh.delta_min if ell else 0.0,
+        ell_reg=elliptical.REGULARISATIONS.index(getattr(rh, "regularisation", "max")) if ell else 0,
+        dt_visc=math.inf, quadratic=quadratic, C_a=phys.C_a if not quadratic else 0.0,
+        C_w=phys.C_w if not quadratic else 0.0,
+        rho_a_C_da=phys.rho_a * phys.C_da if quadratic else 0.0,
+        rho_w_C_dw=phys.rho_w * phys.C_dw if quadratic else 0.0,
+        cos_a=math.cos(phys.alpha), sin_a=math.sin(phys.alpha), wind_vortex=vortex,
+        wind_u=0.0 if vortex else wind.U, wind_v=0.0 if vortex else wind.V,
+        vortex_peak=0.0, vortex_radius=1.0, vortex_cx=0.0, vortex_cy=0.0, vortex_cu=0.0, vortex_cv=0.0,
+        vortex_cos=1.0, vortex_sin=0.0, ocean_kind=ocean_kind, ocean_u=0.0, ocean_v=0.0, gyre_cx=0.0, gyre_cy=0.0,
+        gyre_radius=1.0, gyre_speed=0.0, gyre_sign=1.0, tilt=getattr(ocean, "tilt", "geostrophic") == "geostrophic",
+    )
+    if vortex:
+        conv = math.radians(wind.convergence_deg)
+        d.update(vortex_peak=wind.peak_speed, vortex_radius=wind.radius, vortex_cx=wind.center[0],
+                 vortex_cy=wind.center[1], vortex_cu=wind.center_velocity[0], vortex_cv=wind.center_velocity[1],
+                 vortex_cos=math.cos(conv), vortex_sin=math.sin(conv))
+    if ocean_kind == forcing.OCEAN_UNIFORM:
+        d.update(ocean_u=ocean.u, ocean_v=ocean.v)
+    elif ocean_kind == forcing.OCEAN_GYRE:
+        d.update(gyre_cx=ocean.center[0], gyre_cy=ocean.center[1], gyre_radius=ocean.radius, gyre_speed=ocean.speed,
+                 gyre_sign=1.0 if ocean.sense == "counterclockwise" else -1.0)
+    mu = 0.0
+    if scene.coast is not None:
+        boundary = getattr(scene.coast, "boundary", "friction")
+        if boundary == "no_slip":
+            raise scenes.SceneError(
+                "coast.boundary", boundary,
+                'SPH models "friction" (Eq. 26 with coast.mu) and "free_slip" (mu = 0); a no-slip wall would '
+                "need wall particles carrying the ice's stress, which this SPH does not have")
+        mu = 0.0 if boundary == "free_slip" else scene.coast.mu
+    return d | {"mu": mu}
 
 
 @contextlib.contextmanager
@@ -75,7 +130,9 @@ class Simulation:
                                                 np.ascontiguousarray(g.vertices))
         else:
             self.segs, self.arcs, self.verts = _empty(6), _empty(6), _empty(4)
-        tau_x, tau_y = scenes.wind_drag(phys, scene.wind)
+        tau_x, tau_y = scenes.wind_drag(phys, scene.wind) if not getattr(phys, "quadratic", False) else (0.0, 0.0)
+        field = field_setup(scene)
+        mu = field.pop("mu")
         rc = num.cutoff * num.h
         real_mass = num.mass * phys.h_ice
         beta_over_m = num.beta_bc / real_mass
@@ -87,13 +144,25 @@ class Simulation:
         if phys.f != 0:
             caps.append(0.3 / abs(phys.f))                        # inertial period / 20
         period = scene.domain.periodic_y
+        gamma, rho_max = num.gamma, num.rho_max
+        if field["elliptical"]:
+            # No equation of state: the signal speed of Eq. 29 becomes the strength's wave speed
+            # sqrt(P_star / rho_i) (5.5 m/s at the field's P_star), nearly constant up to rho_max.
+            rho_max = ELLIPTICAL_RHO_MAX * num.rho_0
+            gamma = field["P_star"] / phys.rho * (rho_max - num.rho_0)
+            if num.stress != "implicit":
+                field["ell_delta_min_x"] = max(num.explicit_delta_min or 0.0, field["ell_delta_min"])
+                field["dt_visc"] = _numerics.elliptical_viscous_step(
+                    h=num.h, rho_i=phys.rho, P_star=field["P_star"], k_t=field["k_t"], e=scene.rheology.e,
+                    delta_min=field["ell_delta_min_x"])
+                caps.append(field["dt_visc"])
         self.prm = Params(
             inv_h2=1.0 / num.h**2, cut2=num.cutoff**2, w0=1.0 / (math.pi * num.h**2), h=num.h,
-            reach=rc * (1 + SKIN_FRACTION), skin=rc * SKIN_FRACTION, mass=num.mass, gamma=num.gamma,
-            rho_0=num.rho_0, rho_max=num.rho_max, sin_phi=phys.sin_phi, eta_max=num.eta_max, f=phys.f,
+            reach=rc * (1 + SKIN_FRACTION), skin=rc * SKIN_FRACTION, mass=num.mass, gamma=gamma,
+            rho_0=num.rho_0, rho_max=rho_max, sin_phi=phys.sin_phi, eta_max=num.eta_max, f=phys.f,
             tau_ax_h=tau_x / phys.h_ice, tau_ay_h=tau_y / phys.h_ice, cw_h=phys.C_w / phys.h_ice,
             cos_b=math.cos(phys.beta), sin_b=math.sin(phys.beta), half_delta=0.5 * num.delta,
-            beta_over_m=beta_over_m, mu=scene.coast.mu if scene.coast is not None else 0.0,
+            beta_over_m=beta_over_m, mu=mu,
             capped=num.wall_friction == "capped",
             dt_mode={"cfl": stepping.DT_CFL, "fixed": stepping.DT_FIXED, "auto": stepping.DT_AUTO}[num.dt_mode],
             C=num.C, dt_fixed=num.dt_fixed, max_speed=num.max_speed, auto_tol=num.auto_tol,
@@ -102,7 +171,7 @@ class Simulation:
             has_walls=scene.coast is not None and (len(self.segs) + len(self.arcs)) > 0,
             has_coriolis=phys.f != 0.0, has_wind=(tau_x != 0.0 or tau_y != 0.0), has_drag=phys.C_w != 0.0,
             implicit_tol=num.implicit_tol, implicit_max_iter=num.implicit_max_iter, krylov_rtol=num.krylov_rtol,
-            newton=num.implicit_solver == "newton",
+            newton=num.implicit_solver == "newton", **field,
         )
         self.implicit = num.stress == "implicit"
         f64 = lambda: np.zeros(n, dtype=np.float64)  # noqa: E731
@@ -110,6 +179,10 @@ class Simulation:
         self.u, self.v = vel[:, 0].copy(), vel[:, 1].copy()
         self.ax, self.ay, self.drho = f64(), f64(), f64()
         self.rho = np.full(n, num.rho_0)
+        # The elliptical law's state (and the field's forcing's): the volume and the ice area per
+        # unit nominal mass, ``vpm = h / rho`` (m^4 kg^-1) and ``apm = A / rho``, so that the mean
+        # thickness is ``h = vpm rho`` and the concentration ``A = apm rho`` (docs/sph.md).
+        self.vpm, self.apm = self._ice_state(sites)
         self.order = np.arange(n, dtype=np.int64)
         self.x_ref, self.y_ref = f64(), f64()
         self.pcell = np.zeros(n, dtype=np.int64)
@@ -145,15 +218,31 @@ class Simulation:
         self.params = self._resolved_params(dt0)
 
     # -- set-up helpers -------------------------------------------------------------------
+    def _ice_state(self, sites: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(vpm, apm)`` per particle in the initial order (see ``__init__``). Elliptical: the
+        initial mean thickness is the scene's floe thickness times the concentration, A the
+        concentration. Otherwise (the field's forcing on Mohr-Coulomb ice, or unused) the pack of
+        Eq. 2-3's mass ``rho h_ice``, ``M = rho_i vpm rho``, and ``A = min(1, rho / rho_i)``."""
+        scene, rho_0 = self.scene, self.num.rho_0
+        conc = scene.ice.concentration
+        if self.prm.elliptical:
+            if hasattr(scene, "floe_thickness"):
+                h0 = np.asarray(scene.floe_thickness(sites[:, 0], sites[:, 1]), dtype=float) * conc
+            else:
+                h0 = np.full(self.n, scene.physics.h_ice * conc)
+            return np.ascontiguousarray(h0 / rho_0), np.full(self.n, conc / rho_0)
+        rho_i = scene.physics.rho
+        return np.full(self.n, scene.physics.h_ice / rho_i), np.full(self.n, 1.0 / rho_i)
+
     def _initial_dt(self) -> float:
-        num = self.num
-        c0 = math.sqrt(num.gamma * (num.rho_max - num.rho_0)) / (num.rho_max - num.rho_0)
+        num, prm = self.num, self.prm
+        c0 = math.sqrt(prm.gamma * (prm.rho_max - prm.rho_0)) / (prm.rho_max - prm.rho_0)
         s0 = float(np.max(np.hypot(self.u, self.v))) if self.n else 0.0
         if num.dt_mode == "fixed":
             return num.dt_fixed
         if num.dt_mode == "auto":
             return min(0.01 * num.h / (c0 + s0), self.prm.dt_cap)
-        return num.C * num.h / (c0 + s0)
+        return min(num.C * num.h / (c0 + s0), prm.dt_visc)
 
     def resort(self) -> bool:
         """Sort the particles by cell at their current positions (``sph.neighbours.resort``);
@@ -163,6 +252,9 @@ class Simulation:
             self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho, self.order, self.x_ref,
             self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f, self.scratch_i,
             self.grid_f, self.grid_i, self.prm)
+        if ok:
+            neighbours.permute(self.vpm, self.perm, self.scratch_f)
+            neighbours.permute(self.apm, self.perm, self.scratch_f)
         return bool(ok)
 
     def build_lists(self) -> None:
@@ -181,9 +273,9 @@ class Simulation:
             self._evaluate_passes(dt)
 
     def _evaluate_passes(self, dt: float) -> None:
-        kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.vol, self.nl_start, self.nl, self.nl_img,
-                         self.nl_g, self.prm, self.segs, self.arcs, dt, self.drho, self.p, self.eta, self.sxx, self.syy,
-                         self.txy, self.ax, self.ay)
+        kernels.evaluate(self.x, self.y, self.u, self.v, self.rho, self.vol, self.vpm, self.apm, self.nl_start,
+                         self.nl, self.nl_img, self.nl_g, self.prm, self.segs, self.arcs, dt, float(self.st[0]),
+                         self.drho, self.p, self.eta, self.sxx, self.syy, self.txy, self.ax, self.ay)
 
     def _resolved_params(self, dt0: float) -> dict:
         num = self.num
@@ -222,15 +314,15 @@ class Simulation:
                 self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
                 self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm,
                 self.scratch_f, self.scratch_i, self.grid_f, self.grid_i, self.nl_start, self.nl, self.nl_img,
-                self.nl_g, self.vol, self.p, self.eta, self.flags, self.diag, self.idiag, self.segs, self.arcs,
-                self.verts, self.prm, self.co, self.vec, self.kb, self.hs, self.red, float(t_target), int(max_steps))
+                self.nl_g, self.vol, self.vpm, self.apm, self.p, self.eta, self.flags, self.diag, self.idiag,
+                self.segs, self.arcs, self.verts, self.prm, self.co, self.vec, self.kb, self.hs, self.red, float(t_target), int(max_steps))
             return taken, code, bad
         taken, code, bad, self.cell_start, self.nl, self.nl_img, self.nl_g = kernels.advance(
             self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,
             self.order, self.x_ref, self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f,
-            self.scratch_i, self.grid_f, self.grid_i, self.nl_start, self.nl, self.nl_img, self.nl_g, self.vol, self.p,
-            self.eta, self.sxx, self.syy, self.txy, self.flags, self.diag, self.segs, self.arcs, self.verts,
-            self.prm, float(t_target), int(max_steps))
+            self.scratch_i, self.grid_f, self.grid_i, self.nl_start, self.nl, self.nl_img, self.nl_g, self.vol,
+            self.vpm, self.apm, self.p, self.eta, self.sxx, self.syy, self.txy, self.flags, self.diag, self.segs,
+            self.arcs, self.verts, self.prm, float(t_target), int(max_steps))
         return taken, code, bad
 
     def _explain(self, code: int, i: int) -> str:
@@ -246,7 +338,10 @@ class Simulation:
                     f"sph.implicit_max_iter = {self.num.implicit_max_iter})")
         orig = int(self.order[i])
         where = f" (particle {orig} at x = {self.x[i] / 1e3:.4g} km, y = {self.y[i] / 1e3:.4g} km"
-        if code == stepping.CODE_RHO_MAX:
+        if code == stepping.CODE_RHO_MAX and self.prm.elliptical:
+            where += (f", h = {self.vpm[i] * self.rho[i]:.4g} m: thickened {ELLIPTICAL_RHO_MAX:g}-fold by "
+                      "convergence")
+        elif code == stepping.CODE_RHO_MAX:
             where += f", rho = {self.rho[i]:.6g} >= rho_max = {self.num.rho_max:.6g} kg m^-3"
         elif code == stepping.CODE_SPEED:
             where += f", speed = {math.hypot(self.u[i], self.v[i]):.4g} m/s > {self.num.max_speed:g} m/s"
@@ -271,17 +366,41 @@ class Simulation:
         if self.prm.periodic:
             y = self.prm.y0 + np.mod(y - self.prm.y0, self.prm.period)
         o = self._to_initial_order
-        return {"x": o(self.x), "y": o(y), "u": o(self.u), "v": o(self.v), "rho": o(self.rho),
-                "p": o(self.p), "eta": o(self.eta), "area": np.full(self.n, self.num.delta**2)}
+        out = {"x": o(self.x), "y": o(y), "u": o(self.u), "v": o(self.v), "rho": o(self.rho),
+               "p": o(self.p), "eta": o(self.eta), "area": np.full(self.n, self.num.delta**2)}
+        if self.prm.elliptical:
+            out.update(self.elliptical_fields())
+        return out
+
+    def elliptical_fields(self) -> dict:
+        """An elliptical run's own outputs at the current state, in the initial particle order:
+        ``h`` (mean thickness, m), ``A``, ``p`` the strength P (N m^-1), ``sigma_I``, ``sigma_II``
+        (N m^-1, tension positive), ``shear`` and ``div`` (s^-1), and ``area`` (the particle's
+        area m / rho, m^2: ``h area`` is its ice volume, conserved)."""
+        prm = self.prm
+        d = np.zeros((5, self.n))
+        floor = prm.ell_delta_min if self.implicit else prm.ell_delta_min_x
+        with on_threads(self.loop_threads):
+            kernels.elliptical_fields(self.x, self.y, self.u, self.v, self.rho, self.vpm, self.apm, self.nl_start,
+                                      self.nl, self.nl_img, prm, floor, d)
+        o = self._to_initial_order
+        return {"h": o(self.vpm * self.rho), "A": o(np.minimum(1.0, self.apm * self.rho)), "p": o(d[0]),
+                "sigma_I": o(d[1]), "sigma_II": o(d[2]), "shear": o(d[3]), "div": o(d[4]),
+                "area": o(self.num.mass / self.rho)}
 
     _STATE = ("x", "y", "u", "v", "ax", "ay", "rho", "drho", "order", "x_ref", "y_ref", "pcell", "cell_start",
               "grid_f", "grid_i", "p", "eta", "sxx", "syy", "txy", "diag", "idiag", "st", "ist")
+    #: the state of a run with the field's forcing or the elliptical law, besides ``_STATE``
+    _FIELD_STATE = ("vpm", "apm")
+
+    def _state_keys(self) -> tuple:
+        return self._STATE + (self._FIELD_STATE if self.prm.field_forcing else ())
 
     def state(self) -> dict:
-        return {k: getattr(self, k).copy() for k in self._STATE}
+        return {k: getattr(self, k).copy() for k in self._state_keys()}
 
     def restore(self, state: dict) -> None:
-        for k in self._STATE:
+        for k in self._state_keys():
             a = np.asarray(state[k])
             cur = getattr(self, k)
             if k != "cell_start" and a.shape != cur.shape:

@@ -75,6 +75,46 @@ class Params(NamedTuple):
     implicit_max_iter: int
     krylov_rtol: float
     newton: bool  # Newton (True) or Picard (False) linearisations of the implicit step
+    # The elliptical law (sph.elliptical) and the field's forcing (sph.forcing.field_forcing);
+    # unused by a Mohr-Coulomb run with linear drag, uniform wind and the ocean at rest.
+    elliptical: bool
+    field_forcing: bool  # the passes with per-particle h and A, quadratic drag, wind and ocean fields
+    rho_i: float  # solid-ice density, kg m^-3
+    P_star: float  # N m^-2
+    C_strength: float
+    inv_e2: float  # 1 / e^2
+    k_t: float
+    ell_delta_min: float  # s^-1, the law's (the implicit path)
+    ell_delta_min_x: float  # s^-1, the explicit path's floor of Delta (sph.explicit_delta_min)
+    ell_reg: int  # sph.elliptical.REG_*
+    dt_visc: float  # s, the explicit elliptical path's viscous step limit
+    quadratic: bool
+    C_a: float  # kg m^-2 s^-1, linear drag
+    C_w: float
+    rho_a_C_da: float  # kg m^-3, quadratic drag
+    rho_w_C_dw: float
+    cos_a: float
+    sin_a: float
+    wind_vortex: bool
+    wind_u: float  # m s^-1, uniform wind
+    wind_v: float
+    vortex_peak: float  # m s^-1
+    vortex_radius: float  # m
+    vortex_cx: float  # m, centre at t = 0
+    vortex_cy: float
+    vortex_cu: float  # m s^-1, centre velocity
+    vortex_cv: float
+    vortex_cos: float  # of the convergence angle
+    vortex_sin: float
+    ocean_kind: int  # sph.forcing.OCEAN_*
+    ocean_u: float  # m s^-1
+    ocean_v: float
+    gyre_cx: float  # m
+    gyre_cy: float
+    gyre_radius: float  # m
+    gyre_speed: float  # m s^-1 at gyre_radius
+    gyre_sign: float  # +1 counter-clockwise, -1 clockwise
+    tilt: bool  # Coriolis on u - U_w (the geostrophic sea-surface tilt)
 
 
 # -- chunks ------------------------------------------------------------------------------------
