@@ -79,10 +79,10 @@ KEYS = (
     "explicit_delta_min",
 )
 
-#: The explicit elliptical path's step, as a fraction of ``rho_i h^2 / zeta_max`` (zeta_max the
-#: law's largest bulk viscosity per unit ice mass, ``elliptical_viscous_step``): the largest
-#: stable fraction measured on a disturbed pack is in docs/sph.md ("The explicit step").
-VISCOUS_STEP_FRACTION = 0.1
+#: The explicit elliptical path's step, as a fraction of ``M Delta^2 / (zeta_max (1 + e^-2))``
+#: (``elliptical_viscous_step``): the straight coast ran stably at 2 (600 steps) and began to
+#: grow at 3 (docs/sph.md, "The explicit step"); 0.5 keeps a factor 4.
+VISCOUS_STEP_FRACTION = 0.5
 
 
 @dataclass(frozen=True)

@@ -68,7 +68,7 @@ def field_setup(scene: scenes.Scene) -> dict:
     )
     if vortex:
         conv = math.radians(wind.convergence_deg)
-        d.update(vortex_peak=wind.peak_speed, vortex_radius=wind.radius, vortex_cx=wind.center[0],
+        d.update(vortex_peak=wind.speed, vortex_radius=wind.radius, vortex_cx=wind.center[0],
                  vortex_cy=wind.center[1], vortex_cu=wind.center_velocity[0], vortex_cv=wind.center_velocity[1],
                  vortex_cos=math.cos(conv), vortex_sin=math.sin(conv))
     if ocean_kind == forcing.OCEAN_UNIFORM:
@@ -130,8 +130,9 @@ class Simulation:
                                                 np.ascontiguousarray(g.vertices))
         else:
             self.segs, self.arcs, self.verts = _empty(6), _empty(6), _empty(4)
-        tau_x, tau_y = scenes.wind_drag(phys, scene.wind) if not getattr(phys, "quadratic", False) else (0.0, 0.0)
         field = field_setup(scene)
+        # the paper's uniform air stress; the field's forcing computes its own (sph.forcing)
+        tau_x, tau_y = scenes.wind_drag(phys, scene.wind) if not field["field_forcing"] else (0.0, 0.0)
         mu = field.pop("mu")
         rc = num.cutoff * num.h
         real_mass = num.mass * phys.h_ice
