@@ -51,6 +51,7 @@ FIGURES = (
     "grid_vs_sph_corner",
     "corner_speed_vs_accuracy",
     "strait_arch",
+    "strait_elliptical",
     "arch_regime_map",
     "mehlmann_box",
 )

@@ -108,7 +108,7 @@ def draw_strait(runs, out_dir, quick: bool, *, name: str, title: str, runs_spec=
     ax.set(
         xlabel="time (days)",
         ylabel="mass flux through the gate (10^6 kg/s)",
-        title="(e) ice mass through the mouth per second (positive: down the channel)",
+        title=f"({'abcdef'[len(items)]}) ice mass through the mouth per second (positive: down the channel)",
     )
     ax.legend(fontsize=8)
     rel.axhline(0.01, color="k", ls="--", lw=0.8, label="arch threshold (1 %)")
@@ -116,7 +116,7 @@ def draw_strait(runs, out_dir, quick: bool, *, name: str, title: str, runs_spec=
         xlabel="time (days)",
         ylabel="|mass flux| / first-day peak",
         ylim=(1e-6, 2.0),
-        title="(f) the flux against the arch criterion",
+        title=f"({'abcdef'[len(items) + 1]}) the flux against the arch criterion",
     )
     rel.legend(fontsize=8, loc="lower left")
     path = save(fig, out_dir, name)

@@ -1,7 +1,7 @@
 """The strait with the sea-ice field's law (docs/rheology.md, docs/strait.md): the `strait` scene
 run with Hibler's elliptical rheology at e = 2, quadratic drag, free-slip coasts and compact ice,
-as Marquis et al. (2024) run their SPH arch, by SPH (explicit and implicit stress) and the grid
-(Picard and mEVP). A cohesionless Mohr-Coulomb pack never arched in the strait (strait_arch,
+as Marquis et al. (2024) run their SPH arch, by the grid (Picard and mEVP); the SPH cannot run
+it yet (RUNS says why). A cohesionless Mohr-Coulomb pack never arched in the strait (strait_arch,
 arch_regime_map); the ellipse has a finite uniaxial compressive strength (analytic.elliptical),
 so an arch is possible: does each method form one at 5.3 m/s?"""
 
@@ -33,10 +33,11 @@ ELLIPTICAL = {
     "ice__concentration": 1.0,
 }
 
-#: (label, colour, method, numerics overrides)
+#: (label, colour, method, numerics overrides). The SPH is not among them: with this law its
+#: explicit step is the viscous limit of zeta = P / (2 delta_min) (1.3 ms at 5 km: 3.9e8 steps for
+#: the 6 days, an estimated 30 h, refused by the run budget) and its implicit Newton did not
+#: converge in the first step (docs/strait.md gives the measured numbers).
 RUNS = (
-    ("SPH explicit", "C0", "sph", {}),
-    ("SPH implicit", "C2", "sph", {"sph__stress": "implicit", "sph__C": 1.0}),
     ("grid Picard", "C3", "grid", {"grid__solver": "picard"}),
     ("grid mEVP", "C4", "grid", {"grid__solver": "mevp"}),
 )
@@ -56,9 +57,11 @@ def draw(runs, out_dir, quick: bool) -> Section:
         out_dir,
         quick,
         name=NAME,
-        title="The strait with the elliptical law (e = 2, free slip, quadratic drag): arch or flow",
+        title="The strait with the elliptical law (e = 2, free slip, quadratic drag): arch or flow on the grid",
         runs_spec=RUNS,
         base=ELLIPTICAL,
         law="Elliptical VP at e = 2 with free-slip coasts, quadratic drag and compact ice (Marquis et al. "
-        "2024's set-up on our strait's geometry). ",
+        "2024's set-up on our strait's geometry), on the grid with both solvers. The SPH cannot run it yet: its "
+        "explicit step would be 1.3 ms (an estimated 30 h) and its implicit Newton does not converge in the first "
+        "step (docs/strait.md). ",
     )
