@@ -5,8 +5,14 @@ The physical constants (rho, h_ice, C_a, C_w, f, the turning angles, the coast f
 
 ``[dem]`` (defaults in brackets; Section 5 of Gutfraind & Savage 1997 and docs/physics.md):
 
-* ``K1`` [2.5e5 N/m]: loading stiffness of the latching spring (Walton & Braun 1986). The
-  unloading stiffness is ``K2 = K1 / e^2`` so that the restitution is ``e = sqrt(K1/K2)``.
+* ``K1`` ["auto"]: loading stiffness of the latching spring (Walton & Braun 1986), N/m, or
+  "auto": the stiffness at which the largest overlap of a wind-driven pack is about
+  ``OVERLAP_TARGET`` (1 %) of the smallest floe radius (:func:`auto_K1`; DEM practice, Cundall &
+  Strack 1979, Hopkins, Damsgaard et al. 2018). The paper's value, ``PAPER_K1`` = 2.5e5 N/m, is
+  still ``dem.K1 = 2.5e5``; with it the floes of the coast scenes overlap by a third of a radius
+  and their results still change with the stiffness (docs/dem.md, "The stiffness study"). The
+  unloading stiffness is ``K2 = K1 / e^2`` so that the restitution is ``e = sqrt(K1/K2)``, and
+  the tangential stiffness ``KT0 = KT0_over_K1 K1`` scales with it.
 * ``e`` [0.7]: coefficient of restitution, in (0, 1].
 * ``mu`` [0.3]: floe-floe Coulomb friction coefficient of the incrementally slipping model.
   Floe-coast contacts use the scene's ``coast.mu``.
@@ -36,7 +42,16 @@ against a fixed coast particle when there is one floe). ``dt = dt_fraction`` tim
 period, rounded down to a whole number of steps per output interval. Modes of a jammed pack
 (several contacts per floe, several coast particles at once) are up to about sqrt(5) faster
 than a lone pair; at ``dt_fraction = 0.02`` their ``omega dt`` is still below 0.3, far inside
-the velocity-Verlet limit of 2.
+the velocity-Verlet limit of 2. The period goes as ``K1^(-1/2)``, and so does the automatic step:
+a stiffer contact costs ``sqrt(K1)`` in steps.
+
+The automatic stiffness (:func:`auto_K1`): the largest contact force a wind-driven pack puts on a
+floe is taken as the wind stress ``C_a |U_a|`` (Eq. 2, the paper's linear law) on a column of ice
+one largest floe diameter wide and as long as the ice field's extent along the wind, the whole
+fetch pressed against one floe; ``K1 = F / (OVERLAP_TARGET r_min)`` then keeps a floe of the
+smallest radius pressed by it within the target. In the coast scenes it gives 37x (straight
+coast) and 73x (corner) the paper's value. A scene with no coast or no wind has nothing pressing
+the floes together but collisions, and keeps the paper's value (the rule never goes below it).
 
 ``[pymunk]``: see :class:`PymunkNumerics`.
 
@@ -105,6 +120,37 @@ PYMUNK_BYTES_PER_BODY = 3700.0
 #: pymunk wall time per body-step, s
 PYMUNK_SECONDS_PER_BODY_STEP = 2.6e-6
 
+#: the paper's loading stiffness (Section 5), N m^-1: ``dem.K1 = 2.5e5``
+PAPER_K1 = 2.5e5
+#: the largest overlap ``dem.K1 = "auto"`` aims at, over the smallest floe radius
+OVERLAP_TARGET = 0.01
+
+
+def pressing_force(scene: Scene) -> float:
+    """The largest contact force the wind can press on one floe against the coast, N: the wind
+    stress ``C_a |U_a|`` (Eq. 2) on a column of ice one largest floe diameter wide and as long as
+    the ice's extent along the wind (the extent of its bounding box projected on the wind
+    direction). Zero without a coast (nothing to press against) or without wind."""
+    if scene.coast is None:
+        return 0.0
+    ice, wind = scene.ice, scene.wind
+    d_max = max(f.diameter for f in ice.floes) if ice.floes else ice.floe_diameter[1]
+    x0, x1, y0, y1 = ice.bounds()
+    if wind.uniform:
+        fetch = abs(x1 - x0) * abs(math.cos(wind.zeta)) + abs(y1 - y0) * abs(math.sin(wind.zeta))
+    else:  # a wind turning over the field: its largest extent
+        fetch = math.hypot(x1 - x0, y1 - y0)
+    return scene.physics.C_a * abs(wind.speed) * fetch * d_max
+
+
+def auto_K1(scene: Scene) -> float:
+    """``dem.K1 = "auto"``: the loading stiffness, N m^-1, at which the :func:`pressing_force`
+    overlaps a floe of the smallest radius by ``OVERLAP_TARGET`` of it, and never below the
+    paper's ``PAPER_K1`` (a scene with nothing pressing the floes keeps it)."""
+    ice = scene.ice
+    d_min = min(f.diameter for f in ice.floes) if ice.floes else ice.floe_diameter[0]
+    return max(PAPER_K1, pressing_force(scene) / (OVERLAP_TARGET * 0.5 * d_min))
+
 
 def _step(value, field: str) -> tuple[str, float]:
     """``"auto"`` or a step in seconds."""
@@ -113,6 +159,15 @@ def _step(value, field: str) -> tuple[str, float]:
             raise SceneError(field, value, 'must be "auto" or a time step in seconds > 0')
         return "auto", 0.0
     return "fixed", number(value, field, lo=0, lo_open=True, hi=1e5, unit="s")
+
+
+def _stiffness(scene: Scene, value) -> tuple[str, float]:
+    """``dem.K1``: ``"auto"`` (:func:`auto_K1`) or a stiffness in N m^-1."""
+    if isinstance(value, str):
+        if value != "auto":
+            raise SceneError("dem.K1", value, 'must be "auto" or a stiffness in N m^-1 > 0 (the paper\'s: 2.5e5)')
+        return "auto", auto_K1(scene)
+    return "fixed", number(value, "dem.K1", lo=0, lo_open=True, hi=1e15, unit="N m^-1")
 
 
 class _Section:
@@ -144,6 +199,8 @@ class DEMNumerics(_Section, section="dem", keys=DEM_KEYS):
     ----------
     K1, K2 : float
         Loading and unloading stiffness of the latching spring, N m^-1; ``K2 = K1 / e^2``.
+    K1_mode : {"auto", "fixed"}
+        Whether K1 is :func:`auto_K1`'s or a number the scene gave.
     e : float
         Coefficient of restitution, ``sqrt(K1 / K2)``.
     mu : float
@@ -171,6 +228,7 @@ class DEMNumerics(_Section, section="dem", keys=DEM_KEYS):
 
     K1: float
     K2: float
+    K1_mode: str
     e: float
     mu: float
     KT0_over_K1: float
@@ -193,7 +251,7 @@ class DEMNumerics(_Section, section="dem", keys=DEM_KEYS):
 
     @classmethod
     def _resolve(cls, scene: Scene, table: dict) -> DEMNumerics:
-        K1 = number(table.get("K1", 2.5e5), "dem.K1", lo=0, lo_open=True, hi=1e15, unit="N m^-1")
+        K1_mode, K1 = _stiffness(scene, table.get("K1", "auto"))
         e = number(table.get("e", 0.7), "dem.e", lo=0, lo_open=True, hi=1.0)
         mu = number(table.get("mu", 0.3), "dem.mu", lo=0, hi=10)
         kt_ratio = number(table.get("KT0_over_K1", 1.0 / 3.0), "dem.KT0_over_K1", lo=0, hi=10)
@@ -221,6 +279,7 @@ class DEMNumerics(_Section, section="dem", keys=DEM_KEYS):
         return cls(
             K1=K1,
             K2=K1 / e**2,
+            K1_mode=K1_mode,
             e=e,
             mu=mu,
             KT0_over_K1=kt_ratio,

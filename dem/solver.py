@@ -226,9 +226,9 @@ class Simulation(FloeRun):
             out["note"] = (
                 f"max_overlap_ratio = {ratio:.3g} exceeds {OVERLAP_NOTE_THRESHOLD:g}: with "
                 f"K1 = {self.num.K1:.3g} N/m the floes overlap by more than a soft-contact model "
-                "allows. The paper's K1 = 2.5e5 N/m may be per metre of thickness or for smaller "
-                "floes; a stiffer dem.K1 (10x, 100x) reduces the overlap "
-                "(docs/physics.md#the-discrete-floes-section-5).")
+                "allows, and its results depend on the stiffness. The paper's K1 = 2.5e5 N/m may be "
+                "per metre of thickness or for smaller floes; dem.K1 = \"auto\" (the default) keeps "
+                "the largest overlap near 1 % of a radius (docs/dem.md, \"The stiffness study\").")
         return out
 
     def contact_stats(self) -> dict:

@@ -1,0 +1,193 @@
+"""The DEM's contact-stiffness study: the plan of runs behind the ``dem_stiffness_convergence``
+figure, and the numbers read from them, apart from the figure so that docs and the bench can
+read them too.
+
+K1 at ``FACTORS`` times the paper's 2.5e5 N/m (``dem.K1``; the tangential stiffness
+``KT0 = K1 / 3`` and the unloading spring ``K2 = K1 / e^2`` follow it, and the automatic step the
+contact period, ``dt ~ K1^(-1/2)``), each on ``SEEDS`` packings (``ice.seed``):
+
+- the straight coast to the DEM's own end time (12 days, ``time.t_end_dem``), scored by the
+  interior along-coast speed over the last quarter of the run (``v_mean_late``) against Eq. 41;
+- the corner coast over 9.5 days, scored by the ice edge (the area inside the 1/2-coverage
+  contour, the reach of the tongue north of the convex corner, and the symmetric mean distance
+  to the SPH edge at the end) and the probe series against SPH's (shipped, C = 0.1);
+- pymunk on the same floes as the rigid limit: the corner on every seed, the straight coast (its
+  five periodic copies cost about a minute a day) on the shipped seed over ``PYMUNK_STRAIGHT_DAYS``.
+
+``runs`` below is anything with ``summary(case)``, ``case in runs`` and ``runs[case].result``
+(the figures' ``Runs``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from dem.numerics import PAPER_K1
+
+from . import edges, probes
+from .cases import CORNER, STRAIGHT, case
+
+FACTORS = (1.0, 3.0, 10.0, 30.0, 100.0)
+SEEDS = (1997, 1, 2)
+#: the convergence asked of the DEM: less than this change per factor of 3 in K1
+TOLERANCE = 0.02
+#: the straight coast's pymunk run (its 5 copies take about a minute a day): five days, outputs
+#: every 2 h, scored over its last quarter like the DEM
+PYMUNK_STRAIGHT_DAYS = 5.0
+#: the convex corner's y (m): the tongue's reach is the edge's largest y past it
+CONVEX_CORNER_Y = 298200.0
+# --quick: two stiffnesses of the shipped seed on the coarse, short scenes (a smoke test)
+QUICK_FACTORS = (1.0, 10.0)
+QUICK_SEEDS = (1997,)
+
+
+def factors(quick: bool) -> tuple[float, ...]:
+    return QUICK_FACTORS if quick else FACTORS
+
+
+def seeds(quick: bool) -> tuple[int, ...]:
+    return QUICK_SEEDS if quick else SEEDS
+
+
+def _seed(seed: int) -> dict:
+    return {} if seed == 1997 else {"ice__seed": seed}  # the shipped seed shares the shipped runs' names
+
+
+def straight_case(quick: bool, factor: float, seed: int = 1997):
+    return case(STRAIGHT, "dem", quick=quick, dem__K1=factor * PAPER_K1, **_seed(seed))
+
+
+def corner_case(quick: bool, factor: float, seed: int = 1997):
+    return case(CORNER, "dem", quick=quick, dem__K1=factor * PAPER_K1, **_seed(seed))
+
+
+def pymunk_straight_case(quick: bool):
+    days = {} if quick else {"time__t_end": PYMUNK_STRAIGHT_DAYS * 86400.0, "time__output_interval": 7200.0}
+    return case(STRAIGHT, "pymunk", quick=quick, **days)
+
+
+def pymunk_corner_case(quick: bool, seed: int = 1997):
+    return case(CORNER, "pymunk", quick=quick, **_seed(seed))
+
+
+def sph_corner_case(quick: bool):
+    """The shipped SPH corner (C = 0.1), the figures' (``corner_common.sph``)."""
+    return case(CORNER, "sph", quick=quick, sph__C=0.1)
+
+
+def cases(quick: bool):
+    """Every run of the study, cheapest first."""
+    out = [sph_corner_case(quick)]
+    out += [straight_case(quick, f, s) for s in seeds(quick) for f in factors(quick)]
+    out += [corner_case(quick, f, s) for s in seeds(quick) for f in factors(quick)]
+    out += [pymunk_corner_case(quick, s) for s in seeds(quick)]
+    out.append(pymunk_straight_case(quick))
+    return out
+
+
+# -- the numbers -----------------------------------------------------------------------------------
+
+
+def edge_distance(ra, rb, ka: int = -1, kb: int = -1) -> float:
+    """Symmetric mean distance between the ice-edge outlines of two runs at outputs ``ka``, ``kb``, m."""
+    pa = edges.outline(ra, ka).rings
+    pb = edges.outline(rb, kb).rings
+    if not pa or not pb:
+        return float("nan")
+    a, b = np.vstack(pa), np.vstack(pb)
+    da, _ = cKDTree(b).query(a)
+    db, _ = cKDTree(a).query(b)
+    return 0.5 * float(da.mean() + db.mean())
+
+
+def probe_difference(ra, rb) -> float:
+    """Mean over the common outputs of the velocity difference |v_a - v_b| at the first probe, m/s."""
+    sa, sb = probes.series(ra), probes.series(rb)
+    name = next(iter(sa))
+    n = min(len(ra.t), len(rb.t))
+    d = np.hypot(sa[name]["u"][:n] - sb[name]["u"][:n], sa[name]["v"][:n] - sb[name]["v"][:n])
+    return float(np.nanmean(d)) if np.isfinite(d).any() else float("nan")
+
+
+def _get(summary: dict, key: str) -> float:
+    v = summary.get(key)
+    return float("nan") if v is None else float(v)
+
+
+def straight_row(runs, c) -> dict:
+    s = runs.summary(c)
+    v, va = _get(s, "v_mean_late"), _get(s, "v_analytic")
+    return {
+        "ok": s.get("status") == "ok",
+        "v": v,
+        "v_std": _get(s, "v_late_std"),
+        "v_vs_eq41": v / va - 1.0 if va == va and va else float("nan"),
+        "max_overlap": _get(s, "max_overlap_ratio"),
+        "mean_overlap": _get(s, "mean_overlap_ratio_now"),
+        "wall": _get(s, "wall_time_s"),
+        "dt": _get(s, "dt_s"),
+        "steady": s.get("steady"),
+    }
+
+
+def corner_row(runs, c, sph_result) -> dict:
+    s = runs.summary(c)
+    run = runs[c]
+    return {
+        "ok": s.get("status") == "ok",
+        "edge_area": _get(s, "edge_area_m2"),
+        "tongue": _get(s, "edge_max_y_m") - CONVEX_CORNER_Y,
+        "edge_to_sph": edge_distance(run.result, sph_result),
+        "probe_to_sph": probe_difference(run.result, sph_result),
+        "max_overlap": _get(s, "max_overlap_ratio"),
+        "mean_overlap": _get(s, "mean_overlap_ratio_now"),
+        "wall": _get(s, "wall_time_s"),
+        "dt": _get(s, "dt_s"),
+    }
+
+
+def table(runs, quick: bool) -> dict:
+    """Per scene, per factor: the rows of every seed (:func:`straight_row`, :func:`corner_row`),
+    and the rigid limit's row (pymunk)."""
+    sph = runs[sph_corner_case(quick)].result
+    out = {"straight": {}, "corner": {}}
+    for f in factors(quick):
+        out["straight"][f] = [straight_row(runs, straight_case(quick, f, s)) for s in seeds(quick)]
+        out["corner"][f] = [corner_row(runs, corner_case(quick, f, s), sph) for s in seeds(quick)]
+    out["pymunk_straight"] = [straight_row(runs, pymunk_straight_case(quick))]
+    out["pymunk_corner"] = [corner_row(runs, pymunk_corner_case(quick, s), sph) for s in seeds(quick)]
+    return out
+
+
+def spread(rows, key: str) -> tuple[float, float]:
+    """Mean and standard deviation over seeds (the runs that ended ``ok``) of ``key``."""
+    vals = np.array([r[key] for r in rows if r["ok"] and r[key] == r[key]], dtype=float)
+    if not len(vals):
+        return float("nan"), float("nan")
+    return float(vals.mean()), float(vals.std(ddof=1)) if len(vals) > 1 else 0.0
+
+
+def changes(tab: dict, scene: str, key: str) -> list[tuple[float, float, float]]:
+    """The relative change of the seed mean of ``key`` from each factor to the next:
+    ``(factor, next factor, change per factor of 3)``. The plan's factors alternate between
+    ratios of 3 and 10/3, so the change is scaled to a factor of 3 as ``log 3 / log ratio``."""
+    fs = sorted(tab[scene])
+    out = []
+    for a, b in zip(fs, fs[1:]):
+        ma, mb = spread(tab[scene][a], key)[0], spread(tab[scene][b], key)[0]
+        rel = abs(mb - ma) / abs(ma) if ma else float("nan")
+        out.append((a, b, rel * math.log(3.0) / math.log(b / a)))
+    return out
+
+
+def converged_factor(tab: dict, keys=(("straight", "v"), ("corner", "edge_area"), ("corner", "tongue"))):
+    """The smallest factor from which every step up changes each of ``keys`` by less than
+    ``TOLERANCE`` per factor of 3, or None."""
+    fs = sorted(tab["straight"])
+    for i, f in enumerate(fs[:-1]):
+        if all(rel < TOLERANCE for scene, key in keys for a, _, rel in changes(tab, scene, key) if a >= f):
+            return f
+    return None
