@@ -44,6 +44,7 @@ FIGURES = (
     "stability_map",
     "convergence",
     "sph_vs_dem_corner",
+    "dem_stiffness_convergence",
     "corners_sharp_vs_rounded",
     "corner_coast_gif",
     "analytic_profiles",

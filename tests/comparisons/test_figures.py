@@ -20,6 +20,7 @@ CONTRACT = (
     "stability_map.png",
     "convergence.png",
     "sph_vs_dem_corner.png",
+    "dem_stiffness_convergence.png",
     "corners_sharp_vs_rounded.png",
     "corner_coast.gif",
     "edge_sharpness.png",

@@ -69,11 +69,14 @@ def test_bad_pymunk_values_are_refused(key, value):
     assert err.value.field == f"pymunk.{key}"
 
 
-def test_defaults_are_the_papers():
-    num = DEMNumerics.from_scene(scenes.load("corner_coast"))
+def test_defaults_are_the_papers_but_the_stiffness():
+    # K1 defaults to "auto" (tests/dem/test_stiffness.py); the paper's value is a number away.
+    num = DEMNumerics.from_scene(scenes.load("corner_coast", {"dem.K1": 2.5e5}))
     assert (num.K1, num.e, num.mu) == (2.5e5, 0.7, 0.3)
     assert num.K2 == pytest.approx(2.5e5 / 0.49)
     assert num.KT0 == pytest.approx(2.5e5 / 3)
+    num = DEMNumerics.from_scene(scenes.load("corner_coast"))
+    assert num.K1_mode == "auto" and (num.e, num.mu) == (0.7, 0.3)
     assert num.coast_particle_diameter == 2000.0  # half the smallest floe diameter
     pm = PymunkNumerics.from_scene(scenes.load("corner_coast"))
     assert pm.slop_for(2000.0) == pytest.approx(20.0)

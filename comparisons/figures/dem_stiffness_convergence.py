@@ -1,0 +1,149 @@
+"""The DEM converged in contact stiffness: against K1, the straight coast's steady speed against
+Eq. 41, the corner's edge and probe against SPH's, the overlaps and the wall time, the seeds'
+spread as error bars and pymunk's rigid floes as lines (the study: :mod:`comparisons.stiffness`)."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import scenes
+from dem.numerics import OVERLAP_TARGET, PAPER_K1, auto_K1
+
+from .. import stiffness as st
+from .common import Section, finish, ticks_at
+
+NAME = "dem_stiffness_convergence"
+
+
+def cases(quick: bool):
+    return st.cases(quick)
+
+
+def _series(tab, scene, key, scale=1.0):
+    fs = sorted(tab[scene])
+    m, s = zip(*(st.spread(tab[scene][f], key) for f in fs))
+    return np.array(fs) * PAPER_K1, np.array(m) * scale, np.array(s) * scale
+
+
+def _errorbar(ax, tab, scene, key, scale=1.0, **kw):
+    k, m, s = _series(tab, scene, key, scale)
+    ax.errorbar(k, m, yerr=s, marker="o", ms=4, capsize=3, **kw)
+    return k, m
+
+
+def _rigid(ax, rows, key, scale=1.0, **kw):
+    m, s = st.spread(rows, key)
+    if m == m:
+        ax.axhline(m * scale, **kw)
+        if s > 0:
+            ax.axhspan((m - s) * scale, (m + s) * scale, color=kw.get("color", "C2"), alpha=0.12, lw=0)
+    return m
+
+
+def _auto_lines(ax, quick: bool):
+    for name, ls in ((st.STRAIGHT, ":"), (st.CORNER, "--")):
+        if not quick:  # the quick scenes are not the shipped ones
+            ax.axvline(auto_K1(scenes.load(name)), color="0.5", lw=0.8, ls=ls)
+
+
+def draw(runs, out_dir, quick: bool) -> Section:
+    tab = st.table(runs, quick)
+    sph = runs.summary(st.sph_corner_case(quick))
+    fig, axes = plt.subplots(2, 3, figsize=(14, 8), layout="constrained")
+    (a, b, c), (d, e, f) = axes
+
+    _errorbar(a, tab, "straight", "v_vs_eq41", 100, color="C1", label="DEM (mean, sd of 3 seeds)")
+    a.axhline(0.0, color="k", lw=1.2, label="Eq. 41")
+    _rigid(a, tab["pymunk_straight"], "v_vs_eq41", 100, color="C2", label="pymunk (rigid), seed 1997")
+    a.set(ylabel="steady v_mean / Eq. 41 - 1 (%)", title="(a) straight coast: interior speed, last quarter")
+
+    _errorbar(b, tab, "corner", "edge_area", 1e-6, color="C1", label="DEM")
+    area_sph = sph.get("edge_area_m2")
+    if area_sph is not None:
+        b.axhline(area_sph * 1e-6, color="C0", lw=1.2, label="SPH (C = 0.1)")
+    _rigid(b, tab["pymunk_corner"], "edge_area", 1e-6, color="C2", label="pymunk (rigid)")
+    b.set(ylabel="area inside the ice edge (km^2)", title="(b) corner coast: ice edge at the end")
+
+    _errorbar(c, tab, "corner", "edge_to_sph", 1e-3, color="C1", label="DEM edge to SPH edge")
+    _rigid(c, tab["pymunk_corner"], "edge_to_sph", 1e-3, color="C2", label="pymunk edge to SPH edge")
+    _errorbar(c, tab, "corner", "tongue", 1e-3, color="C4", label="DEM tongue north of the corner")
+    _rigid(c, tab["pymunk_corner"], "tongue", 1e-3, color="C2", ls="--", label="pymunk tongue")
+    tongue_sph = sph.get("edge_max_y_m")
+    if tongue_sph is not None:
+        c.axhline((tongue_sph - st.CONVEX_CORNER_Y) * 1e-3, color="C0", lw=1.2, ls="--", label="SPH tongue")
+    c.set(ylabel="distance (km)", title="(c) corner: edge against SPH's, and the tongue")
+
+    _errorbar(d, tab, "corner", "probe_to_sph", 100, color="C1", label="DEM")
+    _rigid(d, tab["pymunk_corner"], "probe_to_sph", 100, color="C2", label="pymunk (rigid)")
+    d.set(ylabel="mean |v - v_SPH| at the probe (cm/s)", title="(d) corner: probe series against SPH's")
+
+    for scene, color in (("straight", "C1"), ("corner", "C3")):
+        _errorbar(e, tab, scene, "max_overlap", color=color, label=f"largest, {scene}")
+        _errorbar(e, tab, scene, "mean_overlap", color=color, ls="--", mfc="none", label=f"mean at the end, {scene}")
+    _rigid(e, tab["pymunk_corner"], "max_overlap", color="C2", label="pymunk largest, corner")
+    e.axhline(OVERLAP_TARGET, color="k", lw=0.8, ls=":", label="target of dem.K1 = auto")
+    e.set(yscale="log", ylabel="overlap / smaller radius", title="(e) overlaps")
+
+    for scene, color in (("straight", "C1"), ("corner", "C3")):
+        _errorbar(f, tab, scene, "wall", color=color, label=f"DEM, {scene}")
+    _rigid(f, tab["pymunk_corner"], "wall", color="C2", label="pymunk, corner")
+    _rigid(f, tab["pymunk_straight"], "wall", color="C2", ls="--", label="pymunk, straight (5 copies)")
+    f.set(yscale="log", ylabel="wall time of the run (s)", title="(f) cost")
+
+    ks = np.array(st.factors(quick)) * PAPER_K1
+    for ax in axes.flat:
+        ax.set_xscale("log")
+        _auto_lines(ax, quick)
+        ticks_at(ax, ks, "x", "{:.2g}")
+        ax.set_xlabel("K1 (N/m)")
+        ax.legend(fontsize=7)
+
+    conv = st.converged_factor(tab)
+    numbers = []
+    for fct in st.factors(quick):
+        v, vs = st.spread(tab["straight"][fct], "v_vs_eq41")
+        ar, ars = st.spread(tab["corner"][fct], "edge_area")
+        ed = st.spread(tab["corner"][fct], "edge_to_sph")[0]
+        ov = st.spread(tab["straight"][fct], "max_overlap")[0], st.spread(tab["corner"][fct], "max_overlap")[0]
+        wall = st.spread(tab["straight"][fct], "wall")[0], st.spread(tab["corner"][fct], "wall")[0]
+        numbers.append(
+            (
+                f"K1 = {fct:g} x {PAPER_K1:g} N/m: v vs Eq. 41; edge area; edge to SPH; largest overlaps; wall",
+                f"{100 * v:+.1f} +- {100 * vs:.1f} %; {ar / 1e6:.0f} +- {ars / 1e6:.0f} km^2; {ed / 1e3:.1f} km; "
+                f"{ov[0]:.3f} / {ov[1]:.3f}; {wall[0]:.0f} / {wall[1]:.0f} s",
+                "straight / corner",
+            )
+        )
+    pv = st.spread(tab["pymunk_straight"], "v_vs_eq41")[0]
+    pa = st.spread(tab["pymunk_corner"], "edge_area")[0]
+    pe = st.spread(tab["pymunk_corner"], "edge_to_sph")[0]
+    numbers.append(
+        ("pymunk: v vs Eq. 41; edge area; edge to SPH", f"{100 * pv:+.1f} %; {pa / 1e6:.0f} km^2; {pe / 1e3:.1f} km",
+         "the rigid limit")  # fmt: skip
+    )
+    numbers.append(
+        (
+            "converged from (less than 2 % per factor of 3 in v, edge area and tongue)",
+            "not within the study" if conv is None else f"K1 = {conv:g} x paper = {conv * PAPER_K1:.3g} N/m",
+            'dem.K1 = "auto": 9.3e6 (straight), 1.8e7 N/m (corner)',
+        )
+    )
+    return finish(
+        fig,
+        out_dir,
+        NAME,
+        "The DEM converged in contact stiffness",
+        "Against the loading stiffness K1 (the tangential stiffness K1/3, the unloading spring K1/e^2 "
+        "and the automatic step, as K1^(-1/2), follow it), each point the mean of three packing seeds "
+        "(ice.seed 1997, 1, 2) with their standard deviation as the error bar; pymunk's rigid floes "
+        "(same floes) as lines, their seeds' spread shaded; the grey lines are dem.K1 = \"auto\" of the "
+        "straight coast (dotted) and the corner (dashed). (a) the straight coast's interior speed "
+        "over the last quarter of 12 days against Eq. 41 (pymunk: 5 days, seed 1997); (b) the area "
+        "inside the corner's ice edge at 9.5 days (1/2-coverage contour) and SPH's; (c) the "
+        "symmetric mean distance from the DEM's edge to SPH's, and how far the tongue reaches north of "
+        "the convex corner; (d) the velocity difference at the probe (140, 220) km from SPH's, "
+        "averaged over the run; (e) the largest overlap over all steps and the mean over the "
+        "contacts at the end, over the smaller radius; (f) the runs' stepping wall time.",
+        numbers,
+    )
