@@ -27,7 +27,7 @@ from scipy.spatial import cKDTree
 
 from dem.numerics import PAPER_K1
 
-from . import edges, probes
+from . import edges, metrics, probes
 from .cases import CORNER, STRAIGHT, case
 
 FACTORS = (1.0, 3.0, 10.0, 30.0, 100.0)
@@ -64,6 +64,11 @@ def corner_case(quick: bool, factor: float, seed: int = 1997):
     return case(CORNER, "dem", quick=quick, dem__K1=factor * PAPER_K1, **_seed(seed))
 
 
+def auto_case(quick: bool, scene: str):
+    """The shipped DEM run (``dem.K1 = "auto"``, the default; seed 1997): the rule's own point."""
+    return case(scene, "dem", quick=quick)
+
+
 def pymunk_straight_case(quick: bool):
     days = {} if quick else {"time__t_end": PYMUNK_STRAIGHT_DAYS * 86400.0, "time__output_interval": 7200.0}
     return case(STRAIGHT, "pymunk", quick=quick, **days)
@@ -85,6 +90,7 @@ def cases(quick: bool):
     out += [corner_case(quick, f, s) for s in seeds(quick) for f in factors(quick)]
     out += [pymunk_corner_case(quick, s) for s in seeds(quick)]
     out.append(pymunk_straight_case(quick))
+    out += [auto_case(quick, STRAIGHT), auto_case(quick, CORNER)]
     return out
 
 
@@ -117,14 +123,31 @@ def _get(summary: dict, key: str) -> float:
     return float("nan") if v is None else float(v)
 
 
+#: the straight coast's long mean starts here, s: the pack has compacted after about a day
+COMPACTED_S = 2 * 86400.0
+
+
+def long_mean_speed(result, start: float = COMPACTED_S) -> float:
+    """Mean over the outputs from ``start`` to the end of the interior along-coast speed (the
+    summary's ``v_mean`` at each output), m/s: a longer average of a stick-slip pack than the
+    last quarter."""
+    ks = np.flatnonzero(result.t >= start - 1e-9)
+    if not len(ks):
+        return float("nan")
+    v = [np.mean(metrics.along_speed(result, k)[metrics.straight_coast_frame(result, k)[2]]) for k in ks]
+    return float(np.mean(v))
+
+
 def straight_row(runs, c) -> dict:
     s = runs.summary(c)
     v, va = _get(s, "v_mean_late"), _get(s, "v_analytic")
+    v_long = long_mean_speed(runs[c].result) if s.get("status") == "ok" else float("nan")
     return {
         "ok": s.get("status") == "ok",
         "v": v,
         "v_std": _get(s, "v_late_std"),
         "v_vs_eq41": v / va - 1.0 if va == va and va else float("nan"),
+        "v_long_vs_eq41": v_long / va - 1.0 if va == va and va else float("nan"),
         "max_overlap": _get(s, "max_overlap_ratio"),
         "mean_overlap": _get(s, "mean_overlap_ratio_now"),
         "wall": _get(s, "wall_time_s"),
@@ -158,6 +181,10 @@ def table(runs, quick: bool) -> dict:
         out["straight"][f] = [straight_row(runs, straight_case(quick, f, s)) for s in seeds(quick)]
         out["corner"][f] = [corner_row(runs, corner_case(quick, f, s), sph) for s in seeds(quick)]
     out["pymunk_straight"] = [straight_row(runs, pymunk_straight_case(quick))]
+    out["auto_straight"] = [straight_row(runs, auto_case(quick, STRAIGHT))]
+    out["auto_corner"] = [corner_row(runs, auto_case(quick, CORNER), sph)]
+    out["auto_K1"] = {k: runs[auto_case(quick, s)].result.params["K1"] for k, s in (("straight", STRAIGHT),
+                                                                                   ("corner", CORNER))}
     out["pymunk_corner"] = [corner_row(runs, pymunk_corner_case(quick, s), sph) for s in seeds(quick)]
     return out
 

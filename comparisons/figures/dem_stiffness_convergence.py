@@ -7,8 +7,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-import scenes
-from dem.numerics import OVERLAP_TARGET, PAPER_K1, auto_K1
+from dem.numerics import OVERLAP_TARGET, PAPER_K1
 
 from .. import stiffness as st
 from .common import Section, finish, ticks_at
@@ -41,10 +40,11 @@ def _rigid(ax, rows, key, scale=1.0, **kw):
     return m
 
 
-def _auto_lines(ax, quick: bool):
-    for name, ls in ((st.STRAIGHT, ":"), (st.CORNER, "--")):
-        if not quick:  # the quick scenes are not the shipped ones
-            ax.axvline(auto_K1(scenes.load(name)), color="0.5", lw=0.8, ls=ls)
+def _auto(ax, tab, scene, key, scale=1.0, color="C1"):
+    """The shipped run at ``dem.K1 = "auto"`` (seed 1997), a star at its stiffness."""
+    m = st.spread(tab[f"auto_{scene}"], key)[0]
+    ax.plot([tab["auto_K1"][scene]], [m * scale], "*", ms=11, color=color, mec="k", mew=0.5,
+            label=f'dem.K1 = "auto", {scene}, seed 1997')  # fmt: skip
 
 
 def draw(runs, out_dir, quick: bool) -> Section:
@@ -53,12 +53,16 @@ def draw(runs, out_dir, quick: bool) -> Section:
     fig, axes = plt.subplots(2, 3, figsize=(14, 8), layout="constrained")
     (a, b, c), (d, e, f) = axes
 
-    _errorbar(a, tab, "straight", "v_vs_eq41", 100, color="C1", label="DEM (mean, sd of 3 seeds)")
+    _errorbar(a, tab, "straight", "v_vs_eq41", 100, color="C1", label="DEM, last quarter (mean, sd of seeds)")
+    _errorbar(a, tab, "straight", "v_long_vs_eq41", 100, color="C5", ls="--", mfc="none", label="DEM, day 2 to the end")
     a.axhline(0.0, color="k", lw=1.2, label="Eq. 41")
-    _rigid(a, tab["pymunk_straight"], "v_vs_eq41", 100, color="C2", label="pymunk (rigid), seed 1997")
-    a.set(ylabel="steady v_mean / Eq. 41 - 1 (%)", title="(a) straight coast: interior speed, last quarter")
+    _auto(a, tab, "straight", "v_vs_eq41", 100)
+    _rigid(a, tab["pymunk_straight"], "v_vs_eq41", 100, color="C2", label="pymunk (rigid), last quarter")
+    _rigid(a, tab["pymunk_straight"], "v_long_vs_eq41", 100, color="C2", ls="--", label="pymunk, day 2 to the end")
+    a.set(ylabel="interior v_mean / Eq. 41 - 1 (%)", title="(a) straight coast: along-coast speed")
 
     _errorbar(b, tab, "corner", "edge_area", 1e-6, color="C1", label="DEM")
+    _auto(b, tab, "corner", "edge_area", 1e-6)
     area_sph = sph.get("edge_area_m2")
     if area_sph is not None:
         b.axhline(area_sph * 1e-6, color="C0", lw=1.2, label="SPH (C = 0.1)")
@@ -66,6 +70,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     b.set(ylabel="area inside the ice edge (km^2)", title="(b) corner coast: ice edge at the end")
 
     _errorbar(c, tab, "corner", "edge_to_sph", 1e-3, color="C1", label="DEM edge to SPH edge")
+    _auto(c, tab, "corner", "edge_to_sph", 1e-3)
     _rigid(c, tab["pymunk_corner"], "edge_to_sph", 1e-3, color="C2", label="pymunk edge to SPH edge")
     _errorbar(c, tab, "corner", "tongue", 1e-3, color="C4", label="DEM tongue north of the corner")
     _rigid(c, tab["pymunk_corner"], "tongue", 1e-3, color="C2", ls="--", label="pymunk tongue")
@@ -75,11 +80,13 @@ def draw(runs, out_dir, quick: bool) -> Section:
     c.set(ylabel="distance (km)", title="(c) corner: edge against SPH's, and the tongue")
 
     _errorbar(d, tab, "corner", "probe_to_sph", 100, color="C1", label="DEM")
+    _auto(d, tab, "corner", "probe_to_sph", 100)
     _rigid(d, tab["pymunk_corner"], "probe_to_sph", 100, color="C2", label="pymunk (rigid)")
     d.set(ylabel="mean |v - v_SPH| at the probe (cm/s)", title="(d) corner: probe series against SPH's")
 
     for scene, color in (("straight", "C1"), ("corner", "C3")):
         _errorbar(e, tab, scene, "max_overlap", color=color, label=f"largest, {scene}")
+        _auto(e, tab, scene, "max_overlap", color=color)
         _errorbar(e, tab, scene, "mean_overlap", color=color, ls="--", mfc="none", label=f"mean at the end, {scene}")
     _rigid(e, tab["pymunk_corner"], "max_overlap", color="C2", label="pymunk largest, corner")
     e.axhline(OVERLAP_TARGET, color="k", lw=0.8, ls=":", label="target of dem.K1 = auto")
@@ -87,6 +94,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
 
     for scene, color in (("straight", "C1"), ("corner", "C3")):
         _errorbar(f, tab, scene, "wall", color=color, label=f"DEM, {scene}")
+        _auto(f, tab, scene, "wall", color=color)
     _rigid(f, tab["pymunk_corner"], "wall", color="C2", label="pymunk, corner")
     _rigid(f, tab["pymunk_straight"], "wall", color="C2", ls="--", label="pymunk, straight (5 copies)")
     f.set(yscale="log", ylabel="wall time of the run (s)", title="(f) cost")
@@ -94,7 +102,6 @@ def draw(runs, out_dir, quick: bool) -> Section:
     ks = np.array(st.factors(quick)) * PAPER_K1
     for ax in axes.flat:
         ax.set_xscale("log")
-        _auto_lines(ax, quick)
         ticks_at(ax, ks, "x", "{:.2g}")
         ax.set_xlabel("K1 (N/m)")
         ax.legend(fontsize=7)
@@ -103,17 +110,28 @@ def draw(runs, out_dir, quick: bool) -> Section:
     numbers = []
     for fct in st.factors(quick):
         v, vs = st.spread(tab["straight"][fct], "v_vs_eq41")
+        vl, vls = st.spread(tab["straight"][fct], "v_long_vs_eq41")
         ar, ars = st.spread(tab["corner"][fct], "edge_area")
         ed = st.spread(tab["corner"][fct], "edge_to_sph")[0]
         ov = st.spread(tab["straight"][fct], "max_overlap")[0], st.spread(tab["corner"][fct], "max_overlap")[0]
         wall = st.spread(tab["straight"][fct], "wall")[0], st.spread(tab["corner"][fct], "wall")[0]
         numbers.append(
             (
-                f"K1 = {fct:g} x {PAPER_K1:g} N/m: v vs Eq. 41; edge area; edge to SPH; largest overlaps; wall",
-                f"{100 * v:+.1f} +- {100 * vs:.1f} %; {ar / 1e6:.0f} +- {ars / 1e6:.0f} km^2; {ed / 1e3:.1f} km; "
+                f"K1 = {fct:g} x {PAPER_K1:g} N/m: v vs Eq. 41 (last quarter, day 2 on); edge area; "
+                "edge to SPH; largest overlaps; wall",
+                f"{100 * v:+.1f} +- {100 * vs:.1f} %, {100 * vl:+.1f} +- {100 * vls:.1f} %; {ar / 1e6:.0f} +- {ars / 1e6:.0f} km^2; {ed / 1e3:.1f} km; "
                 f"{ov[0]:.3f} / {ov[1]:.3f}; {wall[0]:.0f} / {wall[1]:.0f} s",
                 "straight / corner",
             )
+        )
+    for scene in ("straight", "corner"):
+        row = tab[f"auto_{scene}"][0]
+        main = (f"v vs Eq. 41 {100 * row['v_vs_eq41']:+.1f} % (day 2 on {100 * row['v_long_vs_eq41']:+.1f} %)"
+                if scene == "straight" else
+                f"edge area {row['edge_area'] / 1e6:.0f} km^2, edge to SPH {row['edge_to_sph'] / 1e3:.1f} km")  # fmt: skip
+        numbers.append(
+            (f'dem.K1 = "auto" ({scene}, {tab["auto_K1"][scene]:.3g} N/m, seed 1997)',
+             f"{main}; largest overlap {row['max_overlap']:.4f}; {row['wall']:.0f} s", "overlap target 0.01")  # fmt: skip
         )
     pv = st.spread(tab["pymunk_straight"], "v_vs_eq41")[0]
     pa = st.spread(tab["pymunk_corner"], "edge_area")[0]
@@ -126,7 +144,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         (
             "converged from (less than 2 % per factor of 3 in v, edge area and tongue)",
             "not within the study" if conv is None else f"K1 = {conv:g} x paper = {conv * PAPER_K1:.3g} N/m",
-            'dem.K1 = "auto": 9.3e6 (straight), 1.8e7 N/m (corner)',
+            f'dem.K1 = "auto": {tab["auto_K1"]["straight"]:.2g} (straight), {tab["auto_K1"]["corner"]:.2g} N/m (corner)',
         )
     )
     return finish(
@@ -137,9 +155,10 @@ def draw(runs, out_dir, quick: bool) -> Section:
         "Against the loading stiffness K1 (the tangential stiffness K1/3, the unloading spring K1/e^2 "
         "and the automatic step, as K1^(-1/2), follow it), each point the mean of three packing seeds "
         "(ice.seed 1997, 1, 2) with their standard deviation as the error bar; pymunk's rigid floes "
-        "(same floes) as lines, their seeds' spread shaded; the grey lines are dem.K1 = \"auto\" of the "
-        "straight coast (dotted) and the corner (dashed). (a) the straight coast's interior speed "
-        "over the last quarter of 12 days against Eq. 41 (pymunk: 5 days, seed 1997); (b) the area "
+        "(same floes) as lines, their seeds' spread shaded; the stars are the shipped runs at "
+        "dem.K1 = \"auto\" (the default; seed 1997). (a) the straight coast's interior speed "
+        "over the last quarter of 12 days and from day 2 to the end, against Eq. 41 (pymunk: 5 days, "
+        "seed 1997); (b) the area "
         "inside the corner's ice edge at 9.5 days (1/2-coverage contour) and SPH's; (c) the "
         "symmetric mean distance from the DEM's edge to SPH's, and how far the tongue reaches north of "
         "the convex corner; (d) the velocity difference at the probe (140, 220) km from SPH's, "
