@@ -11,8 +11,10 @@ contact period, ``dt ~ K1^(-1/2)``), each on ``SEEDS`` packings (``ice.seed``):
 - the corner coast over 9.5 days, scored by the ice edge (the area inside the 1/2-coverage
   contour, the reach of the tongue north of the convex corner, and the symmetric mean distance
   to the SPH edge at the end) and the probe series against SPH's (shipped, C = 0.1);
-- pymunk on the same floes as the rigid limit: the corner on every seed, the straight coast (its
-  five periodic copies cost about a minute a day) on the shipped seed over ``PYMUNK_STRAIGHT_DAYS``.
+- pymunk on the same floes as the rigid limit, on the shipped seed (``PYMUNK_SEEDS``): the corner
+  (175 s a run on a quiet machine, 530 s on the loaded one of the study; the study's budget of
+  about 40 minutes of one core did not hold three) and the straight coast (its five periodic
+  copies cost about a minute a day) over ``PYMUNK_STRAIGHT_DAYS``.
 
 ``runs`` below is anything with ``summary(case)``, ``case in runs`` and ``runs[case].result``
 (the figures' ``Runs``).
@@ -32,6 +34,7 @@ from .cases import CORNER, STRAIGHT, case
 
 FACTORS = (1.0, 3.0, 10.0, 30.0, 100.0)
 SEEDS = (1997, 1, 2)
+PYMUNK_SEEDS = (1997,)
 #: the convergence asked of the DEM: less than this change per factor of 3 in K1
 TOLERANCE = 0.02
 #: the straight coast's pymunk run (its 5 copies take about a minute a day): five days, outputs
@@ -88,7 +91,7 @@ def cases(quick: bool):
     out = [sph_corner_case(quick)]
     out += [straight_case(quick, f, s) for s in seeds(quick) for f in factors(quick)]
     out += [corner_case(quick, f, s) for s in seeds(quick) for f in factors(quick)]
-    out += [pymunk_corner_case(quick, s) for s in seeds(quick)]
+    out += [pymunk_corner_case(quick, s) for s in PYMUNK_SEEDS]
     out.append(pymunk_straight_case(quick))
     out += [auto_case(quick, STRAIGHT), auto_case(quick, CORNER)]
     return out
@@ -185,7 +188,7 @@ def table(runs, quick: bool) -> dict:
     out["auto_corner"] = [corner_row(runs, auto_case(quick, CORNER), sph)]
     out["auto_K1"] = {k: runs[auto_case(quick, s)].result.params["K1"] for k, s in (("straight", STRAIGHT),
                                                                                    ("corner", CORNER))}
-    out["pymunk_corner"] = [corner_row(runs, pymunk_corner_case(quick, s), sph) for s in seeds(quick)]
+    out["pymunk_corner"] = [corner_row(runs, pymunk_corner_case(quick, s), sph) for s in PYMUNK_SEEDS]
     return out
 
 

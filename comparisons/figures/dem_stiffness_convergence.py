@@ -155,7 +155,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         "Against the loading stiffness K1 (the tangential stiffness K1/3, the unloading spring K1/e^2 "
         "and the automatic step, as K1^(-1/2), follow it), each point the mean of three packing seeds "
         "(ice.seed 1997, 1, 2) with their standard deviation as the error bar; pymunk's rigid floes "
-        "(same floes) as lines, their seeds' spread shaded; the stars are the shipped runs at "
+        "(same floes, seed 1997) as lines; the stars are the shipped runs at "
         "dem.K1 = \"auto\" (the default; seed 1997). (a) the straight coast's interior speed "
         "over the last quarter of 12 days and from day 2 to the end, against Eq. 41 (pymunk: 5 days, "
         "seed 1997); (b) the area "
