@@ -99,6 +99,11 @@ def draw(runs, out_dir, quick: bool) -> Section:
         ("edge distance at the end (km)", f"{d_edge[-1]:.1f}", ""),
         ("mean probe velocity difference (m/s)", f"{float(np.mean(dvel[last])):.4f}" if last.any() else "n/a", ""),
         ("SPH / DEM status", f"{a.summary['status']} / {b.summary['status']}", ""),
+        (
+            "DEM stiffness K1 (N/m); largest overlap / smaller radius",
+            f"{rb.params['K1']:.3g} ({rb.params.get('K1_mode', 'fixed')}); {b.summary.get('max_overlap_ratio', float('nan')):.3f}",
+            'dem.K1 = "auto": converged (dem_stiffness_convergence); the paper\'s 2.5e5 overlaps 0.41',
+        ),
     ]
     return Section(
         NAME,
