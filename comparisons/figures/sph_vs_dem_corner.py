@@ -101,7 +101,8 @@ def draw(runs, out_dir, quick: bool) -> Section:
         ("SPH / DEM status", f"{a.summary['status']} / {b.summary['status']}", ""),
         (
             "DEM stiffness K1 (N/m); largest overlap / smaller radius",
-            f"{rb.params['K1']:.3g} ({rb.params.get('K1_mode', 'fixed')}); {b.summary.get('max_overlap_ratio', float('nan')):.3f}",
+            f"{rb.params['K1']:.3g} ({rb.params.get('K1_mode', 'fixed')}); "
+            f"{b.summary.get('max_overlap_ratio', float('nan')):.3f}",
             'dem.K1 = "auto": converged (dem_stiffness_convergence); the paper\'s 2.5e5 overlaps 0.41',
         ),
     ]
