@@ -200,24 +200,33 @@ def spread(rows, key: str) -> tuple[float, float]:
     return float(vals.mean()), float(vals.std(ddof=1)) if len(vals) > 1 else 0.0
 
 
-def changes(tab: dict, scene: str, key: str) -> list[tuple[float, float, float]]:
-    """The relative change of the seed mean of ``key`` from each factor to the next:
-    ``(factor, next factor, change per factor of 3)``. The plan's factors alternate between
-    ratios of 3 and 10/3, so the change is scaled to a factor of 3 as ``log 3 / log ratio``."""
+def changes(tab: dict, scene: str, key: str) -> list[dict]:
+    """From each factor to the next: the relative change of the seeds' mean of ``key`` and its
+    standard error (from the seeds' spread), both per factor of 3 (the plan's factors alternate
+    between ratios of 3 and 10/3, so a change is scaled by ``log 3 / log ratio``)."""
     fs = sorted(tab[scene])
     out = []
     for a, b in zip(fs, fs[1:]):
-        ma, mb = spread(tab[scene][a], key)[0], spread(tab[scene][b], key)[0]
-        rel = abs(mb - ma) / abs(ma) if ma else float("nan")
-        out.append((a, b, rel * math.log(3.0) / math.log(b / a)))
+        (ma, sa), (mb, sb) = spread(tab[scene][a], key), spread(tab[scene][b], key)
+        n = max(1, min(sum(r["ok"] for r in tab[scene][a]), sum(r["ok"] for r in tab[scene][b])))
+        scale = math.log(3.0) / math.log(b / a) / abs(ma) if ma else float("nan")
+        out.append({"from": a, "to": b, "change": abs(mb - ma) * scale,
+                    "sem": math.sqrt((sa * sa + sb * sb) / n) * scale})  # fmt: skip
     return out
 
 
-def converged_factor(tab: dict, keys=(("straight", "v"), ("corner", "edge_area"), ("corner", "tongue"))):
-    """The smallest factor from which every step up changes each of ``keys`` by less than
-    ``TOLERANCE`` per factor of 3, or None."""
-    fs = sorted(tab["straight"])
-    for i, f in enumerate(fs[:-1]):
-        if all(rel < TOLERANCE for scene, key in keys for a, _, rel in changes(tab, scene, key) if a >= f):
+#: the convergence scalars: the straight coast's speed (last quarter), the corner's edge area and tongue
+KEYS = (("straight", "v"), ("corner", "edge_area"), ("corner", "tongue"))
+
+
+def converged_factor(tab: dict, keys=KEYS, noise: bool = False, upto: float = math.inf):
+    """The smallest factor from which every step up (to ``upto``) changes each of ``keys`` by less
+    than ``TOLERANCE`` per factor of 3 (with ``noise``: or by less than twice its standard error, a
+    change the seeds' spread cannot tell from none), or None."""
+    fs = [f for f in sorted(tab["straight"]) if f <= upto]
+    for f in fs[:-1]:
+        steps = [c for scene, key in keys for c in changes(tab, scene, key)]
+        steps = [c for c in steps if c["from"] >= f and c["to"] <= upto]
+        if all(c["change"] < TOLERANCE or (noise and c["change"] < 2 * c["sem"]) for c in steps):
             return f
     return None

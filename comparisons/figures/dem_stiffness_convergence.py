@@ -47,6 +47,36 @@ def _auto(ax, tab, scene, key, scale=1.0, color="C1"):
             label=f'dem.K1 = "auto", {scene}, seed 1997')  # fmt: skip
 
 
+def _row(tab, fct) -> tuple[str, str, str]:
+    v, vs = st.spread(tab["straight"][fct], "v_vs_eq41")
+    vl, vls = st.spread(tab["straight"][fct], "v_long_vs_eq41")
+    ar, ars = st.spread(tab["corner"][fct], "edge_area")
+    ed = st.spread(tab["corner"][fct], "edge_to_sph")[0]
+    ov = [st.spread(tab[sc][fct], "max_overlap")[0] for sc in ("straight", "corner")]
+    wall = [st.spread(tab[sc][fct], "wall")[0] for sc in ("straight", "corner")]
+    return (
+        f"K1 = {fct:g} x {PAPER_K1:g} N/m: v vs Eq. 41 (last quarter, day 2 on); edge area; edge to SPH; "
+        "largest overlaps; wall",
+        f"{100 * v:+.1f} +- {100 * vs:.1f} %, {100 * vl:+.1f} +- {100 * vls:.1f} %; "
+        f"{ar / 1e6:.0f} +- {ars / 1e6:.0f} km^2; {ed / 1e3:.1f} km; {ov[0]:.3f} / {ov[1]:.3f}; "
+        f"{wall[0]:.0f} / {wall[1]:.0f} s",
+        "straight / corner (mean +- sd of the seeds)",
+    )
+
+
+def _auto_row(tab, scene) -> tuple[str, str, str]:
+    row = tab[f"auto_{scene}"][0]
+    if scene == "straight":
+        main = f"v vs Eq. 41 {100 * row['v_vs_eq41']:+.1f} % (day 2 on {100 * row['v_long_vs_eq41']:+.1f} %)"
+    else:
+        main = f"edge area {row['edge_area'] / 1e6:.0f} km^2, edge to SPH {row['edge_to_sph'] / 1e3:.1f} km"
+    return (
+        f'dem.K1 = "auto" ({scene}, {tab["auto_K1"][scene]:.3g} N/m, seed 1997)',
+        f"{main}; largest overlap {row['max_overlap']:.4f}; {row['wall']:.0f} s",
+        f"overlap target {OVERLAP_TARGET:g}",
+    )
+
+
 def draw(runs, out_dir, quick: bool) -> Section:
     tab = st.table(runs, quick)
     sph = runs.summary(st.sph_corner_case(quick))
@@ -54,11 +84,13 @@ def draw(runs, out_dir, quick: bool) -> Section:
     (a, b, c), (d, e, f) = axes
 
     _errorbar(a, tab, "straight", "v_vs_eq41", 100, color="C1", label="DEM, last quarter (mean, sd of seeds)")
-    _errorbar(a, tab, "straight", "v_long_vs_eq41", 100, color="C5", ls="--", mfc="none", label="DEM, day 2 to the end")
+    _errorbar(a, tab, "straight", "v_long_vs_eq41", 100, color="C5", ls="--", mfc="none",
+              label="DEM, day 2 to the end")  # fmt: skip
     a.axhline(0.0, color="k", lw=1.2, label="Eq. 41")
     _auto(a, tab, "straight", "v_vs_eq41", 100)
     _rigid(a, tab["pymunk_straight"], "v_vs_eq41", 100, color="C2", label="pymunk (rigid), last quarter")
-    _rigid(a, tab["pymunk_straight"], "v_long_vs_eq41", 100, color="C2", ls="--", label="pymunk, day 2 to the end")
+    _rigid(a, tab["pymunk_straight"], "v_long_vs_eq41", 100, color="C2", ls="--",
+           label="pymunk, day 2 to the end")  # fmt: skip
     a.set(ylabel="interior v_mean / Eq. 41 - 1 (%)", title="(a) straight coast: along-coast speed")
 
     _errorbar(b, tab, "corner", "edge_area", 1e-6, color="C1", label="DEM")
@@ -87,7 +119,8 @@ def draw(runs, out_dir, quick: bool) -> Section:
     for scene, color in (("straight", "C1"), ("corner", "C3")):
         _errorbar(e, tab, scene, "max_overlap", color=color, label=f"largest, {scene}")
         _auto(e, tab, scene, "max_overlap", color=color)
-        _errorbar(e, tab, scene, "mean_overlap", color=color, ls="--", mfc="none", label=f"mean at the end, {scene}")
+        _errorbar(e, tab, scene, "mean_overlap", color=color, ls="--", mfc="none",
+                  label=f"mean at the end, {scene}")  # fmt: skip
     _rigid(e, tab["pymunk_corner"], "max_overlap", color="C2", label="pymunk largest, corner")
     e.axhline(OVERLAP_TARGET, color="k", lw=0.8, ls=":", label="target of dem.K1 = auto")
     e.set(yscale="log", ylabel="overlap / smaller radius", title="(e) overlaps")
@@ -106,47 +139,34 @@ def draw(runs, out_dir, quick: bool) -> Section:
         ax.set_xlabel("K1 (N/m)")
         ax.legend(fontsize=7)
 
-    conv = st.converged_factor(tab)
-    numbers = []
-    for fct in st.factors(quick):
-        v, vs = st.spread(tab["straight"][fct], "v_vs_eq41")
-        vl, vls = st.spread(tab["straight"][fct], "v_long_vs_eq41")
-        ar, ars = st.spread(tab["corner"][fct], "edge_area")
-        ed = st.spread(tab["corner"][fct], "edge_to_sph")[0]
-        ov = st.spread(tab["straight"][fct], "max_overlap")[0], st.spread(tab["corner"][fct], "max_overlap")[0]
-        wall = st.spread(tab["straight"][fct], "wall")[0], st.spread(tab["corner"][fct], "wall")[0]
-        numbers.append(
-            (
-                f"K1 = {fct:g} x {PAPER_K1:g} N/m: v vs Eq. 41 (last quarter, day 2 on); edge area; "
-                "edge to SPH; largest overlaps; wall",
-                f"{100 * v:+.1f} +- {100 * vs:.1f} %, {100 * vl:+.1f} +- {100 * vls:.1f} %; {ar / 1e6:.0f} +- {ars / 1e6:.0f} km^2; {ed / 1e3:.1f} km; "
-                f"{ov[0]:.3f} / {ov[1]:.3f}; {wall[0]:.0f} / {wall[1]:.0f} s",
-                "straight / corner",
-            )
-        )
+    numbers = [_row(tab, fct) for fct in st.factors(quick)]
     for scene in ("straight", "corner"):
-        row = tab[f"auto_{scene}"][0]
-        main = (f"v vs Eq. 41 {100 * row['v_vs_eq41']:+.1f} % (day 2 on {100 * row['v_long_vs_eq41']:+.1f} %)"
-                if scene == "straight" else
-                f"edge area {row['edge_area'] / 1e6:.0f} km^2, edge to SPH {row['edge_to_sph'] / 1e3:.1f} km")  # fmt: skip
-        numbers.append(
-            (f'dem.K1 = "auto" ({scene}, {tab["auto_K1"][scene]:.3g} N/m, seed 1997)',
-             f"{main}; largest overlap {row['max_overlap']:.4f}; {row['wall']:.0f} s", "overlap target 0.01")  # fmt: skip
-        )
-    pv = st.spread(tab["pymunk_straight"], "v_vs_eq41")[0]
-    pa = st.spread(tab["pymunk_corner"], "edge_area")[0]
-    pe = st.spread(tab["pymunk_corner"], "edge_to_sph")[0]
-    numbers.append(
-        ("pymunk: v vs Eq. 41; edge area; edge to SPH", f"{100 * pv:+.1f} %; {pa / 1e6:.0f} km^2; {pe / 1e3:.1f} km",
-         "the rigid limit")  # fmt: skip
-    )
+        numbers.append(_auto_row(tab, scene))
+    pv, pl = (st.spread(tab["pymunk_straight"], k)[0] for k in ("v_vs_eq41", "v_long_vs_eq41"))
+    pa, pe = (st.spread(tab["pymunk_corner"], k)[0] for k in ("edge_area", "edge_to_sph"))
     numbers.append(
         (
-            "converged from (less than 2 % per factor of 3 in v, edge area and tongue)",
-            "not within the study" if conv is None else f"K1 = {conv:g} x paper = {conv * PAPER_K1:.3g} N/m",
-            f'dem.K1 = "auto": {tab["auto_K1"]["straight"]:.2g} (straight), {tab["auto_K1"]["corner"]:.2g} N/m (corner)',
+            "pymunk (seed 1997): v vs Eq. 41 (last quarter, day 2 on); edge area; edge to SPH",
+            f"{100 * pv:+.1f} %, {100 * pl:+.1f} %; {pa / 1e6:.0f} km^2; {pe / 1e3:.1f} km",
+            "the rigid limit",
         )
     )
+    for scene, key in st.KEYS:
+        steps = ", ".join(
+            f"{c['from']:g}-{c['to']:g}x: {100 * c['change']:.1f} +- {100 * c['sem']:.1f}"
+            for c in st.changes(tab, scene, key)
+        )
+        numbers.append((f"change of {scene} {key} per factor of 3 (%, +- standard error)", steps, "< 2 %"))
+    for upto in (max(st.factors(quick)), 30.0):
+        found = [st.converged_factor(tab, noise=noise, upto=upto) for noise in (False, True)]
+        numbers.append(
+            (
+                f"converged from, up to {upto:g}x (each step < 2 % per factor of 3; or < 2 standard errors)",
+                " ; ".join("none" if f is None else f"{f:g} x {PAPER_K1:g} N/m" for f in found),
+                f'dem.K1 = "auto": {tab["auto_K1"]["straight"]:.2g} N/m (straight), '
+                f'{tab["auto_K1"]["corner"]:.2g} (corner)',
+            )
+        )
     return finish(
         fig,
         out_dir,
