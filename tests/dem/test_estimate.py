@@ -54,13 +54,22 @@ OVERRIDES = {
 @pytest.mark.parametrize("name", ["corner_coast", "straight_coast"])
 @pytest.mark.parametrize("method", ["dem", "pymunk"])
 def test_the_estimate_is_the_budgets(name, method):
-    scene = scenes.load(name).for_method(method)
+    # BEFORE was taken at the paper's K1, the default until issue 29 (now dem.K1 = "auto").
+    scene = scenes.load(name, {"dem.K1": 2.5e5} if method == "dem" else {}).for_method(method)
     for over in OVERRIDES[method]:
         numerics = {**scene.numerics(method), **over}
         mine = CLASSES[method].estimate(scene, numerics)
         assert mine == budget.estimator(method)(scene, numerics), over
     assert CLASSES[method].estimate(scene, scene.numerics(method)) == BEFORE[name, method]
     assert CLASSES[method].estimate(scene) == BEFORE[name, method]  # default: the scene's section
+
+
+@pytest.mark.parametrize("name", ["corner_coast", "straight_coast"])
+def test_the_estimate_steps_at_the_auto_stiffness(name):
+    paper = dem.Simulation.estimate(scenes.load(name, {"dem.K1": 2.5e5}))
+    auto = dem.Simulation.estimate(scenes.load(name))
+    K1 = dem.numerics.auto_K1(scenes.load(name))
+    assert auto["steps"] / paper["steps"] == pytest.approx((K1 / 2.5e5) ** 0.5, rel=1e-3)
 
 
 def test_explicit_floes_are_counted_and_not_packed(two_floes):
