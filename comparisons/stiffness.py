@@ -35,6 +35,9 @@ from .cases import CORNER, STRAIGHT, case
 FACTORS = (1.0, 3.0, 10.0, 30.0, 100.0)
 SEEDS = (1997, 1, 2)
 PYMUNK_SEEDS = (1997,)
+#: (scene, factor, seed) left out: the corner at 100x on seed 2 (500 s on the loaded machine of
+#: the study, past its budget); the 30-100x step of the corner has two seeds
+LEFT_OUT = {(CORNER, 100.0, 2)}
 #: the convergence asked of the DEM: less than this change per factor of 3 in K1
 TOLERANCE = 0.02
 #: the straight coast's pymunk run (its 5 copies take about a minute a day): five days, outputs
@@ -90,7 +93,8 @@ def cases(quick: bool):
     """Every run of the study, cheapest first."""
     out = [sph_corner_case(quick)]
     out += [straight_case(quick, f, s) for s in seeds(quick) for f in factors(quick)]
-    out += [corner_case(quick, f, s) for s in seeds(quick) for f in factors(quick)]
+    out += [corner_case(quick, f, s) for s in seeds(quick) for f in factors(quick)
+            if (CORNER, f, s) not in LEFT_OUT]  # fmt: skip
     out += [pymunk_corner_case(quick, s) for s in PYMUNK_SEEDS]
     out.append(pymunk_straight_case(quick))
     out += [auto_case(quick, STRAIGHT), auto_case(quick, CORNER)]
@@ -182,7 +186,8 @@ def table(runs, quick: bool) -> dict:
     out = {"straight": {}, "corner": {}}
     for f in factors(quick):
         out["straight"][f] = [straight_row(runs, straight_case(quick, f, s)) for s in seeds(quick)]
-        out["corner"][f] = [corner_row(runs, corner_case(quick, f, s), sph) for s in seeds(quick)]
+        out["corner"][f] = [corner_row(runs, corner_case(quick, f, s), sph) for s in seeds(quick)
+                            if (CORNER, f, s) not in LEFT_OUT]
     out["pymunk_straight"] = [straight_row(runs, pymunk_straight_case(quick))]
     out["auto_straight"] = [straight_row(runs, auto_case(quick, STRAIGHT))]
     out["auto_corner"] = [corner_row(runs, auto_case(quick, CORNER), sph)]
