@@ -109,7 +109,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     tongue_sph = sph.get("edge_max_y_m")
     if tongue_sph is not None:
         c.axhline((tongue_sph - st.CONVEX_CORNER_Y) * 1e-3, color="C0", lw=1.2, ls="--", label="SPH tongue")
-    c.set(ylabel="distance (km)", title="(c) corner: edge against SPH's, and the tongue")
+    c.set(yscale="log", ylabel="distance (km)", title="(c) corner: edge against SPH's, and the tongue")
 
     _errorbar(d, tab, "corner", "probe_to_sph", 100, color="C1", label="DEM")
     _auto(d, tab, "corner", "probe_to_sph", 100)
