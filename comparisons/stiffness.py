@@ -70,6 +70,16 @@ def corner_case(quick: bool, factor: float, seed: int = 1997):
     return case(CORNER, "dem", quick=quick, dem__K1=factor * PAPER_K1, **_seed(seed))
 
 
+#: the straight coast at 100x on a coast sampled four times finer (dips of 2 m between its
+#: particles instead of 32 m): do the floes roll on the particle coast? (docs/dem.md)
+FINE_COAST_SPACING = 125.0
+
+
+def fine_coast_case(quick: bool):
+    fine = {"dem__coast_particle_spacing": FINE_COAST_SPACING}
+    return case(STRAIGHT, "dem", quick=quick, dem__K1=100.0 * PAPER_K1, **fine)
+
+
 def auto_case(quick: bool, scene: str):
     """The shipped DEM run (``dem.K1 = "auto"``, the default; seed 1997): the rule's own point."""
     return case(scene, "dem", quick=quick)
@@ -98,7 +108,7 @@ def cases(quick: bool):
     out += [pymunk_corner_case(quick, s) for s in PYMUNK_SEEDS]
     out.append(pymunk_straight_case(quick))
     out += [auto_case(quick, STRAIGHT), auto_case(quick, CORNER)]
-    return out
+    return out if quick else out + [fine_coast_case(quick)]
 
 
 # -- the numbers -----------------------------------------------------------------------------------
@@ -190,6 +200,7 @@ def table(runs, quick: bool) -> dict:
                             if (CORNER, f, s) not in LEFT_OUT]
     out["pymunk_straight"] = [straight_row(runs, pymunk_straight_case(quick))]
     out["auto_straight"] = [straight_row(runs, auto_case(quick, STRAIGHT))]
+    out["fine_coast"] = [] if quick else [straight_row(runs, fine_coast_case(quick))]
     out["auto_corner"] = [corner_row(runs, auto_case(quick, CORNER), sph)]
     out["auto_K1"] = {k: runs[auto_case(quick, s)].result.params["K1"] for k, s in (("straight", STRAIGHT),
                                                                                    ("corner", CORNER))}

@@ -151,6 +151,16 @@ def draw(runs, out_dir, quick: bool) -> Section:
             "the rigid limit",
         )
     )
+    for row in tab["fine_coast"]:
+        numbers.append(
+            (
+                f"straight coast at 100x, coast particles {st.FINE_COAST_SPACING:g} m apart (seed 1997)",
+                f"v vs Eq. 41 {100 * row['v_vs_eq41']:+.1f} % "
+                f"(days 2-12 {100 * row['v_long_vs_eq41']:+.1f} %); "
+                f"steady {row['steady']}",
+                "500 m apart: +13.8 %, not steady",
+            )
+        )
     for scene, key in st.KEYS:
         steps = ", ".join(
             f"{c['from']:g}-{c['to']:g}x: {100 * c['change']:.1f} +- {100 * c['sem']:.1f}"
