@@ -64,7 +64,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     numbers = []
     styles = {
         "sph": ("o", "C0", "SPH"),
-        "dem": ("s", "C1", "DEM (latching spring)"),
+        "dem": ("s", "C1", "DEM (latching spring, dem.K1 = auto)"),
         "pymunk": ("^", "C2", "pymunk (rigid)"),
         "grid": ("D", "C3", "grid (implicit finite differences)"),
     }
