@@ -10,7 +10,7 @@ The physical constants (rho, h_ice, C_a, C_w, f, the turning angles, the coast f
   ``OVERLAP_TARGET`` (1 %) of the smallest floe radius (:func:`auto_K1`; DEM practice, Cundall &
   Strack 1979, Hopkins, Damsgaard et al. 2018). The paper's value, ``PAPER_K1`` = 2.5e5 N/m, is
   still ``dem.K1 = 2.5e5``; with it the floes of the coast scenes overlap by a third of a radius
-  and their results still change with the stiffness (docs/dem.md, "The stiffness study"). The
+  and their results still change with the stiffness (docs/dem.md, "The contact stiffness"). The
   unloading stiffness is ``K2 = K1 / e^2`` so that the restitution is ``e = sqrt(K1/K2)``, and
   the tangential stiffness ``KT0 = KT0_over_K1 K1`` scales with it.
 * ``e`` [0.7]: coefficient of restitution, in (0, 1].
@@ -165,7 +165,8 @@ def _stiffness(scene: Scene, value) -> tuple[str, float]:
     """``dem.K1``: ``"auto"`` (:func:`auto_K1`) or a stiffness in N m^-1."""
     if isinstance(value, str):
         if value != "auto":
-            raise SceneError("dem.K1", value, 'must be "auto" or a stiffness in N m^-1 > 0 (the paper\'s: 2.5e5)')
+            allowed = 'must be "auto" or a stiffness in N m^-1 > 0 (the paper\'s: 2.5e5)'
+            raise SceneError("dem.K1", value, allowed)
         return "auto", auto_K1(scene)
     return "fixed", number(value, "dem.K1", lo=0, lo_open=True, hi=1e15, unit="N m^-1")
 

@@ -228,7 +228,7 @@ class Simulation(FloeRun):
                 f"K1 = {self.num.K1:.3g} N/m the floes overlap by more than a soft-contact model "
                 "allows, and its results depend on the stiffness. The paper's K1 = 2.5e5 N/m may be "
                 "per metre of thickness or for smaller floes; dem.K1 = \"auto\" (the default) keeps "
-                "the largest overlap near 1 % of a radius (docs/dem.md, \"The stiffness study\").")
+                "the largest overlap near 1 % of a radius (docs/dem.md, \"The contact stiffness\").")
         return out
 
     def contact_stats(self) -> dict:
