@@ -349,7 +349,7 @@ def _linear_solvers(sim, dt, step, rtol: float, direct: bool) -> dict:
 
     def matrix_free():
         # fmt: off
-        return gmres(sim.x, sim.y, sim.rho, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs,
+        return gmres(sim.x, sim.y, sim.rho, sim.vol, sim.vpm, sim.apm, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs,
                      sim.arcs, dt, sim.co, step["ru"], step["rv"], step["du"], step["dv"], step["zu"], step["zv"],
                      step["wu"], step["wv"], step["sxx"], step["syy"], step["txy"], sim.kb, sim.hs, sim.red, rtol)
         # fmt: on

@@ -59,7 +59,7 @@ FIGURES = (
 
 
 #: figures whose runs take hours: drawn by ``--long``, ``--only`` or ``--quick`` (see ``modules``)
-LONG_FIGURES = ("corner_speed_vs_accuracy", "arch_regime_map", "mehlmann_box")
+LONG_FIGURES = ("corner_speed_vs_accuracy", "arch_regime_map", "mehlmann_box", "dem_stiffness_convergence")
 
 
 def style() -> None:

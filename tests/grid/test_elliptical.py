@@ -310,8 +310,9 @@ def test_the_mevp_bound_is_checked_at_set_up():
     """Kimmritz et al.'s gamma = c zeta_max dt / (m dx^2) of the box at dt = 120 s and 8 km
     (c = 9.9 measured on our grid): 1.4e5, above the default alpha beta = 9e4: warned; at
     alpha = beta = 500 (veris's) not."""
+    defaults = ["grid.mevp_alpha=300.0", "grid.mevp_beta=300.0"]  # the scene file sets veris's 500
     with pytest.warns(UserWarning, match="Kimmritz"):
-        sim = grid.Simulation(box_scene(["grid.solver=mevp", "grid.dt_max=120.0"]))
+        sim = grid.Simulation(box_scene(["grid.solver=mevp", "grid.dt_max=120.0", *defaults]))
     assert sim.mevp_gamma == pytest.approx(9.9 * 27500.0 * 120.0 / (2 * 2e-9 * 900.0 * 8000.0**2))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
