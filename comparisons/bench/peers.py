@@ -24,36 +24,37 @@ def bench_dem(quick: bool) -> dict:
 
     Both backends are timed in a representative state: after one simulated day (``--quick``:
     2 h), when the pack has formed its contacts against the coast, not from t = 0, when no floe
-    touches another. The step is the DEM's own (its ``dt = "auto"``), given to both as a fixed
-    step. The timed blocks of the two alternate so that both see the same busy spells of a
-    shared machine; best of three.
+    touches another. Each backend steps at its own default step: the DEM's ``dt = "auto"``, which
+    follows its contact stiffness (at ``dem.K1 = "auto"`` 1.56 s on the corner), pymunk's own
+    (rigid bodies have no contact period; at the DEM's step pymunk goes unstable within a day).
+    ``dem_vs_pymunk_speedup`` compares the cost of a step; ``dem_vs_pymunk_per_day`` the cost of a
+    simulated day (each at its step). The timed blocks of the two alternate so that both see the
+    same busy spells of a shared machine; best of three.
     """
     dem_cls = simulation_class("dem")
     pym_cls = simulation_class("pymunk")
     scene = scenes.load("corner_coast")
-    probe = dem_cls(scene, scene.numerics("dem"))
-    # The DEM's own step (its "auto" resolves it), given to both backends as a fixed step.
-    dt = probe.params.get("dt_s", probe.params.get("dt"))
-    dt = float(dt) if isinstance(dt, (int, float)) else 10.0
     warmup = 7200.0 if quick else 86400.0
     steps = 50 if quick else 500
-    out = {"dem_dt_s": dt, "dem_n_floes": probe.n, "dem_warmup_s": warmup}
     sims = {}
     for name, cls in (("dem", dem_cls), ("pymunk", pym_cls)):
-        sim = cls(scene, {**scene.numerics(name), "dt": dt})
+        sim = cls(scene, scene.numerics(name))
         sim.advance(warmup, 10**9)  # compile, then form the contacts of a day's pack
         sims[name] = sim
+    dts = {name: float(sim.dt) for name, sim in sims.items()}
+    out = {"dem_dt_s": dts["dem"], "pymunk_dt_s": dts["pymunk"], "dem_n_floes": sims["dem"].n, "dem_warmup_s": warmup}
     best = {name: math.inf for name in sims}
     for _ in range(3):
         for name, sim in sims.items():
             t0 = time.perf_counter()
-            sim.advance(sim.t + steps * dt * (1 + 1e-9), steps)
+            sim.advance(sim.t + steps * dts[name] * (1 + 1e-9), steps)
             best[name] = min(best[name], (time.perf_counter() - t0) / steps)
     for name, sim in sims.items():
         out[f"{name}_steps_per_s"] = 1.0 / best[name]
         out[f"{name}_status"] = sim.status
     out["dem_contacts"] = sims["dem"].diagnostics().get("n_contacts")
     out["dem_vs_pymunk_speedup"] = out["dem_steps_per_s"] / out["pymunk_steps_per_s"]
+    out["dem_vs_pymunk_per_day"] = (out["dem_steps_per_s"] * dts["dem"]) / (out["pymunk_steps_per_s"] * dts["pymunk"])
     return out
 
 

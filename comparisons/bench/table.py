@@ -35,6 +35,7 @@ ROWS = [
     ("straight_coast_steps", "  steps", "", "d"),
     ("straight_coast_us_per_step", "  per step", "us", ".1f"),
     ("dem_vs_pymunk_speedup", "DEM / pymunk steps per second, corner scene after warm-up", "x", ".2f"),
+    ("dem_vs_pymunk_per_day", "  per simulated day (each at its own step)", "x", ".2f"),
     ("dem_warmup_s", "  warm-up, simulated (1 day; --quick 2 h)", "s", ".0f"),
     ("dem_steps_per_s", "  DEM", "1/s", ".1f"),
     ("pymunk_steps_per_s", "  pymunk", "1/s", ".1f"),
