@@ -95,9 +95,7 @@ def veris_spec(scene: scenes.Scene, num: Numerics) -> dict:
     if not r.elliptical:
         raise scenes.SceneError("rheology.kind", r.kind, 'veris has the elliptical law only ("elliptical")')
     if getattr(r, "regularisation", "sum") != "sum":
-        raise scenes.SceneError(
-            "rheology.regularisation", r.regularisation, 'veris regularises Delta by "sum" only'
-        )
+        raise scenes.SceneError("rheology.regularisation", r.regularisation, 'veris regularises Delta by "sum" only')
     if r.e != 2.0:
         raise scenes.SceneError("rheology.e", r.e, "veris's mEVP holds 1/e^2 = 1/4 as a constant (e = 2)")
     if not phys.quadratic:
@@ -257,9 +255,7 @@ def series(result) -> dict[str, np.ndarray]:
     speed = np.hypot(f["u"], f["v"])
     ice = f["mass"] > 0
     area = np.broadcast_to(result.area, speed.shape)
-    mean = np.array(
-        [np.average(s[m], weights=a[m]) if m.any() else np.nan for s, m, a in zip(speed, ice, area)]
-    )
+    mean = np.array([np.average(s[m], weights=a[m]) if m.any() else np.nan for s, m, a in zip(speed, ice, area)])
     ke = 0.5 * (f["mass"] * speed**2).sum(axis=1)
     return {"t": np.asarray(result.t, float), "mean_speed": mean, "kinetic_energy": ke}
 
@@ -322,9 +318,7 @@ def compare(ours, veris, t_compare: float | None = None) -> dict:
     ms_o, ms_v = out["mean_speed_ours"], out["mean_speed_veris"]
     ke_o, ke_v = out["kinetic_energy_ours"], out["kinetic_energy_veris"]
     moving = ms_v > 0
-    out["mean_speed_max_rel_diff"] = (
-        float(np.max(np.abs(ms_o[moving] / ms_v[moving] - 1))) if moving.any() else np.nan
-    )
+    out["mean_speed_max_rel_diff"] = float(np.max(np.abs(ms_o[moving] / ms_v[moving] - 1))) if moving.any() else np.nan
     out["kinetic_energy_max_rel_diff"] = (
         float(np.max(np.abs(ke_o[moving] / ke_v[moving] - 1))) if moving.any() else np.nan
     )

@@ -196,14 +196,16 @@ def table(runs, quick: bool) -> dict:
     out = {"straight": {}, "corner": {}}
     for f in factors(quick):
         out["straight"][f] = [straight_row(runs, straight_case(quick, f, s)) for s in seeds(quick)]
-        out["corner"][f] = [corner_row(runs, corner_case(quick, f, s), sph) for s in seeds(quick)
-                            if (CORNER, f, s) not in LEFT_OUT]
+        out["corner"][f] = [
+            corner_row(runs, corner_case(quick, f, s), sph) for s in seeds(quick) if (CORNER, f, s) not in LEFT_OUT
+        ]
     out["pymunk_straight"] = [straight_row(runs, pymunk_straight_case(quick))]
     out["auto_straight"] = [straight_row(runs, auto_case(quick, STRAIGHT))]
     out["fine_coast"] = [] if quick else [straight_row(runs, fine_coast_case(quick))]
     out["auto_corner"] = [corner_row(runs, auto_case(quick, CORNER), sph)]
-    out["auto_K1"] = {k: runs[auto_case(quick, s)].result.params["K1"] for k, s in (("straight", STRAIGHT),
-                                                                                   ("corner", CORNER))}
+    out["auto_K1"] = {
+        k: runs[auto_case(quick, s)].result.params["K1"] for k, s in (("straight", STRAIGHT), ("corner", CORNER))
+    }
     out["pymunk_corner"] = [corner_row(runs, pymunk_corner_case(quick, s), sph) for s in PYMUNK_SEEDS]
     return out
 

@@ -224,8 +224,7 @@ class GridNumerics:
                 raise SceneError(
                     "grid.coast_bc",
                     table["coast_bc"],
-                    f"contradicts coast.boundary = {boundary!r} "
-                    "(leave grid.coast_bc out: the scene's law is used)",
+                    f"contradicts coast.boundary = {boundary!r} (leave grid.coast_bc out: the scene's law is used)",
                 )
             coast_bc = "no_slip" if boundary == "no_slip" else "coulomb"
             if boundary == "free_slip":
@@ -258,8 +257,9 @@ class GridNumerics:
             solver=choice(table.get("solver", "picard"), "grid.solver", SOLVERS),
             mevp_alpha=number(table.get("mevp_alpha", MEVP_ALPHA), "grid.mevp_alpha", lo=1.0, hi=1e8),
             mevp_beta=number(table.get("mevp_beta", MEVP_BETA), "grid.mevp_beta", lo=0, lo_open=True, hi=1e8),
-            mevp_iterations=integer(table.get("mevp_iterations", MEVP_ITERATIONS), "grid.mevp_iterations",
-                                    lo=1, hi=1_000_000),
+            mevp_iterations=integer(
+                table.get("mevp_iterations", MEVP_ITERATIONS), "grid.mevp_iterations", lo=1, hi=1_000_000
+            ),
         )
 
     def to_dict(self) -> dict:
@@ -305,9 +305,7 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
     ice_cells = max(1, math.ceil(scene.ice.area() / (dx * dx)))
     steps = math.ceil(scene.time.t_end / dt)
     if table.get("solver", "picard") == "mevp":
-        iterations = integer(
-            table.get("mevp_iterations", MEVP_ITERATIONS), "grid.mevp_iterations", lo=1, hi=1_000_000
-        )
+        iterations = integer(table.get("mevp_iterations", MEVP_ITERATIONS), "grid.mevp_iterations", lo=1, hi=1_000_000)
         seconds = steps * cells * iterations * SECONDS_PER_CELL_ITERATION
     else:
         seconds = steps * min(ice_cells, cells) * SECONDS_PER_ICE_CELL_STEP
@@ -361,7 +359,7 @@ def _basin(scene: Scene, box) -> tuple[float, float, float, float]:
     px = np.array([x0 - d, x1 + d, x0 - d, x1 + d])
     py = np.array([y0 - d, y0 - d, y1 + d, y1 + d])
     if np.any(coast.geometry.signed_distance(px, py) > 0):
-        return box   # sea outside the coast: an island
+        return box  # sea outside the coast: an island
     bx0, bx1, by0, by1 = box
     return max(bx0, x0), min(bx1, x1), max(by0, y0), min(by1, y1)
 

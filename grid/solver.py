@@ -72,7 +72,7 @@ class Simulation:
         phys = scene.physics
         if numerics_mod.paper_forcing(scene):
             c = forcing.coefficients(phys, scene.wind)
-        elif is_elliptical(scene):   # its forcing is on the faces (grid.solver_elliptical)
+        elif is_elliptical(scene):  # its forcing is on the faces (grid.solver_elliptical)
             c = {"tau_ax": 0.0, "tau_ay": 0.0, "f": phys.f, "cw_cos": 0.0, "cw_sin": 0.0}
         else:
             quadratic = getattr(phys, "quadratic", False)
@@ -212,9 +212,7 @@ class Simulation:
         # mEVP step, its iterations fixed, counts as easy (it is halved only for the advection)
         if attempt > 0:
             self.st[2] = dt
-        elif (num.solver == "mevp" or rep.iterations <= GROW_BELOW * num.max_iter) and dt_try >= (
-            1.0 - 1e-9
-        ) * dt:
+        elif (num.solver == "mevp" or rep.iterations <= GROW_BELOW * num.max_iter) and dt_try >= (1.0 - 1e-9) * dt:
             self.st[2] = min(max(self.st[2], 2.0 * dt), num.dt_max)
         dt = dt_try
         # commit
@@ -283,15 +281,45 @@ class Simulation:
         self._v_new[:] = self.v * (w.vid >= 0)
         sxx, syy, tau = self.sxx.copy(), self.syy.copy(), self.tau.copy()
         change = mevp.solve_mohr_coulomb(
-            self.rho, m.sea, m.uwater, m.vwater, m.ctype, m.cnx, m.cny, w.uid, w.vid, self.u, self.v,
-            self._u_new, self._v_new, prm, dt, num.mevp_alpha, num.mevp_beta, num.mevp_iterations,
-            sxx, syy, tau,
-            w.p, w.slope, w.d, w.eta, w.exy, w.exy_ok, w.kz, w.ru, w.rv, w.rho_k, LAG_FACES)
+            self.rho,
+            m.sea,
+            m.uwater,
+            m.vwater,
+            m.ctype,
+            m.cnx,
+            m.cny,
+            w.uid,
+            w.vid,
+            self.u,
+            self.v,
+            self._u_new,
+            self._v_new,
+            prm,
+            dt,
+            num.mevp_alpha,
+            num.mevp_beta,
+            num.mevp_iterations,
+            sxx,
+            syy,
+            tau,
+            w.p,
+            w.slope,
+            w.d,
+            w.eta,
+            w.exy,
+            w.exy_ok,
+            w.kz,
+            w.ru,
+            w.rv,
+            w.rho_k,
+            LAG_FACES,
+        )
         self._mevp_stress = (sxx, syy, tau)
         self.mevp_residual = change
         if not math.isfinite(change):
-            return implicit.StepReport(num.mevp_iterations, False, change, n, ok=False,
-                                       reason="mEVP gave non-finite velocities")
+            return implicit.StepReport(
+                num.mevp_iterations, False, change, n, ok=False, reason="mEVP gave non-finite velocities"
+            )
         return implicit.StepReport(num.mevp_iterations, True, change, n)
 
     def _rejected(self, rep, dt: float) -> str | None:

@@ -232,7 +232,7 @@ class SPHNumerics:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["dt"] = self.dt_fixed if self.dt_mode == "fixed" else self.dt_mode
-        if d["explicit_delta_min"] is None:   # a Mohr-Coulomb run's resolved numerics as they were
+        if d["explicit_delta_min"] is None:  # a Mohr-Coulomb run's resolved numerics as they were
             del d["explicit_delta_min"]
         return d
 
@@ -248,13 +248,15 @@ def _explicit_delta_min(scene: Scene, table: Mapping, stress: str) -> float | No
     if "explicit_delta_min" not in table:
         return rh.delta_min if elliptical and stress == "explicit" else None
     if not elliptical or stress != "explicit":
-        raise SceneError("sph.explicit_delta_min", table["explicit_delta_min"],
-                         'is for the explicit path of rheology.kind = "elliptical" (sph.stress = "explicit")')
+        raise SceneError(
+            "sph.explicit_delta_min",
+            table["explicit_delta_min"],
+            'is for the explicit path of rheology.kind = "elliptical" (sph.stress = "explicit")',
+        )
     return number(table["explicit_delta_min"], "sph.explicit_delta_min", lo=rh.delta_min, hi=1.0, unit="s^-1")
 
 
-def elliptical_viscous_step(*, h: float, rho_i: float, P_star: float, k_t: float, e: float,
-                            delta_min: float) -> float:
+def elliptical_viscous_step(*, h: float, rho_i: float, P_star: float, k_t: float, e: float, delta_min: float) -> float:
     """The explicit elliptical path's step, s: ``VISCOUS_STEP_FRACTION h^2 M / (zeta_max (1 + e^-2))``
     with ``M / zeta_max = 2 rho_i delta_min / ((1 + k_t) P_star)`` at its smallest (A = 1; the
     ratio does not depend on h), the viscous limit of Eq. 34 with the law's largest viscosity
@@ -294,15 +296,24 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
     c0 = eos.sound_speed.py_func(num.rho_0, gamma=num.gamma, rho_0=num.rho_0, rho_max=num.rho_max)
     rh = getattr(scene, "rheology", None)
     elliptical = rh is not None and rh.kind == "elliptical"
-    if elliptical:   # no equation of state: the strength's wave speed (sph.solver), to within 0.1 %
+    if elliptical:  # no equation of state: the strength's wave speed (sph.solver), to within 0.1 %
         c0 = math.sqrt(rh.P_star / scene.physics.rho)
     if num.dt_mode == "fixed":
         dt = num.dt_fixed
     else:
         dt = (num.C if num.dt_mode == "cfl" else num.auto_C_max) * num.h / c0  # Eq. 29 at rest
         if elliptical and num.stress == "explicit":
-            dt = min(dt, elliptical_viscous_step(h=num.h, rho_i=scene.physics.rho, P_star=rh.P_star, k_t=rh.k_t,
-                                                 e=rh.e, delta_min=num.explicit_delta_min))
+            dt = min(
+                dt,
+                elliptical_viscous_step(
+                    h=num.h,
+                    rho_i=scene.physics.rho,
+                    P_star=rh.P_star,
+                    k_t=rh.k_t,
+                    e=rh.e,
+                    delta_min=num.explicit_delta_min,
+                ),
+            )
     steps = math.ceil(scene.time.t_end / dt)
     rate = SPH_SECONDS_PER_PARTICLE_STEP[1 if n < PARALLEL_MIN_PARTICLES or num.threads == 1 else "all"]
     return {

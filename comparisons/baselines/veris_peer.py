@@ -303,9 +303,7 @@ def _child(args: list[str]) -> None:
     out.with_suffix(".json").write_text(json.dumps(res["info"]))
 
 
-def run_child(
-    scene_dict: dict, spec: dict, output_times, backend: str, timeout_s: float | None = None
-) -> dict:
+def run_child(scene_dict: dict, spec: dict, output_times, backend: str, timeout_s: float | None = None) -> dict:
     """Run :func:`simulate` in a child process on ``backend`` ("numpy" or "jax") and return what
     it returned (``arrays`` and ``info``). ``spec`` holds ``h0`` and ``A0`` as arrays."""
     if backend not in backends():
@@ -325,9 +323,19 @@ def run_child(
         root = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         proc = subprocess.run(
-            [sys.executable, "-W", "ignore::RuntimeWarning", "-m", "comparisons.baselines.veris_peer",
-             str(tmp / "job.json"), str(tmp / "out.npz")],
-            env=env, capture_output=True, text=True, timeout=timeout_s,
+            [
+                sys.executable,
+                "-W",
+                "ignore::RuntimeWarning",
+                "-m",
+                "comparisons.baselines.veris_peer",
+                str(tmp / "job.json"),
+                str(tmp / "out.npz"),
+            ],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
         )
         if proc.returncode != 0:
             raise RuntimeError(f"veris ({backend}) failed:\n{proc.stderr[-4000:]}")

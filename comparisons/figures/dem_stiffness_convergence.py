@@ -174,7 +174,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
                 f"converged from, up to {upto:g}x (each step < 2 % per factor of 3; or < 2 standard errors)",
                 " ; ".join("none" if f is None else f"{f:g} x {PAPER_K1:g} N/m" for f in found),
                 f'dem.K1 = "auto": {tab["auto_K1"]["straight"]:.2g} N/m (straight), '
-                f'{tab["auto_K1"]["corner"]:.2g} (corner)',
+                f"{tab['auto_K1']['corner']:.2g} (corner)",
             )
         )
     return finish(
@@ -186,7 +186,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         "and the automatic step, as K1^(-1/2), follow it), each point the mean of three packing seeds "
         "(ice.seed 1997, 1, 2) with their standard deviation as the error bar; pymunk's rigid floes "
         "(same floes, seed 1997) as lines; the stars are the shipped runs at "
-        "dem.K1 = \"auto\" (the default; seed 1997). (a) the straight coast's interior speed "
+        'dem.K1 = "auto" (the default; seed 1997). (a) the straight coast\'s interior speed '
         "over the last quarter of 12 days and from day 2 to the end, against Eq. 41 (pymunk: 5 days, "
         "seed 1997); (b) the area "
         "inside the corner's ice edge at 9.5 days (1/2-coverage contour) and SPH's; (c) the "

@@ -62,7 +62,10 @@ def _needs_the_scene():
 def _result(fields, t, dx=8000.0):
     n = int(round(math.sqrt(fields["x"].shape[1])))
     return types.SimpleNamespace(
-        fields=fields, t=np.asarray(t), area=np.full(n * n, dx * dx), method="x",
+        fields=fields,
+        t=np.asarray(t),
+        area=np.full(n * n, dx * dx),
+        method="x",
         params={"dx": dx, "x0": 0.0, "y0": 0.0},
     )
 
@@ -127,8 +130,7 @@ def test_veris_box_run_in_our_format(tmp_path):
     pytest.importorskip("veris")
     pytest.importorskip("jax")
     _needs_the_scene()
-    num = pc.Numerics(dx=16000.0, dt=600.0, alpha=100.0, beta=100.0, iterations=20, t_end=1200.0,
-                      output_interval=600.0)
+    num = pc.Numerics(dx=16000.0, dt=600.0, alpha=100.0, beta=100.0, iterations=20, t_end=1200.0, output_interval=600.0)
     scene = pc.load_scene(num)
     spec = pc.veris_spec(scene, num)
     assert spec["n"] == 32 and spec["h0"].shape == (32, 32)
@@ -167,7 +169,9 @@ def test_figure_draws_with_and_without_veris(tmp_path, monkeypatch, with_veris):
     theirs.diagnostics = {"veris_version": "0.1.2", "backend": "jax", "wall_per_step_s": 0.2}
     theirs.params["n"] = 64
     monkeypatch.setattr(pc, "veris_run", lambda *a, **k: theirs if with_veris else None)
-    run = types.SimpleNamespace(result=ours, path=tmp_path / "grid" / "mehlmann_box" / "x", summary={"wall_time_s": 72.0})
+    run = types.SimpleNamespace(
+        result=ours, path=tmp_path / "grid" / "mehlmann_box" / "x", summary={"wall_time_s": 72.0}
+    )
     runs = {mehlmann_box.cases(False)[0]: run}
     style()
     section = mehlmann_box.draw(runs, tmp_path, quick=False)

@@ -135,9 +135,7 @@ def test_the_free_edge_carries_the_uniaxial_compressive_strength(k_t):
     against the water drag on its side faces, so its centre carries a small s22 (2-3 % of s11 at
     5 km), which the ellipse lets add some 5 % to |s11|."""
     sc, tau, dx = strip(0.7, k_t)
-    r = strip_row(
-        simulate(sc, {"solver": "picard", "dt_max": 600.0, "tol": 1e-7, "max_iter": 300}, 3 * 3600.0), dx
-    )
+    r = strip_row(simulate(sc, {"solver": "picard", "dt_max": 600.0, "tol": 1e-7, "max_iter": 300}, 3 * 3600.0), dx)
     assert np.all(np.abs(r["s11"] / (-tau * r["x"]) - 1.0) < 1e-3)
     assert np.all(np.abs(r["s22"]) < 1e-3 * np.abs(r["s11"]))
     assert np.all(np.abs(r["u"]) < 1e-3)  # creeping
@@ -241,15 +239,11 @@ def test_mevp_converges_to_the_picard_step_as_its_iterations_grow():
         },
     )
     box = {"x0": 0.0, "nx": 4}
-    ref = simulate(
-        sc, {"solver": "picard", "dt_max": 600.0, "tol": 1e-12, "max_iter": 500, "margin": 1e6}, 600.0, box
-    )
+    ref = simulate(sc, {"solver": "picard", "dt_max": 600.0, "tol": 1e-12, "max_iter": 500, "margin": 1e6}, 600.0, box)
     assert ref.diagnostics()["halvings"] == 0
     errors = []
     for it in (100, 1000, 3000, 10000):
-        s = simulate(
-            sc, {"solver": "mevp", "dt_max": 600.0, "mevp_iterations": it, "margin": 1e6}, 600.0, box
-        )
+        s = simulate(sc, {"solver": "mevp", "dt_max": 600.0, "mevp_iterations": it, "margin": 1e6}, 600.0, box)
         errors.append(max(np.abs(s.u - ref.u).max(), np.abs(s.v - ref.v).max()))
     assert errors == sorted(errors, reverse=True)
     assert errors[-1] < 1e-9 * np.abs(ref.v).max()
@@ -317,17 +311,13 @@ def test_the_mevp_bound_is_checked_at_set_up():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         grid.Simulation(
-            box_scene(
-                ["grid.solver=mevp", "grid.dt_max=120.0", "grid.mevp_alpha=500.0", "grid.mevp_beta=500.0"]
-            )
+            box_scene(["grid.solver=mevp", "grid.dt_max=120.0", "grid.mevp_alpha=500.0", "grid.mevp_beta=500.0"])
         )
 
 
 def test_the_estimate_prices_mevp_by_iterations_and_cells():
     base = grid.Simulation.estimate(box_scene(["grid.solver=mevp", "grid.dt_max=120.0"]))
-    more = grid.Simulation.estimate(
-        box_scene(["grid.solver=mevp", "grid.dt_max=120.0", "grid.mevp_iterations=1000"])
-    )
+    more = grid.Simulation.estimate(box_scene(["grid.solver=mevp", "grid.dt_max=120.0", "grid.mevp_iterations=1000"]))
     assert base["count"] == 64 * 64
     assert base["steps"] == 1440
     assert more["seconds"] == pytest.approx(2.0 * base["seconds"])
@@ -374,15 +364,19 @@ def test_the_grid_law_is_analytics(reg):
         za, etaa, pra = ae.viscosities(e11, e22, e12, h, A, regularisation=reg, **kw)
         assert (z, eta, pr) == pytest.approx((za, etaa, pra), rel=1e-12)
         s11 = (z + eta) * e11 + (z - eta) * e22 - 0.5 * pr
-        assert s11 == pytest.approx(
-            ae.stress(e11, e22, e12, h, A, regularisation=reg, **kw)[0], rel=1e-10, abs=1e-9
-        )
+        assert s11 == pytest.approx(ae.stress(e11, e22, e12, h, A, regularisation=reg, **kw)[0], rel=1e-10, abs=1e-9)
 
 
 @pytest.mark.parametrize("solver", ["picard", "mevp"])
 def test_an_elliptical_checkpoint_resumes_bit_for_bit(solver):
-    sets = [f"grid.solver={solver}", "grid.dt_max=120.0", "grid.mevp_iterations=40", "grid.mevp_alpha=500.0",
-            "grid.mevp_beta=500.0", "ice.spacing=32000.0"]
+    sets = [
+        f"grid.solver={solver}",
+        "grid.dt_max=120.0",
+        "grid.mevp_iterations=40",
+        "grid.mevp_alpha=500.0",
+        "grid.mevp_beta=500.0",
+        "ice.spacing=32000.0",
+    ]
     a = grid.Simulation(box_scene(sets))
     a.advance(240.0, 10)
     saved = a.state()

@@ -23,10 +23,21 @@ from sph import implicit_operator as op
 from tests.sph.helpers import scene_from
 from tests.sph.test_implicit import _Step
 
-QUADRATIC = {"physics.drag": "quadratic", "physics.rho_a": 1.3, "physics.C_da": 1.2e-3, "physics.rho_w": 1026.0,
-             "physics.C_dw": 5.5e-3}
-ELLIPTICAL = {"rheology.kind": "elliptical", "rheology.P_star": 2.75e4, "rheology.C_strength": 20.0,
-              "rheology.e": 2.0, "rheology.k_t": 0.0, "rheology.delta_min": 2e-9}
+QUADRATIC = {
+    "physics.drag": "quadratic",
+    "physics.rho_a": 1.3,
+    "physics.C_da": 1.2e-3,
+    "physics.rho_w": 1026.0,
+    "physics.C_dw": 5.5e-3,
+}
+ELLIPTICAL = {
+    "rheology.kind": "elliptical",
+    "rheology.P_star": 2.75e4,
+    "rheology.C_strength": 20.0,
+    "rheology.e": 2.0,
+    "rheology.k_t": 0.0,
+    "rheology.delta_min": 2e-9,
+}
 #: the explicit path's cap for runs whose stress does not matter (a rigid drifting patch): a step
 #: of 13 s at 7 km instead of 2.6e-3 s
 CAPPED = {"sph.explicit_delta_min": 1e-5}
@@ -37,7 +48,7 @@ def _free_drift(stress, rheology, hours=3.0):
     if rheology == "elliptical":
         changes |= ELLIPTICAL | (CAPPED if stress == "explicit" else {})
     if stress == "implicit":
-        changes["sph.C"] = 1.0   # about 1270 s (elliptical) or 236 s (Mohr-Coulomb) a step
+        changes["sph.C"] = 1.0  # about 1270 s (elliptical) or 236 s (Mohr-Coulomb) a step
     return scene_from("free_drift", changes)
 
 
@@ -52,8 +63,17 @@ def test_free_drift_with_quadratic_drag_reaches_the_closed_form(stress, rheology
     assert sim.advance(scene.time.t_end, 10**7), sim.reason
     p = scene.physics
     u, v = analytic.quadratic_free_drift_velocity(
-        U_a=scene.wind.U, V_a=scene.wind.V, m=p.rho * p.h_ice, f=p.f, rho_a=p.rho_a, C_da=p.C_da, rho_w=p.rho_w,
-        C_dw=p.C_dw, alpha_deg=p.alpha_deg, beta_deg=p.beta_deg)
+        U_a=scene.wind.U,
+        V_a=scene.wind.V,
+        m=p.rho * p.h_ice,
+        f=p.f,
+        rho_a=p.rho_a,
+        C_da=p.C_da,
+        rho_w=p.rho_w,
+        C_dw=p.C_dw,
+        alpha_deg=p.alpha_deg,
+        beta_deg=p.beta_deg,
+    )
     f = sim.fields()
     err = np.hypot(f["u"] - u, f["v"] - v) / math.hypot(u, v)
     assert err.max() < 5e-3, err.max()
@@ -66,8 +86,10 @@ def test_free_drift_with_quadratic_drag_reaches_the_closed_form(stress, rheology
 def _uniaxial_rates(e, k_t):
     """The strain rate ``(-1, lam, 0)`` (per unit compression rate) whose plastic stress has
     ``s22 = 0``: uniaxial compression along x, the free face's state."""
+
     def s22(lam):
         return ell.stress(-1.0, lam, 0.0, 1.0, 1.0, P_star=1.0, C_strength=0.0, e=e, k_t=k_t, delta_min=1e-30)[1]
+
     return brentq(s22, 0.0, 10.0, xtol=1e-15)
 
 
@@ -91,27 +113,37 @@ def test_a_pack_in_uniaxial_compression_carries_the_uniaxial_compressive_strengt
     the strait do, docs/sph.md).
     """
     n_side, spacing = 11, 7000.0
-    changes = {**ELLIPTICAL, "rheology.k_t": k_t, "sph.stress": stress, "physics.f": 0.0, "wind.speed": 0.0,
-               "ice.region": {"kind": "rectangle", "x": [0.0, n_side * spacing], "y": [0.0, n_side * spacing]}}
+    changes = {
+        **ELLIPTICAL,
+        "rheology.k_t": k_t,
+        "sph.stress": stress,
+        "physics.f": 0.0,
+        "wind.speed": 0.0,
+        "ice.region": {"kind": "rectangle", "x": [0.0, n_side * spacing], "y": [0.0, n_side * spacing]},
+    }
     sim = sph.Simulation(scene_from("free_drift", changes))
     x0, y0 = sim.x - sim.x.mean(), sim.y - sim.y.mean()
-    rate = 1e-6   # s^-1, 500 delta_min
+    rate = 1e-6  # s^-1, 500 delta_min
     lam = _uniaxial_rates(2.0, k_t)
     sim.u[:] = -rate * x0
     sim.v[:] = lam * rate * y0
     sim.evaluate(1.0)
     P = float(sim.scene.rheology.strength(sim.scene.physics.h_ice, 1.0))
     sigma_c = ell.uniaxial_compressive_strength(P=P, e=2.0, k_t=k_t)
-    k = 1.0 / (sim.prm.rho_i * sim.vpm)   # our stress = -s k
+    k = 1.0 / (sim.prm.rho_i * sim.vpm)  # our stress = -s k
     if stress == "explicit":
         sxx, syy, txy = sim.sxx, sim.syy, sim.txy
     else:
         dt, step = implicit_linearisation(sim)
         sxx, syy, txy = step["sxx"], step["syy"], step["txy"]
     s11, s22, s12 = (-a * sim.rho**2 / k for a in (sxx, syy, txy))
-    reach = 3 * spacing - 1.0   # the kernel's support: 3 h from every edge particle
-    inner = ((sim.x - sim.x.min() > reach) & (sim.x.max() - sim.x > reach) & (sim.y - sim.y.min() > reach)
-             & (sim.y.max() - sim.y > reach))
+    reach = 3 * spacing - 1.0  # the kernel's support: 3 h from every edge particle
+    inner = (
+        (sim.x - sim.x.min() > reach)
+        & (sim.x.max() - sim.x > reach)
+        & (sim.y - sim.y.min() > reach)
+        & (sim.y.max() - sim.y > reach)
+    )
     assert inner.sum() >= 16
     assert np.abs(s11[inner] + sigma_c).max() < 1e-3 * P
     assert np.abs(s22[inner]).max() < 1e-3 * P and np.abs(s12[inner]).max() < 1e-3 * P
@@ -126,8 +158,14 @@ def test_a_pack_in_uniaxial_compression_carries_the_uniaxial_compressive_strengt
 def _disordered_elliptical(regularisation="sqrt", **sets):
     """A disordered pack against the straight coast (``sph.solver.disordered``), elliptical law,
     quadratic drag, implicit stress."""
-    changes = {**ELLIPTICAL, **QUADRATIC, "rheology.regularisation": regularisation, "sph.stress": "implicit",
-               "time.t_end": 3600.0, **sets}
+    changes = {
+        **ELLIPTICAL,
+        **QUADRATIC,
+        "rheology.regularisation": regularisation,
+        "sph.stress": "implicit",
+        "time.t_end": 3600.0,
+        **sets,
+    }
     return sph.solver.disordered(scene_from("straight_coast", changes), seed=3)
 
 
@@ -160,13 +198,21 @@ def test_the_implicit_newton_iteration_converges_for_the_elliptical_law(regulari
     1.8e-2 m/s, below 1e-4 m/s, in at most 60 corrections. (Below 1e-5 to 4e-5 m/s it stalls:
     the rigid pack's viscosity, zeta dt / (rho_i h Delta^2) ~ 1e4, leaves GMRES with the
     block-Jacobi preconditioner unable to resolve the last digits; docs/sph.md.)"""
-    sets = {**ELLIPTICAL, **QUADRATIC, "rheology.regularisation": regularisation, "sph.stress": "implicit",
-            "sph.dt": 120.0, "sph.implicit_tol": 1e-4, "sph.implicit_max_iter": 60, "time.t_end": 480.0,
-            "time.output_interval": 480.0}
+    sets = {
+        **ELLIPTICAL,
+        **QUADRATIC,
+        "rheology.regularisation": regularisation,
+        "sph.stress": "implicit",
+        "sph.dt": 120.0,
+        "sph.implicit_tol": 1e-4,
+        "sph.implicit_max_iter": 60,
+        "time.t_end": 480.0,
+        "time.output_interval": 480.0,
+    }
     scene = scene_from("straight_coast", sets)
     sim = sph.Simulation(scene)
     p = scene.physics
-    first = 120.0 * p.rho_a * p.C_da * scene.wind.speed**2 / (p.rho * p.h_ice)   # the wind's push in a step, m/s
+    first = 120.0 * p.rho_a * p.C_da * scene.wind.speed**2 / (p.rho * p.h_ice)  # the wind's push in a step, m/s
     assert sim.advance(480.0, 10), sim.reason
     d = sim.diagnostics()
     assert d["implicit_residual_max_m_s"] <= 1e-4 < 1e-2 * first
@@ -181,8 +227,9 @@ def test_the_explicit_step_is_the_viscous_limit_and_the_estimate_prices_it():
     scene = scene_from("free_drift", {**ELLIPTICAL, **CAPPED, "time.t_end": 600.0, "time.output_interval": 600.0})
     sim = sph.Simulation(scene)
     rh = scene.rheology
-    dt = sph.numerics.elliptical_viscous_step(h=7000.0, rho_i=scene.physics.rho, P_star=rh.P_star, k_t=rh.k_t,
-                                              e=rh.e, delta_min=1e-5)
+    dt = sph.numerics.elliptical_viscous_step(
+        h=7000.0, rho_i=scene.physics.rho, P_star=rh.P_star, k_t=rh.k_t, e=rh.e, delta_min=1e-5
+    )
     assert sim.prm.dt_visc == dt and dt == pytest.approx(12.97, rel=1e-3)
     assert sim.advance(600.0, 10**6), sim.reason
     assert sim.steps == math.ceil(600.0 / dt)
@@ -192,8 +239,7 @@ def test_the_explicit_step_is_the_viscous_limit_and_the_estimate_prices_it():
 def test_a_runaway_explicit_elliptical_run_stops_saying_what_blew_up():
     """A fixed step 20 times the explicit path's (10 times the largest found stable) on the
     straight coast: the run stops as unstable, naming the step, the time, dt and the particle."""
-    scene = scene_from("straight_coast", {**ELLIPTICAL, **QUADRATIC, **CAPPED, "time.t_end": 36000.0,
-                                          "sph.dt": 260.0})
+    scene = scene_from("straight_coast", {**ELLIPTICAL, **QUADRATIC, **CAPPED, "time.t_end": 36000.0, "sph.dt": 260.0})
     sim = sph.Simulation(scene)
     assert not sim.advance(36000.0, 10**5)
     assert sim.status == "unstable"
@@ -203,8 +249,8 @@ def test_a_runaway_explicit_elliptical_run_stops_saying_what_blew_up():
 @pytest.mark.parametrize(
     "changes, field",
     [
-        ({"sph.explicit_delta_min": 1e-5}, "sph.explicit_delta_min"),                       # Mohr-Coulomb
-        ({**ELLIPTICAL, "sph.explicit_delta_min": 1e-10}, "sph.explicit_delta_min"),        # below delta_min
+        ({"sph.explicit_delta_min": 1e-5}, "sph.explicit_delta_min"),  # Mohr-Coulomb
+        ({**ELLIPTICAL, "sph.explicit_delta_min": 1e-10}, "sph.explicit_delta_min"),  # below delta_min
         ({**ELLIPTICAL, "sph.explicit_delta_min": "big"}, "sph.explicit_delta_min"),
         ({**ELLIPTICAL, "sph.stress": "implicit", "sph.explicit_delta_min": 1e-5}, "sph.explicit_delta_min"),
         ({"coast.boundary": "no_slip"}, "coast.boundary"),
