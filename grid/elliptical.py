@@ -41,6 +41,7 @@ import numpy as np
 from . import rheology
 from .jit import inline, kernel
 from .kernels import wrap_j
+from .momentum import _push
 
 
 class EllParams(NamedTuple):
@@ -459,14 +460,6 @@ def _shear_stress(r, zi, zj, g, h, sea, uwater, vwater, uid, vid, eta_z, prm, ro
         if fid == r:
             diag[r] += a
     return nnz
-
-
-@inline
-def _push(rows, cols, vals, nnz, r, c, a):
-    rows[nnz] = r
-    cols[nnz] = c
-    vals[nnz] = a
-    return nnz + 1
 
 
 @kernel
