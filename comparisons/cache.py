@@ -247,20 +247,8 @@ def load_run(path: Path) -> tuple[runner.RunResult, dict]:
         scene = scenes.Scene.from_dict(params["scene"], source=str(path / "params.json"))
     except (scenes.SceneError, KeyError) as err:
         raise CacheError(str(path), "cache entry", f"holds an unreadable scene ({err}); re-run with --force") from None
-    t = arrays.pop("t")
-    area = arrays.pop("area")
-    result = runner.RunResult(
-        scene=scene,
-        method=method,
-        params=params.get("numerics", {}),
-        t=t,
-        fields=arrays,
-        area=area,
-        status=info["status"],
-        reason=info["reason"],
-        steps=int(info["steps"]),
-        wall_time_s=float(info["wall_time_s"]),
-        diagnostics=info.get("diagnostics", {}),
+    result = runner.RunResult.from_outputs(
+        scene, method, params.get("numerics", {}), arrays, info, info.get("diagnostics", {})
     )
     if params.get("summary_code_version") != summary_code_version():
         summary = refresh_summary(path, result, params)

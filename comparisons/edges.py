@@ -219,5 +219,18 @@ def outline(result, k: int = -1) -> Outline:
     )
 
 
+def edge_distance(ra, rb, ka: int = -1, kb: int = -1) -> float:
+    """Symmetric mean distance between the ice-edge outlines of two runs at outputs ``ka``, ``kb``, m
+    (NaN when either has no edge)."""
+    pa = outline(ra, ka).rings
+    pb = outline(rb, kb).rings
+    if not pa or not pb:
+        return float("nan")
+    a, b = np.vstack(pa), np.vstack(pb)
+    da, _ = cKDTree(b).query(a)
+    db, _ = cKDTree(a).query(b)
+    return 0.5 * float(da.mean() + db.mean())
+
+
 def all_outlines(result) -> list[Outline]:
     return [outline(result, k) for k in range(len(result.t))]

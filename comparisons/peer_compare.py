@@ -216,22 +216,8 @@ def _load_veris(path: Path) -> runner.RunResult:
     info = json.loads((path / "run.json").read_text())
     with np.load(path / "snapshots.npz") as d:
         arrays = {k: d[k] for k in d.files}
-    t = arrays.pop("t")
-    area = arrays.pop("area")
     scene = scenes.Scene.from_dict(params["scene"], source=str(path / "params.json"))
-    return runner.RunResult(
-        scene=scene,
-        method="veris",
-        params=params["spec"],
-        t=t,
-        fields=arrays,
-        area=area,
-        status=info["status"],
-        reason=info["reason"],
-        steps=int(info["steps"]),
-        wall_time_s=float(info["wall_time_s"]),
-        diagnostics=info,
-    )
+    return runner.RunResult.from_outputs(scene, "veris", params["spec"], arrays, info, info)
 
 
 # -- the comparison ------------------------------------------------------------------------------

@@ -63,6 +63,27 @@ class RunResult:
     wall_time_s: float  # stepping only; set-up and compilation are in diagnostics["setup_time_s"]
     diagnostics: dict = field(default_factory=dict)
 
+    @classmethod
+    def from_outputs(cls, scene, method: str, params: dict, arrays: dict, info: dict, diagnostics: dict):
+        """The result a run folder holds: ``arrays`` the snapshots (with ``t`` and ``area``, taken out
+        of the fields), ``info`` its run.json (status, reason, steps, stepping wall time)."""
+        fields = dict(arrays)
+        t = fields.pop("t")
+        area = fields.pop("area")
+        return cls(
+            scene=scene,
+            method=method,
+            params=params,
+            t=t,
+            fields=fields,
+            area=area,
+            status=info["status"],
+            reason=info["reason"],
+            steps=int(info["steps"]),
+            wall_time_s=float(info["wall_time_s"]),
+            diagnostics=diagnostics,
+        )
+
     @property
     def n(self) -> int:
         return int(self.fields["x"].shape[1]) if self.fields else 0

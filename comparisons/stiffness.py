@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from dem.numerics import PAPER_K1
 
@@ -114,18 +113,6 @@ def cases(quick: bool):
 # -- the numbers -----------------------------------------------------------------------------------
 
 
-def edge_distance(ra, rb, ka: int = -1, kb: int = -1) -> float:
-    """Symmetric mean distance between the ice-edge outlines of two runs at outputs ``ka``, ``kb``, m."""
-    pa = edges.outline(ra, ka).rings
-    pb = edges.outline(rb, kb).rings
-    if not pa or not pb:
-        return float("nan")
-    a, b = np.vstack(pa), np.vstack(pb)
-    da, _ = cKDTree(b).query(a)
-    db, _ = cKDTree(a).query(b)
-    return 0.5 * float(da.mean() + db.mean())
-
-
 def probe_difference(ra, rb) -> float:
     """Mean over the common outputs of the velocity difference |v_a - v_b| at the first probe, m/s."""
     sa, sb = probes.series(ra), probes.series(rb)
@@ -180,7 +167,7 @@ def corner_row(runs, c, sph_result) -> dict:
         "ok": s.get("status") == "ok",
         "edge_area": _get(s, "edge_area_m2"),
         "tongue": _get(s, "edge_max_y_m") - CONVEX_CORNER_Y,
-        "edge_to_sph": edge_distance(run.result, sph_result),
+        "edge_to_sph": edges.edge_distance(run.result, sph_result),
         "probe_to_sph": probe_difference(run.result, sph_result),
         "max_overlap": _get(s, "max_overlap_ratio"),
         "mean_overlap": _get(s, "mean_overlap_ratio_now"),

@@ -10,7 +10,6 @@ import numpy as np
 from .. import edges, probes
 from .common import Section, colour_top, draw_coast, map_axes, save
 from .corner_common import dem, grid, sph
-from .sph_vs_dem_corner import edge_distance
 
 NAME = "grid_vs_sph_corner"
 
@@ -64,9 +63,9 @@ def draw(runs, out_dir, quick: bool) -> Section:
     n = min(len(ra.t), len(rb.t), len(rg.t))
     ks = range(0, n, max(1, n // 30))
     t_edge = np.array([ra.t[k] / 86400 for k in ks])
-    d_gs = np.array([edge_distance(rg, ra, k, k) / 1e3 for k in ks])
-    d_gd = np.array([edge_distance(rg, rb, k, k) / 1e3 for k in ks])
-    d_sd = np.array([edge_distance(ra, rb, k, k) / 1e3 for k in ks])
+    d_gs = np.array([edges.edge_distance(rg, ra, k, k) / 1e3 for k in ks])
+    d_gd = np.array([edges.edge_distance(rg, rb, k, k) / 1e3 for k in ks])
+    d_sd = np.array([edges.edge_distance(ra, rb, k, k) / 1e3 for k in ks])
     ax = fig.add_subplot(gs[0, 3])
     ax.plot(t_edge, d_gs, "o-", ms=3, color="C3", label="grid - SPH")
     ax.plot(t_edge, d_gd, "s-", ms=3, color="C1", label="grid - DEM")

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .. import edges, probes
 from .common import Section, colour_top, draw_coast, map_axes, save
@@ -15,18 +14,6 @@ NAME = "sph_vs_dem_corner"
 
 
 cases = sph_and_dem
-
-
-def edge_distance(ra, rb, ka: int, kb: int) -> float:
-    """Symmetric mean distance between two ice-edge outlines, m."""
-    pa = edges.outline(ra, ka).rings
-    pb = edges.outline(rb, kb).rings
-    if not pa or not pb:
-        return float("nan")
-    a, b = np.vstack(pa), np.vstack(pb)
-    da, _ = cKDTree(b).query(a)
-    db, _ = cKDTree(a).query(b)
-    return 0.5 * (da.mean() + db.mean())
 
 
 def _ice_box(ra, rb, margin: float) -> tuple[float, float, float, float]:
@@ -47,7 +34,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     ra, rb = a.result, b.result
     ks = range(0, min(len(ra.t), len(rb.t)), max(1, min(len(ra.t), len(rb.t)) // 40))
     t_edge = [ra.t[k] / 86400 for k in ks]
-    d_edge = [edge_distance(ra, rb, k, k) / 1e3 for k in ks]
+    d_edge = [edges.edge_distance(ra, rb, k, k) / 1e3 for k in ks]
     sa, sb = probes.series(ra), probes.series(rb)
     name = next(iter(sa))
     n = min(len(ra.t), len(rb.t))
