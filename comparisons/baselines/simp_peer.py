@@ -430,7 +430,8 @@ def execute(exe: Path, run_dir: Path, *, threads: int = 1, nice: int = 10, timeo
 
 def read_outputs(out_dir: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """SIMP's appended outputs as (times s, {name: (outputs, particles)}) in SI units, SIMP's
-    particle order: x, y (m), u, v (m s^-1), mass (kg), p_r (its replacement pressure, N m^-1),
+    particle order: x, y (m), u, v (m s^-1), particle_mass (kg; not ``mass``, which names a grid
+    cell's in our results), p_r (its replacement pressure, N m^-1),
     hsml (m), A, h (m), e11, e12, e22 (s^-1), s11, s12, s22 (N m^-1)."""
     other = np.loadtxt(out_dir / "particle_other.csv", delimiter=",", ndmin=2)
     t = other[:, 2] * 3600.0
@@ -441,7 +442,7 @@ def read_outputs(out_dir: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     mom = mom[: k * n].reshape(k, n, -1)
     state = state[: k * n].reshape(k, n, -1)
     f = {"x": mom[..., 1] * 1e3, "y": mom[..., 2] * 1e3, "u": mom[..., 3] / 100.0, "v": mom[..., 4] / 100.0}
-    names = ("mass", "p_r", "hsml", "A", "h", "e11", "e12", "e22", "s11", "s12", "s22")
+    names = ("particle_mass", "p_r", "hsml", "A", "h", "e11", "e12", "e22", "s11", "s12", "s22")
     f |= {name: state[..., 1 + i] for i, name in enumerate(names)}
     return t[:k], f
 
@@ -465,7 +466,7 @@ def to_result(scene: scenes.Scene, s: Settings, t: np.ndarray, raw: dict, ex: Ex
     rh, ph = scene.rheology, scene.physics
     n = len(sites)
     m0 = ph.rho * s.h0 * d * d
-    init = {"x": sites[:, 0], "y": sites[:, 1], "u": np.zeros(n), "v": np.zeros(n), "mass": np.full(n, m0),
+    init = {"x": sites[:, 0], "y": sites[:, 1], "u": np.zeros(n), "v": np.zeros(n), "particle_mass": np.full(n, m0),
             "p_r": np.zeros(n), "hsml": np.full(n, 3.0 * d), "A": np.full(n, s.A0), "h": np.full(n, s.h0)}
     fields = {}
     for name, arr in raw.items():
@@ -473,8 +474,8 @@ def to_result(scene: scenes.Scene, s: Settings, t: np.ndarray, raw: dict, ex: Ex
         first = init.get(name, np.zeros(n))
         fields[name] = np.vstack([first[None, :], ours])
     fields["p"] = rh.P_star * fields["h"] * np.exp(-rh.C_strength * (1.0 - fields["A"]))
-    area = fields["mass"] / (ph.rho * fields["h"])
-    fields["rho"] = fields["mass"] / area / ph.h_ice
+    area = fields["particle_mass"] / (ph.rho * fields["h"])
+    fields["rho"] = fields["particle_mass"] / area / ph.h_ice
     tt = np.concatenate([[0.0], t])
     ok = ex.returncode == 0 and np.all(np.isfinite(fields["x"]))
     reason = "" if ok else f"SIMP exited with status {ex.returncode}" + ("" if ex.returncode else ": non-finite output")
