@@ -65,7 +65,15 @@ COMMIT = "c19f6b5e0a08bc35324be7464aded37c9919ad18"
 #: gfortran's flags: SIMP's Makefile builds with -g and no optimisation; a peer is timed at -O3
 FFLAGS = ("-O3", "-fopenmp", "-ffree-line-length-none")
 #: the modules in the order they use each other (SIMP's Makefile's order fails on tree_module)
-MODULES = ("globals", "data_variables", "domain", "boundary_domain", "mpi_variables", "tree_module", "interfaces")
+MODULES = (
+    "globals",
+    "data_variables",
+    "domain",
+    "boundary_domain",
+    "mpi_variables",
+    "tree_module",
+    "interfaces",
+)
 #: the source folders besides modules/
 FOLDERS = ("ext_force", "in_out", "int_force", "integration", "neighbor", "phy_quantities", "sph")
 #: SIMP's output folder under its run directory (simp.f90 puts it below $PWD/fortran/data/)
@@ -80,7 +88,9 @@ def checkout(path: str | os.PathLike | None = None) -> Path:
     """The SIMP checkout: ``path``, else ``$BROKEN_ICE_SIMP``; it must hold ``fortran/src``."""
     given = path if path is not None else os.environ.get(ENV)
     if not given:
-        raise SimpError(f"no SIMP checkout: pass its path or set {ENV} (git clone https://github.com/McGill-sea-ice/SIMP)")
+        raise SimpError(
+            f"no SIMP checkout: pass its path or set {ENV} (git clone https://github.com/McGill-sea-ice/SIMP)"
+        )
     root = Path(given).expanduser()
     if not (root / "fortran" / "src" / "modules" / "globals.f90").is_file():
         raise SimpError(f"{root} is not a SIMP checkout: fortran/src/modules/globals.f90 is missing")
@@ -110,7 +120,9 @@ def commit_of(path: str | os.PathLike | None = None) -> str | None:
     """The checkout's git commit, or None when it is not a git work tree."""
     root = checkout(path)
     try:
-        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, check=True)
+        out = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+        )
     except (OSError, subprocess.CalledProcessError):
         return None
     return out.stdout.strip() or None
@@ -138,11 +150,21 @@ class Settings:
 
     def to_dict(self) -> dict:
         """The plain parameters (the masks as their shapes and counts)."""
-        return {"resolution": self.resolution, "x_mingeom": self.x_mingeom, "y_maxgeom": self.y_maxgeom,
-                "map_shape": list(self.map.shape), "n_particles": int(self.map.sum()),
-                "bx_mingeom": self.bx_mingeom, "by_maxgeom": self.by_maxgeom,
-                "bmap_shape": list(self.bmap.shape), **self.constants, "wind": list(self.wind),
-                "current": list(self.current), "A0": self.A0, "h0": self.h0}
+        return {
+            "resolution": self.resolution,
+            "x_mingeom": self.x_mingeom,
+            "y_maxgeom": self.y_maxgeom,
+            "map_shape": list(self.map.shape),
+            "n_particles": int(self.map.sum()),
+            "bx_mingeom": self.bx_mingeom,
+            "by_maxgeom": self.by_maxgeom,
+            "bmap_shape": list(self.bmap.shape),
+            **self.constants,
+            "wind": list(self.wind),
+            "current": list(self.current),
+            "A0": self.A0,
+            "h0": self.h0,
+        }
 
 
 def _refuse(field_name: str, value, allowed: str) -> None:
@@ -155,19 +177,27 @@ def settings(scene: scenes.Scene) -> Settings:
     if ph.f != 0.0:
         _refuse("physics.f", ph.f, "SIMP has no Coriolis term (0 only)")
     if ph.alpha_deg != 0.0 or ph.beta_deg != 0.0:
-        _refuse("physics.alpha_deg, beta_deg", (ph.alpha_deg, ph.beta_deg), "SIMP's drag has no turning angles (0 only)")
+        _refuse(
+            "physics.alpha_deg, beta_deg",
+            (ph.alpha_deg, ph.beta_deg),
+            "SIMP's drag has no turning angles (0 only)",
+        )
     if ph.drag != "quadratic":
         _refuse("physics.drag", ph.drag, 'SIMP\'s drag is quadratic ("quadratic" only)')
     if rh.kind != "elliptical":
         _refuse("rheology.kind", rh.kind, '"elliptical" only (SIMP\'s Mohr-Coulomb option is unmaintained)')
     if rh.regularisation != "max":
-        _refuse("rheology.regularisation", rh.regularisation, 'SIMP takes max(Delta, delta_min) ("max" only)')
+        _refuse(
+            "rheology.regularisation", rh.regularisation, 'SIMP takes max(Delta, delta_min) ("max" only)'
+        )
     if not scene.wind.uniform:
         _refuse("wind.kind", scene.wind.kind, 'SIMP\'s wind is uniform ("uniform" only)')
     if scene.ocean.kind == "gyre":
         _refuse("ocean.kind", "gyre", 'SIMP\'s current is uniform ("rest" or "uniform")')
     if ice.floes:
-        _refuse("ice.floes", f"{len(ice.floes)} floes", "SIMP places particles on a lattice (a region only)")
+        _refuse(
+            "ice.floes", f"{len(ice.floes)} floes", "SIMP places particles on a lattice (a region only)"
+        )
     if any(v != 0.0 for v in ice.velocity):
         _refuse("ice.velocity", list(ice.velocity), "SIMP starts at rest ([0, 0] only)")
     if ice.thickness_amplitude != 0.0:
@@ -182,8 +212,11 @@ def settings(scene: scenes.Scene) -> Settings:
     d = ice.spacing
     sites = scene.particle_sites()
     if scene.n_dropped:
-        _refuse("ice.region", f"{scene.n_dropped} sites dropped by the coast",
-                "SIMP keeps every site of its mask: the region must stay Delta/2 off the coast")
+        _refuse(
+            "ice.region",
+            f"{scene.n_dropped} sites dropped by the coast",
+            "SIMP keeps every site of its mask: the region must stay Delta/2 off the coast",
+        )
     x0, y1 = float(sites[:, 0].min()), float(sites[:, 1].max())
     ix = np.rint((sites[:, 0] - x0) / d).astype(int)
     iy = np.rint((y1 - sites[:, 1]) / d).astype(int)
@@ -216,13 +249,32 @@ def settings(scene: scenes.Scene) -> Settings:
 
     U_a, V_a = (scene.wind.U, scene.wind.V) if scene.wind.speed else (0.0, 0.0)
     U_w, V_w = (scene.ocean.u, scene.ocean.v) if scene.ocean.kind == "uniform" else (0.0, 0.0)
-    constants = {"P_star": rh.P_star, "c_eos": rh.C_strength, "T_star": rh.k_t * rh.P_star,
-                 "S_star": (1 + rh.k_t) * rh.P_star / (2 * rh.e), "delta_min": rh.delta_min,
-                 "rho_ice": ph.rho, "rho_air": ph.rho_a, "rho_water": ph.rho_w, "c_wind": ph.C_da,
-                 "c_water": ph.C_dw}
-    return Settings(resolution=d, x_mingeom=x0, y_maxgeom=y1, map=grid, bx_mingeom=lo_x, by_maxgeom=hi_y,
-                    bmap=water.astype(int), constants=constants, wind=(U_a, V_a), current=(U_w, V_w),
-                    A0=ice.concentration, h0=ice.concentration * ph.h_ice)
+    constants = {
+        "P_star": rh.P_star,
+        "c_eos": rh.C_strength,
+        "T_star": rh.k_t * rh.P_star,
+        "S_star": (1 + rh.k_t) * rh.P_star / (2 * rh.e),
+        "delta_min": rh.delta_min,
+        "rho_ice": ph.rho,
+        "rho_air": ph.rho_a,
+        "rho_water": ph.rho_w,
+        "c_wind": ph.C_da,
+        "c_water": ph.C_dw,
+    }
+    return Settings(
+        resolution=d,
+        x_mingeom=x0,
+        y_maxgeom=y1,
+        map=grid,
+        bx_mingeom=lo_x,
+        by_maxgeom=hi_y,
+        bmap=water.astype(int),
+        constants=constants,
+        wind=(U_a, V_a),
+        current=(U_w, V_w),
+        A0=ice.concentration,
+        h0=ice.concentration * ph.h_ice,
+    )
 
 
 def _land(coast, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -254,8 +306,12 @@ def _check_on_edges(coast, lo_x: float, hi_y: float, d: float) -> None:
         vertical, horizontal = ax == bx, ay == by
         on = (vertical and abs(fx - round(fx)) < 1e-6) or (horizontal and abs(fy - round(fy)) < 1e-6)
         if not on:
-            _refuse("coast.points", [[ax, ay], [bx, by]],
-                    "SIMP's walls follow its mask's cell edges: segments along x or y, half a spacing from the sites")
+            _refuse(
+                "coast.points",
+                [[ax, ay], [bx, by]],
+                "SIMP's walls follow its mask's cell edges: segments along x or y, "
+                "half a spacing from the sites",
+            )
 
 
 # -- the patched sources -------------------------------------------------------------------------
@@ -267,7 +323,9 @@ def _set(text: str, name: str, value: str, source: str) -> str:
     pattern = re.compile(rf"(?im)(\b{re.escape(name)}\s*=\s*)(.+?)(\s*,\s*&|\s*\)\s*$|\s*$)")
     found = pattern.findall(text)
     if len(found) != 1:
-        raise SimpError(f"{source}: {name} = ... found {len(found)} times, expected once (SIMP {COMMIT[:7]})")
+        raise SimpError(
+            f"{source}: {name} = ... found {len(found)} times, expected once (SIMP {COMMIT[:7]})"
+        )
     return pattern.sub(lambda m: m.group(1) + value + m.group(3), text, count=1)
 
 
@@ -280,7 +338,19 @@ def _mask(name: str, arr: np.ndarray, nx: str, ny: str) -> str:
     """``name`` as a Fortran parameter array (column-major: x fastest, one y row a line)."""
     rows = [",".join(str(int(v)) for v in arr[:, j]) for j in range(arr.shape[1])]
     body = ", &\n    ".join(rows)
-    return f"    INTEGER, dimension({nx}, {ny}) :: {name}\n    parameter ( {name} = reshape((/ &\n    {body} &\n    /), (/{nx},{ny}/)))\n"
+    return (
+        f"    INTEGER, dimension({nx}, {ny}) :: {name}\n"
+        f"    parameter ( {name} = reshape((/ &\n    {body} &\n    /), (/{nx},{ny}/)))\n"
+    )
+
+
+def _limits(x_min: float, y_max: float, nx: int, ny: int, d: float, prefix: str = "") -> str:
+    """The ``parameter`` line of a mask's cell-centre limits (SIMP's ``x_maxgeom`` ... names)."""
+    p = prefix
+    return (
+        f"    parameter ( {p}x_maxgeom = {_f(x_min + (nx - 1) * d)}, {p}x_mingeom = {_f(x_min)}, &\n"
+        f"                {p}y_maxgeom = {_f(y_max)}, {p}y_mingeom = {_f(y_max - (ny - 1) * d)}, &\n"
+    )
 
 
 def _domain_f90(s: Settings) -> str:
@@ -289,9 +359,8 @@ def _domain_f90(s: Settings) -> str:
         "! Written by broken-ice's simp_peer: the ice mask of one scene, a cell per lattice site.\n"
         "module domain\n    implicit none\n"
         "    double precision x_maxgeom, x_mingeom, y_maxgeom, y_mingeom, map_resolution\n"
-        f"    parameter ( x_maxgeom = {_f(s.x_mingeom + (nx - 1) * s.resolution)}, x_mingeom = {_f(s.x_mingeom)}, &\n"
-        f"                y_maxgeom = {_f(s.y_maxgeom)}, y_mingeom = {_f(s.y_maxgeom - (ny - 1) * s.resolution)}, &\n"
-        f"                map_resolution = {_f(s.resolution)})\n"
+        + _limits(s.x_mingeom, s.y_maxgeom, nx, ny, s.resolution)
+        + f"                map_resolution = {_f(s.resolution)})\n"
         f"    INTEGER :: x_numcell, y_numcell\n    parameter ( x_numcell = {nx}, y_numcell = {ny})\n"
         + _mask("map", s.map, "x_numcell", "y_numcell")
         + "end module domain\n"
@@ -306,16 +375,23 @@ def _boundary_domain_f90(s: Settings) -> str:
         f"    INTEGER :: bx_numcell, by_numcell, map_factor\n"
         f"    parameter ( bx_numcell = {nx}, by_numcell = {ny}, map_factor = 1)\n"
         "    double precision bx_maxgeom, bx_mingeom, by_maxgeom, by_mingeom, bmap_resolution\n"
-        f"    parameter ( bx_maxgeom = {_f(s.bx_mingeom + (nx - 1) * s.resolution)}, bx_mingeom = {_f(s.bx_mingeom)}, &\n"
-        f"                by_maxgeom = {_f(s.by_maxgeom)}, by_mingeom = {_f(s.by_maxgeom - (ny - 1) * s.resolution)}, &\n"
-        f"                bmap_resolution = {_f(s.resolution)})\n"
+        + _limits(s.bx_mingeom, s.by_maxgeom, nx, ny, s.resolution, "b")
+        + f"                bmap_resolution = {_f(s.resolution)})\n"
         + _mask("bmap", s.bmap, "bx_numcell", "by_numcell")
         + "end module boundary_domain\n"
     )
 
 
-def write_sources(root: Path, build: Path, s: Settings | None, *, t_end: float, save_step: float,
-                  print_step: int = 1, int_stat: bool = False) -> Path:
+def write_sources(
+    root: Path,
+    build: Path,
+    s: Settings | None,
+    *,
+    t_end: float,
+    save_step: float,
+    print_step: int = 1,
+    int_stat: bool = False,
+) -> Path:
     """Copy ``root/fortran/src`` to ``build/src`` and patch it: the scene's settings ``s`` (None:
     SIMP's own shipped experiment, only its run time, output and print steps changed)."""
     src = build / "src"
@@ -330,8 +406,12 @@ def write_sources(root: Path, build: Path, s: Settings | None, *, t_end: float, 
             text = _set(text, name, value, rel)
         p.write_text(text)
 
-    g = {"integration_time": _f(t_end), "save_step": _f(save_step), "print_step": str(int(print_step)),
-         "int_stat": ".TRUE." if int_stat else ".FALSE."}
+    g = {
+        "integration_time": _f(t_end),
+        "save_step": _f(save_step),
+        "print_step": str(int(print_step)),
+        "int_stat": ".TRUE." if int_stat else ".FALSE.",
+    }
     if s is not None:
         g |= {"resolution": _f(s.resolution), "boundary_friction": ".FALSE."}
         n = int(s.map.sum())
@@ -339,20 +419,31 @@ def write_sources(root: Path, build: Path, s: Settings | None, *, t_end: float, 
     patch("modules/globals.f90", g)
     # the state at the end is always an output (SIMP saves only every save_step)
     ti = src / "integration" / "time_integration.f90"
-    text, k = re.subn(r"(?m)^(\s*)ENDDO(\s*\n\s*!Print message of the time integration end)",
-                      r"\1ENDDO\n\1call output\2", ti.read_text(), count=1)
+    text, k = re.subn(
+        r"(?m)^(\s*)ENDDO(\s*\n\s*!Print message of the time integration end)",
+        r"\1ENDDO\n\1call output\2",
+        ti.read_text(),
+        count=1,
+    )
     if k != 1:
-        raise SimpError(f"integration/time_integration.f90: the end of the time loop not found (SIMP {COMMIT[:7]})")
+        raise SimpError(
+            f"integration/time_integration.f90: the end of the time loop not found (SIMP {COMMIT[:7]})"
+        )
     ti.write_text(text)
     main = src / "simp.f90"
-    main.write_text(re.sub(r"(?m)^(\s*output_folder\s*=\s*)'[^']*'", rf"\1'{OUTPUT}'", main.read_text(), count=1))
+    main.write_text(
+        re.sub(r"(?m)^(\s*output_folder\s*=\s*)'[^']*'", rf"\1'{OUTPUT}'", main.read_text(), count=1)
+    )
     if s is None:
         return src
     patch("modules/data_variables.f90", {k: _f(v) for k, v in s.constants.items()})
     (src / "modules" / "domain.f90").write_text(_domain_f90(s))
     (src / "modules" / "boundary_domain.f90").write_text(_boundary_domain_f90(s))
     patch("ext_force/wind_forcing.f90", {"wind_field(1)": _f(s.wind[0]), "wind_field(2)": _f(s.wind[1])})
-    patch("ext_force/water_drag.f90", {"current_field(1)": _f(s.current[0]), "current_field(2)": _f(s.current[1])})
+    patch(
+        "ext_force/water_drag.f90",
+        {"current_field(1)": _f(s.current[0]), "current_field(2)": _f(s.current[1])},
+    )
     patch("in_out/initialize.f90", {"A(:ntotal)": _f(s.A0), "h(:ntotal)": _f(s.h0)})
     return src
 
@@ -362,13 +453,23 @@ def build(src: Path, build_dir: Path) -> Path:
     fc = gfortran()
     obj = build_dir / "obj"
     obj.mkdir(parents=True, exist_ok=True)
-    cmds = [[fc, *FFLAGS, f"-J{obj}", "-c", str(src / "modules" / f"{m}.f90"), "-o", str(obj / f"{m}.o")]
-            for m in MODULES]
+    cmds = [
+        [fc, *FFLAGS, f"-J{obj}", "-c", str(src / "modules" / f"{m}.f90"), "-o", str(obj / f"{m}.o")]
+        for m in MODULES
+    ]
     others = sorted(f for folder in FOLDERS for f in (src / folder).glob("*.f90")) + [src / "simp.f90"]
     cmds += [[fc, *FFLAGS, f"-I{obj}", "-c", str(f), "-o", str(obj / f"{f.stem}.o")] for f in others]
     exe = build_dir / "simp.out"
-    cmds.append([fc, *FFLAGS, "-o", str(exe), *(str(obj / f"{m}.o") for m in MODULES),
-                 *(str(obj / f"{f.stem}.o") for f in others)])
+    cmds.append(
+        [
+            fc,
+            *FFLAGS,
+            "-o",
+            str(exe),
+            *(str(obj / f"{m}.o") for m in MODULES),
+            *(str(obj / f"{f.stem}.o") for f in others),
+        ]
+    )
     for cmd in cmds:
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode != 0:
@@ -379,8 +480,10 @@ def build(src: Path, build_dir: Path) -> Path:
 # -- running it ----------------------------------------------------------------------------------
 
 
-_LOG = re.compile(r"Current iteration number =\s*(\d+)\s+Current time \[h\] =\s*([-\d.Ee+]+)\s+"
-                  r"Current time step length \[s\] =\s*([-\d.Ee+]+)")
+_LOG = re.compile(
+    r"Current iteration number =\s*(\d+)\s+Current time \[h\] =\s*([-\d.Ee+]+)\s+"
+    r"Current time step length \[s\] =\s*([-\d.Ee+]+)"
+)
 
 
 def parse_log(text: str) -> np.ndarray:
@@ -407,7 +510,9 @@ class Execution:
         return int(self.progress[-1, 0]) + 1 if len(self.progress) else 0
 
 
-def execute(exe: Path, run_dir: Path, *, threads: int = 1, nice: int = 10, timeout_s: float | None = None) -> Execution:
+def execute(
+    exe: Path, run_dir: Path, *, threads: int = 1, nice: int = 10, timeout_s: float | None = None
+) -> Execution:
     """Run SIMP's executable in ``run_dir`` (it writes below ``$PWD/fortran/data``), on
     ``threads`` OpenMP threads at ``nice``; its wall and CPU time (user + system)."""
     (run_dir / "fortran" / "data").mkdir(parents=True, exist_ok=True)
@@ -417,7 +522,9 @@ def execute(exe: Path, run_dir: Path, *, threads: int = 1, nice: int = 10, timeo
     cmd = (["nice", "-n", str(int(nice))] if nice else []) + [str(exe)]
     with open(run_dir / "simp.log", "w") as log:
         try:
-            r = subprocess.run(cmd, cwd=run_dir, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s)
+            r = subprocess.run(
+                cmd, cwd=run_dir, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s
+            )
             code = r.returncode
         except subprocess.TimeoutExpired:
             code = -9
@@ -447,7 +554,9 @@ def read_outputs(out_dir: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     return t[:k], f
 
 
-def to_result(scene: scenes.Scene, s: Settings, t: np.ndarray, raw: dict, ex: Execution, commit: str | None):
+def to_result(
+    scene: scenes.Scene, s: Settings, t: np.ndarray, raw: dict, ex: Execution, commit: str | None
+):
     """SIMP's outputs as a :class:`comparisons.runner.RunResult` of ``scene`` (``method = "simp"``):
     columns in our initial particle order, the initial state prepended at t = 0, ``p`` the
     strength ``P* h exp(-C (1 - A))`` (SIMP's own replacement pressure is ``p_r``), ``rho`` the
@@ -456,7 +565,10 @@ def to_result(scene: scenes.Scene, s: Settings, t: np.ndarray, raw: dict, ex: Ex
 
     sites = scene.particle_sites()
     d = s.resolution
-    key = {(int(round((x - s.x_mingeom) / d)), int(round((s.y_maxgeom - y) / d))): j for j, (x, y) in enumerate(sites)}
+    key = {
+        (int(round((x - s.x_mingeom) / d)), int(round((s.y_maxgeom - y) / d))): j
+        for j, (x, y) in enumerate(sites)
+    }
     # SIMP numbers the mask's cells y row by y row from the top, x fastest (initialize.f90:495-516)
     rows, cols = np.nonzero(s.map.T)
     simp_cells = list(zip(cols, rows))
@@ -466,8 +578,17 @@ def to_result(scene: scenes.Scene, s: Settings, t: np.ndarray, raw: dict, ex: Ex
     rh, ph = scene.rheology, scene.physics
     n = len(sites)
     m0 = ph.rho * s.h0 * d * d
-    init = {"x": sites[:, 0], "y": sites[:, 1], "u": np.zeros(n), "v": np.zeros(n), "particle_mass": np.full(n, m0),
-            "p_r": np.zeros(n), "hsml": np.full(n, 3.0 * d), "A": np.full(n, s.A0), "h": np.full(n, s.h0)}
+    init = {
+        "x": sites[:, 0],
+        "y": sites[:, 1],
+        "u": np.zeros(n),
+        "v": np.zeros(n),
+        "particle_mass": np.full(n, m0),
+        "p_r": np.zeros(n),
+        "hsml": np.full(n, 3.0 * d),
+        "A": np.full(n, s.A0),
+        "h": np.full(n, s.h0),
+    }
     fields = {}
     for name, arr in raw.items():
         ours = arr[:, inv]
@@ -478,18 +599,52 @@ def to_result(scene: scenes.Scene, s: Settings, t: np.ndarray, raw: dict, ex: Ex
     fields["rho"] = fields["particle_mass"] / area / ph.h_ice
     tt = np.concatenate([[0.0], t])
     ok = ex.returncode == 0 and np.all(np.isfinite(fields["x"]))
-    reason = "" if ok else f"SIMP exited with status {ex.returncode}" + ("" if ex.returncode else ": non-finite output")
-    params = {"peer": "simp", "commit": commit, "fflags": list(FFLAGS), "threads": ex.threads, **s.to_dict()}
-    diag = {"cpu_time_s": ex.cpu_s, "build_time_s": ex.build_s, "dt_first_s": float(ex.progress[0, 2]) if ex.steps else None,
-            "dt_last_s": float(ex.progress[-1, 2]) if ex.steps else None, "progress": ex.progress.tolist()}
-    return runner.RunResult(scene=scene, method="simp", params=params, t=tt, fields=fields, area=area[0],
-                            status="ok" if ok else "failed", reason=reason, steps=ex.steps,
-                            wall_time_s=ex.wall_s, diagnostics=diag)
+    reason = (
+        ""
+        if ok
+        else f"SIMP exited with status {ex.returncode}" + ("" if ex.returncode else ": non-finite output")
+    )
+    params = {
+        "peer": "simp",
+        "commit": commit,
+        "fflags": list(FFLAGS),
+        "threads": ex.threads,
+        **s.to_dict(),
+    }
+    diag = {
+        "cpu_time_s": ex.cpu_s,
+        "build_time_s": ex.build_s,
+        "dt_first_s": float(ex.progress[0, 2]) if ex.steps else None,
+        "dt_last_s": float(ex.progress[-1, 2]) if ex.steps else None,
+        "progress": ex.progress.tolist(),
+    }
+    return runner.RunResult(
+        scene=scene,
+        method="simp",
+        params=params,
+        t=tt,
+        fields=fields,
+        area=area[0],
+        status="ok" if ok else "failed",
+        reason=reason,
+        steps=ex.steps,
+        wall_time_s=ex.wall_s,
+        diagnostics=diag,
+    )
 
 
-def run(scene: scenes.Scene, t_end: float | None = None, *, path: str | os.PathLike | None = None,
-        output_interval: float | None = None, threads: int = 1, nice: int = 10, work_dir: Path | None = None,
-        timeout_s: float | None = None, keep: bool = False):
+def run(
+    scene: scenes.Scene,
+    t_end: float | None = None,
+    *,
+    path: str | os.PathLike | None = None,
+    output_interval: float | None = None,
+    threads: int = 1,
+    nice: int = 10,
+    work_dir: Path | None = None,
+    timeout_s: float | None = None,
+    keep: bool = False,
+):
     """SIMP's run of ``scene`` to ``t_end`` (s; the scene's end by default), built from the checkout
     at ``path`` (or ``$BROKEN_ICE_SIMP``) in a temporary directory, outputs every
     ``output_interval`` (the scene's by default): a :class:`comparisons.runner.RunResult`."""
@@ -516,17 +671,29 @@ def run(scene: scenes.Scene, t_end: float | None = None, *, path: str | os.PathL
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def shipped(t_end: float, *, path: str | os.PathLike | None = None, threads: int = 1, nice: int = 10,
-            print_step: int = 100, int_stat: bool = True, work_dir: Path | None = None,
-            timeout_s: float | None = None) -> Execution:
+def shipped(
+    t_end: float,
+    *,
+    path: str | os.PathLike | None = None,
+    threads: int = 1,
+    nice: int = 10,
+    print_step: int = 100,
+    int_stat: bool = True,
+    save_step: float = 3600.0,
+    work_dir: Path | None = None,
+    timeout_s: float | None = None,
+) -> Execution:
     """SIMP's own shipped experiment (the arch of simp.f90), unchanged but for its run time
     ``t_end`` (s), its print step and ``int_stat`` (SIMP ships it on: interaction statistics
-    printed every step), for measuring its cost. Its outputs are left in the returned run_dir's
+    printed every step) and its output interval ``save_step`` (s; SIMP's 1 h by default), for
+    measuring its cost. Its outputs are left in the returned run_dir's
     parent, a temporary directory the caller removes."""
     root = checkout(path)
     tmp = Path(tempfile.mkdtemp(prefix="simp-shipped-", dir=work_dir))
     t0 = time.perf_counter()
-    src = write_sources(root, tmp, None, t_end=t_end, save_step=3600.0, print_step=print_step, int_stat=int_stat)
+    src = write_sources(
+        root, tmp, None, t_end=t_end, save_step=save_step, print_step=print_step, int_stat=int_stat
+    )
     exe = build(src, tmp)
     build_s = time.perf_counter() - t0
     ex = execute(exe, tmp / "run", threads=threads, nice=nice, timeout_s=timeout_s)

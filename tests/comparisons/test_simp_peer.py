@@ -2,7 +2,6 @@
 the build and run tests skip cleanly without a checkout ($BROKEN_ICE_SIMP) and gfortran."""
 
 import os
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +57,8 @@ def test_nares_settings_are_simps():
     assert (c["P_star"], c["c_eos"], c["T_star"], c["delta_min"]) == (27500.0, 20.0, 0.0, 2e-9)
     assert 0.5 * (c["P_star"] + c["T_star"]) / c["S_star"] == 2.0  # SIMP's e, data_variables.f90:179
     assert s.wind[1] == -5.3 and abs(s.wind[0]) < 1e-12
-    # the land mask ends where the walls do (y = 540 and -90 km), one land column beyond x = +-150 km (cell centres)
+    # the land mask ends where the walls do (y = 540 and -90 km); one land column beyond x = +-150 km
+    # (bx_mingeom, by_maxgeom are cell centres)
     assert s.by_maxgeom + 0.5 * s.resolution == pytest.approx(540000.0)
     assert s.by_maxgeom - (s.bmap.shape[1] - 0.5) * s.resolution == pytest.approx(-90000.0)
     assert s.bx_mingeom == pytest.approx(-153750.0)

@@ -18,9 +18,13 @@ def simp_sites() -> np.ndarray:
     out = []
     for m, n in SIMP_CELLS:
         for k in range(4):
-            for l in range(4):
-                out.append((-195000.0 + (-0.5 + m + (k + 0.5) / 4) * 30000.0,
-                            525000.0 + (0.5 - n - (l + 0.5) / 4) * 30000.0))
+            for j in range(4):
+                out.append(
+                    (
+                        -195000.0 + (-0.5 + m + (k + 0.5) / 4) * 30000.0,
+                        525000.0 + (0.5 - n - (j + 0.5) / 4) * 30000.0,
+                    )
+                )
     return np.array(out)
 
 
@@ -37,10 +41,23 @@ def test_the_law_and_forcing_are_simps():
     scene = scenes.load("nares_marquis")
     rh = scene.rheology
     assert (rh.kind, rh.P_star, rh.C_strength, rh.e, rh.k_t, rh.delta_min) == (
-        "elliptical", 27500.0, 20.0, 2.0, 0.0, 2e-9)
+        "elliptical",
+        27500.0,
+        20.0,
+        2.0,
+        0.0,
+        2e-9,
+    )
     ph = scene.physics
     assert (ph.drag, ph.rho_a, ph.C_da, ph.rho_w, ph.C_dw, ph.rho, ph.f) == (
-        "quadratic", 1.3, 1.2e-3, 1026.0, 5.5e-3, 900.0, 0.0)
+        "quadratic",
+        1.3,
+        1.2e-3,
+        1026.0,
+        5.5e-3,
+        900.0,
+        0.0,
+    )
     assert scene.time.t_end == 672 * 3600.0
     assert all(c.boundary == "free_slip" for c in scene.coasts)
     assert [g.name for g in scene.gates] == ["mouth"]
@@ -48,7 +65,10 @@ def test_the_law_and_forcing_are_simps():
 
 @pytest.mark.parametrize(
     "override",
-    [["time.t_end=1.0", "time.output_interval=0.5"], ["time.t_end=1.0", "time.output_interval=0.5", "grid.solver=picard"]],
+    [
+        ["time.t_end=1.0", "time.output_interval=0.5"],
+        ["time.t_end=1.0", "time.output_interval=0.5", "grid.solver=picard"],
+    ],
 )
 def test_loads_with_short_ends(override):
     assert scenes.load("nares_marquis", override).time.t_end == 1.0
