@@ -57,6 +57,7 @@ from pathlib import Path
 import numpy as np
 
 import scenes
+from comparisons import runner
 
 #: the environment variable that names a SIMP checkout
 ENV = "BROKEN_ICE_SIMP"
@@ -561,8 +562,6 @@ def to_result(
     columns in our initial particle order, the initial state prepended at t = 0, ``p`` the
     strength ``P* h exp(-C (1 - A))`` (SIMP's own replacement pressure is ``p_r``), ``rho`` the
     areal mass over the floe thickness as ours, ``area`` m / (rho_ice h)."""
-    from comparisons import runner
-
     sites = scene.particle_sites()
     d = s.resolution
     key = {
