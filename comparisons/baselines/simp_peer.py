@@ -506,9 +506,17 @@ class Execution:
     threads: int
     build_s: float = 0.0
 
+    t_end_s: float | None = None  # the time the run reached, when known from its last output
+
     @property
     def steps(self) -> int:
-        return int(self.progress[-1, 0]) + 1 if len(self.progress) else 0
+        """Steps taken: the last printed iteration's, plus those since at its step (exact when
+        SIMP prints every step)."""
+        if not len(self.progress):
+            return 0
+        it, t, dt = self.progress[-1]
+        extra = round((self.t_end_s - t) / dt) if self.t_end_s is not None and dt > 0 else 1
+        return int(it) + max(int(extra), 1)
 
 
 def execute(
@@ -655,7 +663,12 @@ def run(
     tmp = Path(tempfile.mkdtemp(prefix="simp-", dir=work_dir))
     try:
         t0 = time.perf_counter()
-        src = write_sources(root, tmp, s, t_end=t_end, save_step=save)
+        # SIMP prints three lines a printed step: every step for short runs, about 20000 in all
+        dt0 = s.constants["rho_ice"] * (3 * s.resolution) ** 2 * s.constants["delta_min"] / (
+            s.constants["P_star"] + s.constants["T_star"]
+        )
+        every = max(1, int(t_end / dt0 / 20000))
+        src = write_sources(root, tmp, s, t_end=t_end, save_step=save, print_step=every)
         exe = build(src, tmp)
         build_s = time.perf_counter() - t0
         ex = execute(exe, tmp / "run", threads=threads, nice=nice, timeout_s=timeout_s)
@@ -664,6 +677,7 @@ def run(
         if not (out / "particle_other.csv").exists() or (out / "particle_other.csv").stat().st_size == 0:
             raise SimpError(f"SIMP wrote no output (exit status {ex.returncode}): {ex.log.strip()[-1500:]}")
         t, raw = read_outputs(out)
+        ex.t_end_s = float(t[-1])
         return to_result(scene, s, t, raw, ex, commit_of(root))
     finally:
         if not keep:
