@@ -283,16 +283,34 @@ def forcing_terms(kind, m, a, c, tau, uw, vw, prm):
     velocity (water drag along it, kg m^-2 s^-1), of the cross component (Coriolis and the drag's
     turning, with its sign for the row), and the forcing independent of the ice (wind ``a tau``,
     the drag of the current, the geostrophic tilt; N m^-2)."""
-    own = a * c * prm.cos_b
-    cor = m * prm.f + a * c * prm.sin_b
+    mf, at, aw, tl = forcing_fixed(kind, m, a, tau, uw, vw, prm)
+    return forcing_of_drag(kind, a, c, mf, at, aw, tl, prm)
+
+
+@inline
+def forcing_fixed(kind, m, a, tau, uw, vw, prm):
+    """The parts of ``forcing_terms`` that the drag's coefficient c does not change, ``(m f, a tau,
+    the current's direction in the drag, the tilt m f V_w or m f U_w)``: mEVP computes them once a
+    step, its iterations only ``forcing_of_drag``."""
+    mf = m * prm.f
     if kind == 0:
-        rhs = a * tau + a * c * (prm.cos_b * uw - prm.sin_b * vw)
+        return mf, a * tau, prm.cos_b * uw - prm.sin_b * vw, mf * vw
+    return mf, a * tau, prm.sin_b * uw + prm.cos_b * vw, mf * uw
+
+
+@inline
+def forcing_of_drag(kind, a, c, mf, at, aw, tl, prm):
+    """``forcing_terms`` of the water drag's coefficient c and the parts of ``forcing_fixed``."""
+    ac = a * c
+    own = ac * prm.cos_b
+    cor = mf + ac * prm.sin_b
+    rhs = at + ac * aw
+    if kind == 0:
         if prm.tilt:
-            rhs -= m * prm.f * vw
+            rhs -= tl
         return own, -cor, rhs
-    rhs = a * tau + a * c * (prm.sin_b * uw + prm.cos_b * vw)
     if prm.tilt:
-        rhs += m * prm.f * uw
+        rhs += tl
     return own, cor, rhs
 
 

@@ -20,6 +20,10 @@ from numba import njit
 inline = njit(inline="always", cache=True, nogil=True, error_model="numpy")
 #: serial kernels
 kernel = njit(cache=True, nogil=True, error_model="numpy")
+#: kernels whose loops over rows of cells run on threads (``numba.prange``), with IEEE semantics as
+#: the serial ones: each entry is written by one row's body, from arrays no other row writes in
+#: that loop, and nothing is summed across rows, so the bits do not depend on the thread count
+parallel = njit(parallel=True, cache=True, nogil=True, error_model="numpy")
 
 
 def refresh_stale_caches(package: str) -> None:

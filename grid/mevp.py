@@ -27,14 +27,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import prange
 
 from . import elliptical, forcing, kernels, momentum, rheology, walls
-from .jit import kernel
+from .jit import inline, kernel, parallel
 from .kernels import wrap_j
 from .mesh import WALL
 
 
-@kernel
+@parallel
 def solve(
     h,
     A,
@@ -65,7 +66,17 @@ def solve(
     """``iterations`` mEVP iterations of one step from the iterate (u, v) (in: the start of the
     iteration, out: the step's velocities; u_n, v_n the previous step's) and the stresses (s1 =
     s11 + s22, s2 = s11 - s22 at centres, s12 at corners; in and out). Returns the largest face
-    velocity change of the last iteration, m/s."""
+    velocity change of the last iteration, m/s.
+
+    An iteration is three loops over rows of cells (``numba.prange``): the corners' strain rates,
+    the centres' stresses, then the corners' stresses with the faces' velocities. Every entry is
+    written by the row that owns it, from the previous loop's arrays, so the bits do not depend on
+    the thread count. The velocities and the corners' stresses of the iteration go to second
+    buffers (the faces read the previous iterate; a v face reads the corner row above its own,
+    which it computes again as that row's owner does), swapped after each iteration. What the
+    land mask decides is in weights and in ``uid, vid >= 0``, selects rather than branches. The
+    west and east u faces and (closed in y) the south and north v faces of the box are land
+    (``grid.mesh``): zero."""
     nx, ny = prm.nx, prm.ny
     nyc = s12.shape[1]
     nyv = v.shape[1]
@@ -76,10 +87,14 @@ def solve(
         for j in range(ny):
             if sea[i, j] != 0 and h[i, j] > prm.h_min:
                 P[i, j] = rheology.strength(h[i, j], A[i, j], prm.P_star, prm.C_strength)
-    # corners: the e12 stencil (coefficients over 2 dx, face indices) and 1 / (ice cells around)
-    cc = np.zeros((nx + 1, nyc, 4))
-    ci = np.zeros((nx + 1, nyc, 4), np.int64)
+    # corners: the e12 stencil's coefficients over 2 dx (its faces u[i, jt], u[i, jb], v[i, cj],
+    # v[i - 1, cj], clamped into the arrays where the coefficient is zero) and 1 / (ice cells around)
+    c_ut = np.zeros((nx + 1, nyc))
+    c_ub = np.zeros((nx + 1, nyc))
+    c_vr = np.zeros((nx + 1, nyc))
+    c_vl = np.zeros((nx + 1, nyc))
     inv_k = np.zeros((nx + 1, nyc))
+    g = 0.5 / dx
     for i in range(nx + 1):
         for cj in range(nyc):
             ok, cut, cub, cvr, cvl, jt, jb, ir, il = elliptical.corner_stencil(
@@ -92,158 +107,216 @@ def solve(
                 if elliptical._cell_ice(h, sea, i + di, cj + dj, prm) == 2:
                     k += 1
             inv_k[i, cj] = 1.0 / k
-            g = 0.5 / dx
-            cc[i, cj, 0], cc[i, cj, 1], cc[i, cj, 2], cc[i, cj, 3] = g * cut, g * cub, g * cvr, g * cvl
-            ci[i, cj, 0], ci[i, cj, 1], ci[i, cj, 2], ci[i, cj, 3] = jt, jb, ir, il
-    # faces: mass, concentration, the cross faces' count
-    mu_ = np.zeros((nx + 1, ny))
-    au_ = np.zeros((nx + 1, ny))
-    mv_ = np.zeros((nx, nyv))
-    av_ = np.zeros((nx, nyv))
-    for i in range(nx + 1):
-        for j in range(ny):
-            if uid[i, j] >= 0:
-                mu_[i, j], au_[i, j] = elliptical.face_state(0, i, j, h, A, prm)
-    for i in range(nx):
-        for j in range(nyv):
-            if vid[i, j] >= 0:
-                mv_[i, j], av_[i, j] = elliptical.face_state(1, i, j, h, A, prm)
-    # the cross faces of each face (the four v faces of a u face, the four u faces of a v face):
-    # clamped indices and weights 1 / (active ones), 0 for the inactive or absent
-    xu_i = np.zeros((nx + 1, ny, 4), np.int64)
-    xu_j = np.zeros((nx + 1, ny, 4), np.int64)
-    xu_w = np.zeros((nx + 1, ny, 4))
-    xv_i = np.zeros((nx, nyv, 4), np.int64)
-    xv_j = np.zeros((nx, nyv, 4), np.int64)
-    xv_w = np.zeros((nx, nyv, 4))
+            c_ut[i, cj], c_ub[i, cj], c_vr[i, cj], c_vl[i, cj] = g * cut, g * cub, g * cvr, g * cvl
+    # faces: the momentum row's terms that the iterations do not change (grid.elliptical's rows:
+    # beta m/dt, m/dt u^n, (beta + 1) m/dt, the concentration and forcing_fixed's parts) and the
+    # cross faces' weights 1 / (active ones), 0 for the inactive or absent
+    fu = np.zeros((10, nx + 1, ny))
+    fv = np.zeros((10, nx, nyv))
+    wu = np.zeros((4, nx + 1, ny))
+    wv = np.zeros((4, nx, nyv))
     for kind in range(2):
         imax = nx + 1 if kind == 0 else nx
         jmax = ny if kind == 0 else nyv
+        f = fu if kind == 0 else fv
+        wq = wu if kind == 0 else wv
         for i in range(imax):
             for j in range(jmax):
                 if (uid[i, j] if kind == 0 else vid[i, j]) < 0:
+                    f[_DEN, i, j] = 1.0
                     continue
+                m, a = elliptical.face_state(kind, i, j, h, A, prm)
+                mdt = m / dt
+                uw = uwu[i, j] if kind == 0 else uwv[i, j]
+                vw = vwu[i, j] if kind == 0 else vwv[i, j]
+                mf, at, aw, tl = elliptical.forcing_fixed(
+                    kind, m, a, tax[i, j] if kind == 0 else tay[i, j], uw, vw, prm
+                )
+                f[_BM, i, j] = beta * mdt
+                f[_MUN, i, j] = mdt * (u_n[i, j] if kind == 0 else v_n[i, j])
+                f[_DEN, i, j] = (beta + 1.0) * mdt
+                f[_A, i, j], f[_MF, i, j], f[_AT, i, j], f[_AW, i, j], f[_TL, i, j] = a, mf, at, aw, tl
+                f[_UW, i, j], f[_VW, i, j] = uw, vw
                 cnt = 0
                 for q in range(4):
                     fi, fj, ok = elliptical._cross(kind, i, j, q, prm)
                     act = ok and (vid[fi, fj] if kind == 0 else uid[fi, fj]) >= 0
-                    if kind == 0:
-                        xu_i[i, j, q], xu_j[i, j, q], xu_w[i, j, q] = fi, fj, 1.0 if act else 0.0
-                    else:
-                        xv_i[i, j, q], xv_j[i, j, q], xv_w[i, j, q] = fi, fj, 1.0 if act else 0.0
+                    wq[q, i, j] = 1.0 if act else 0.0
                     cnt += 1 if act else 0
-                for q in range(4):
-                    if cnt > 0:
-                        if kind == 0:
-                            xu_w[i, j, q] /= cnt
-                        else:
-                            xv_w[i, j, q] /= cnt
+                if cnt > 0:
+                    for q in range(4):
+                        wq[q, i, j] /= cnt
     inv_dx = 1.0 / dx
-    e12 = np.zeros((nx + 1, nyc))
-    eta = np.zeros((nx, ny))
-    u_new = u.copy()
-    v_new = v.copy()
     inv_a = 1.0 / alpha
     inv_e2 = 1.0 / (prm.e * prm.e)
-    change = 0.0
+    e12 = np.zeros((nx + 1, nyc))
+    eta = np.zeros((nx + 2, nyc + 1))  # eta[i + 1, j + 1] of cell (i, j), a ring of zeros around
+    u0, v0, s12_0 = u, v, s12
+    u_b = np.empty_like(u)
+    v_b = np.empty_like(v)
+    s12_b = np.empty_like(s12)
+    wx_u = np.zeros((nx + 1, ny))  # the faces' cross velocity and drag coefficient of an iteration
+    c_u = np.zeros((nx + 1, ny))
+    wx_v = np.zeros((nx, nyv))
+    c_v = np.zeros((nx, nyv))
+    jb0 = ny - 1 if prm.periodic else 0  # the v face below row 0, the corner row below corner 0
     for _ in range(iterations):
-        # strain rates at the corners
-        for i in range(nx + 1):
+        for r in prange(nx + 1):
+            i = np.int64(r)  # prange's index is unsigned: i - 1 would be a float
+            right = min(i, nx - 1)  # the v faces right and left of the corner row, clamped
+            left = max(i - 1, 0)
+            e12[i, 0] = _e12(i, 0, 0, jb0, right, left, u, v, c_ut, c_ub, c_vr, c_vl)
+            for cj in range(1, ny):
+                e12[i, cj] = _e12(i, cj, cj, cj - 1, right, left, u, v, c_ut, c_ub, c_vr, c_vl)
+            if nyc > ny:
+                e12[i, ny] = _e12(i, ny, ny - 1, ny - 1, right, left, u, v, c_ut, c_ub, c_vr, c_vl)
+        for r in prange(nx):
+            i = np.int64(r)
+            for j in range(ny - 1):
+                _centre(i, j, j + 1, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta)
+            _centre(i, ny - 1, wrap_j(ny, prm), u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta)
+            if prm.periodic:
+                eta[i + 1, 0] = eta[i + 1, ny]
+        for r in prange(nx + 1):
+            i = np.int64(r)
             for cj in range(nyc):
-                if inv_k[i, cj] == 0.0:
-                    continue
-                e12[i, cj] = (
-                    cc[i, cj, 0] * u[i, ci[i, cj, 0]]
-                    + cc[i, cj, 1] * u[i, ci[i, cj, 1]]
-                    + cc[i, cj, 2] * v[ci[i, cj, 2], cj]
-                    + cc[i, cj, 3] * v[ci[i, cj, 3], cj]
-                )
-        # the centres' stresses
-        for i in range(nx):
-            for j in range(ny):
-                p = P[i, j]
-                if p == 0.0:
-                    eta[i, j] = 0.0
-                    s1[i, j] = 0.0
-                    s2[i, j] = 0.0
-                    continue
-                jn = wrap_j(j + 1, prm)
-                a = (u[i + 1, j] - u[i, j]) * inv_dx
-                b = (v[i, jn] - v[i, j]) * inv_dx
-                sq = 0.25 * (e12[i, j] ** 2 + e12[i + 1, j] ** 2 + e12[i, jn] ** 2 + e12[i + 1, jn] ** 2)
-                ep = a + b
-                em = a - b
-                delta = math.sqrt(ep * ep + (em * em + 4.0 * sq) * inv_e2)
-                z, et, pr = rheology.elliptical_viscosities(p, delta, prm.e, prm.k_t, prm.delta_min, prm.reg)
-                eta[i, j] = et
-                s1[i, j] += (2.0 * z * ep - pr - s1[i, j]) * inv_a
-                s2[i, j] += (2.0 * et * em - s2[i, j]) * inv_a
-        # the corners' stresses
-        for i in range(nx + 1):
-            for cj in range(nyc):
-                k = inv_k[i, cj]
-                if k == 0.0:
-                    s12[i, cj] = 0.0
-                    continue
-                jb = wrap_j(cj - 1, prm)
-                etz = 0.0
-                if i > 0:
-                    etz += eta[i - 1, jb] if cj > 0 or prm.periodic else 0.0
-                    etz += eta[i - 1, cj] if cj < ny else 0.0
-                if i < nx:
-                    etz += eta[i, jb] if cj > 0 or prm.periodic else 0.0
-                    etz += eta[i, cj] if cj < ny else 0.0
-                s12[i, cj] += (2.0 * etz * k * e12[i, cj] - s12[i, cj]) * inv_a
-        # the velocities
-        change = 0.0
-        for i in range(nx + 1):
-            for j in range(ny):
-                if uid[i, j] < 0:
-                    continue
-                mdt = mu_[i, j] / dt
-                wp = u[i, j]
-                wx = 0.0
-                for q in range(4):
-                    wx += xu_w[i, j, q] * v[xu_i[i, j, q], xu_j[i, j, q]]
-                c = elliptical.water_coefficient(wp, wx, uwu[i, j], vwu[i, j], 0, prm)
-                own, cross, rhs = elliptical.forcing_terms(
-                    0, mu_[i, j], au_[i, j], c, tax[i, j], uwu[i, j], vwu[i, j], prm
-                )
-                div = (
-                    0.5 * (s1[i, j] + s2[i, j] - s1[i - 1, j] - s2[i - 1, j])
-                    + s12[i, wrap_j(j + 1, prm)]
-                    - s12[i, j]
-                ) * inv_dx
-                w = (beta * mdt * wp + mdt * u_n[i, j] + div + rhs - cross * wx) / ((beta + 1.0) * mdt + own)
-                change = max(change, abs(w - wp))
-                u_new[i, j] = w
-        for i in range(nx):
-            for j in range(nyv):
-                if vid[i, j] < 0:
-                    continue
-                mdt = mv_[i, j] / dt
-                wp = v[i, j]
-                wx = 0.0
-                for q in range(4):
-                    wx += xv_w[i, j, q] * u[xv_i[i, j, q], xv_j[i, j, q]]
-                c = elliptical.water_coefficient(wp, wx, uwv[i, j], vwv[i, j], 1, prm)
-                own, cross, rhs = elliptical.forcing_terms(
-                    1, mv_[i, j], av_[i, j], c, tay[i, j], uwv[i, j], vwv[i, j], prm
-                )
-                jb = wrap_j(j - 1, prm)
-                div = (
-                    0.5 * (s1[i, j] - s2[i, j] - s1[i, jb] + s2[i, jb]) + s12[i + 1, j] - s12[i, j]
-                ) * inv_dx
-                w = (beta * mdt * wp + mdt * v_n[i, j] + div + rhs - cross * wx) / ((beta + 1.0) * mdt + own)
-                change = max(change, abs(w - wp))
-                v_new[i, j] = w
-        for i in range(nx + 1):
-            for j in range(ny):
-                u[i, j] = u_new[i, j] if uid[i, j] >= 0 else 0.0
-        for i in range(nx):
-            for j in range(nyv):
-                v[i, j] = v_new[i, j] if vid[i, j] >= 0 else 0.0
+                s12_b[i, cj] = _s12(i, cj, s12, inv_k, eta, e12, inv_a) if inv_k[i, cj] != 0.0 else 0.0
+            if i == 0 or i == nx:
+                u_b[i, :] = 0.0
+            else:
+                # the cross velocity and the drag's coefficient first (math.hypot is a call: the
+                # loop that does not make it can be vectorised)
+                for j in range(ny - 1):
+                    wx_u[i, j], c_u[i, j] = _u_cross(i, j, j + 1, u, v, wu, fu, prm)
+                wx_u[i, ny - 1], c_u[i, ny - 1] = _u_cross(i, ny - 1, wrap_j(ny, prm), u, v, wu, fu, prm)
+                for j in range(ny - 1):
+                    u_b[i, j] = _u_face(i, j, j + 1, u, s1, s2, s12_b, uid, fu, wx_u, c_u, inv_dx, prm)
+                jn = wrap_j(ny, prm)
+                u_b[i, ny - 1] = _u_face(i, ny - 1, jn, u, s1, s2, s12_b, uid, fu, wx_u, c_u, inv_dx, prm)
+            if i < nx:
+                j0 = 0 if prm.periodic else 1
+                for j in range(j0, ny):
+                    jb = j - 1 if j > 0 else ny - 1
+                    wx_v[i, j], c_v[i, j] = _v_cross(i, j, jb, u, v, wv, fv, prm)
+                if prm.periodic:
+                    v_b[i, 0] = _v_face(
+                        i, 0, ny - 1, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, fv, wx_v, c_v, inv_dx, inv_a, prm
+                    )
+                else:
+                    v_b[i, 0] = 0.0
+                    v_b[i, ny] = 0.0
+                for j in range(1, ny):
+                    v_b[i, j] = _v_face(
+                        i, j, j - 1, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, fv, wx_v, c_v, inv_dx, inv_a, prm
+                    )
+        u, u_b = u_b, u
+        v, v_b = v_b, v
+        s12, s12_b = s12_b, s12
+    # the largest change of the last iteration (u_b, v_b hold the iterate before it)
+    change = 0.0
+    for i in range(nx + 1):
+        for j in range(ny):
+            if uid[i, j] >= 0:
+                change = max(change, abs(u[i, j] - u_b[i, j]))
+    for i in range(nx):
+        for j in range(nyv):
+            if vid[i, j] >= 0:
+                change = max(change, abs(v[i, j] - v_b[i, j]))
+    if iterations % 2 == 1:
+        u0[:] = u
+        v0[:] = v
+        s12_0[:] = s12
     return change
+
+
+# the rows of the faces' fixed terms in ``solve``
+_BM, _MUN, _DEN, _A, _MF, _AT, _AW, _TL, _UW, _VW = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
+
+
+@inline
+def _e12(i, cj, jt, jb, ir, il, u, v, c_ut, c_ub, c_vr, c_vl):
+    """e12 at corner (i, cj) from its faces (zero where the corner carries no shear stress)."""
+    return (
+        c_ut[i, cj] * u[i, jt] + c_ub[i, cj] * u[i, jb] + c_vr[i, cj] * v[ir, cj] + c_vl[i, cj] * v[il, cj]
+    )
+
+
+@inline
+def _centre(i, j, jn, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta):
+    """One iteration of the stresses at centre (i, j) (jn the row above, wrapped), and its eta."""
+    p = P[i, j]
+    a = (u[i + 1, j] - u[i, j]) * inv_dx
+    b = (v[i, jn] - v[i, j]) * inv_dx
+    sq = 0.25 * (e12[i, j] ** 2 + e12[i + 1, j] ** 2 + e12[i, jn] ** 2 + e12[i + 1, jn] ** 2)
+    ep = a + b
+    em = a - b
+    delta = math.sqrt(ep * ep + (em * em + 4.0 * sq) * inv_e2)
+    z, et, pr = rheology.elliptical_viscosities(p, delta, prm.e, prm.k_t, prm.delta_min, prm.reg)
+    ice = p != 0.0
+    eta[i + 1, j + 1] = et if ice else 0.0
+    s1[i, j] = s1[i, j] + (2.0 * z * ep - pr - s1[i, j]) * inv_a if ice else 0.0
+    s2[i, j] = s2[i, j] + (2.0 * et * em - s2[i, j]) * inv_a if ice else 0.0
+
+
+@inline
+def _s12(i, cj, s12, inv_k, eta, e12, inv_a):
+    """One iteration of the shear stress at corner (i, cj) where it carries one (inv_k != 0),
+    eta_z the mean of its ice cells' eta (the zeros of the others and of the ring add nothing)."""
+    k = inv_k[i, cj]
+    etz = 0.0 + eta[i, cj] + eta[i, cj + 1] + eta[i + 1, cj] + eta[i + 1, cj + 1]
+    return s12[i, cj] + (2.0 * etz * k * e12[i, cj] - s12[i, cj]) * inv_a
+
+
+@inline
+def _u_cross(i, j, jn, u, v, w, f, prm):
+    """``(v, c)`` at u face (i, j): the mean of its active cross faces and the water drag's
+    coefficient at the iterate (jn the row above, wrapped)."""
+    wx = 0.0
+    wx += w[0, i, j] * v[i - 1, j]
+    wx += w[1, i, j] * v[i - 1, jn]
+    wx += w[2, i, j] * v[i, j]
+    wx += w[3, i, j] * v[i, jn]
+    return wx, elliptical.water_coefficient(u[i, j], wx, f[_UW, i, j], f[_VW, i, j], 0, prm)
+
+
+@inline
+def _v_cross(i, j, jb, u, v, w, f, prm):
+    """``(u, c)`` at v face (i, j), as ``_u_cross`` (jb the row below, wrapped)."""
+    wx = 0.0
+    wx += w[0, i, j] * u[i, jb]
+    wx += w[1, i, j] * u[i, j]
+    wx += w[2, i, j] * u[i + 1, jb]
+    wx += w[3, i, j] * u[i + 1, j]
+    return wx, elliptical.water_coefficient(v[i, j], wx, f[_UW, i, j], f[_VW, i, j], 1, prm)
+
+
+@inline
+def _velocity(wp, wx, c, div, f, i, j, kind, prm):
+    """A face's velocity of the next iteration: ``grid.elliptical``'s row with the water drag's
+    coefficient c at the iterate (wp along the face, wx across) and ``f`` the step's fixed terms."""
+    own, cross, rhs = elliptical.forcing_of_drag(
+        kind, f[_A, i, j], c, f[_MF, i, j], f[_AT, i, j], f[_AW, i, j], f[_TL, i, j], prm
+    )
+    return (f[_BM, i, j] * wp + f[_MUN, i, j] + div + rhs - cross * wx) / (f[_DEN, i, j] + own)
+
+
+@inline
+def _u_face(i, j, jn, u, s1, s2, s12, uid, f, wx, c, inv_dx, prm):
+    """u face (i, j) of the next iteration (jn the corner row above, wrapped; 0 if inactive)."""
+    div = (0.5 * (s1[i, j] + s2[i, j] - s1[i - 1, j] - s2[i - 1, j]) + s12[i, jn] - s12[i, j]) * inv_dx
+    x = _velocity(u[i, j], wx[i, j], c[i, j], div, f, i, j, 0, prm)
+    return x if uid[i, j] >= 0 else 0.0
+
+
+@inline
+def _v_face(i, j, jb, v, s1, s2, s12, s12_new, inv_k, eta, e12, vid, f, wx, c, inv_dx, inv_a, prm):
+    """v face (i, j) of the next iteration (jb the row below, wrapped; 0 if inactive). The corner
+    above it, (i + 1, j), is the next row's, computed here again; zeroed by a factor, not a select
+    (which costs here more than the rest of the face)."""
+    above = _s12(i + 1, j, s12, inv_k, eta, e12, inv_a) * (1.0 if inv_k[i + 1, j] != 0.0 else 0.0)
+    div = (0.5 * (s1[i, j] - s2[i, j] - s1[i, jb] + s2[i, jb]) + above - s12_new[i, j]) * inv_dx
+    x = _velocity(v[i, j], wx[i, j], c[i, j], div, f, i, j, 1, prm)
+    return x if vid[i, j] >= 0 else 0.0
 
 
 # -- the Mohr-Coulomb law (Eqs. 7-9) under mEVP ------------------------------------------------
