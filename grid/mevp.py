@@ -76,7 +76,8 @@ def solve(
     which it computes again as that row's owner does), swapped after each iteration. What the
     land mask decides is in weights and in ``uid, vid >= 0``, selects rather than branches. The
     west and east u faces and (closed in y) the south and north v faces of the box are land
-    (``grid.mesh``): zero."""
+    (``grid.mesh``): zero. A select takes two values computed before it: with a load inside its
+    branch, LLVM keeps the branch and the loop slows several fold."""
     nx, ny = prm.nx, prm.ny
     nyc = s12.shape[1]
     nyv = v.shape[1]
@@ -180,7 +181,8 @@ def solve(
         for r in prange(nx + 1):
             i = np.int64(r)
             for cj in range(nyc):
-                s12_b[i, cj] = _s12(i, cj, s12, inv_k, eta, e12, inv_a) if inv_k[i, cj] != 0.0 else 0.0
+                x = _s12(i, cj, s12, inv_k, eta, e12, inv_a)
+                s12_b[i, cj] = x if inv_k[i, cj] != 0.0 else 0.0
             if i == 0 or i == nx:
                 u_b[i, :] = 0.0
             else:
@@ -252,10 +254,12 @@ def _centre(i, j, jn, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta):
     em = a - b
     delta = math.sqrt(ep * ep + (em * em + 4.0 * sq) * inv_e2)
     z, et, pr = rheology.elliptical_viscosities(p, delta, prm.e, prm.k_t, prm.delta_min, prm.reg)
+    n1 = s1[i, j] + (2.0 * z * ep - pr - s1[i, j]) * inv_a
+    n2 = s2[i, j] + (2.0 * et * em - s2[i, j]) * inv_a
     ice = p != 0.0
     eta[i + 1, j + 1] = et if ice else 0.0
-    s1[i, j] = s1[i, j] + (2.0 * z * ep - pr - s1[i, j]) * inv_a if ice else 0.0
-    s2[i, j] = s2[i, j] + (2.0 * et * em - s2[i, j]) * inv_a if ice else 0.0
+    s1[i, j] = n1 if ice else 0.0
+    s2[i, j] = n2 if ice else 0.0
 
 
 @inline
@@ -304,19 +308,19 @@ def _velocity(wp, wx, c, div, f, i, j, kind, prm):
 def _u_face(i, j, jn, u, s1, s2, s12, uid, f, wx, c, inv_dx, prm):
     """u face (i, j) of the next iteration (jn the corner row above, wrapped; 0 if inactive)."""
     div = (0.5 * (s1[i, j] + s2[i, j] - s1[i - 1, j] - s2[i - 1, j]) + s12[i, jn] - s12[i, j]) * inv_dx
-    x = _velocity(u[i, j], wx[i, j], c[i, j], div, f, i, j, 0, prm)
-    return x if uid[i, j] >= 0 else 0.0
+    w = _velocity(u[i, j], wx[i, j], c[i, j], div, f, i, j, 0, prm)
+    return w if uid[i, j] >= 0 else 0.0
 
 
 @inline
 def _v_face(i, j, jb, v, s1, s2, s12, s12_new, inv_k, eta, e12, vid, f, wx, c, inv_dx, inv_a, prm):
     """v face (i, j) of the next iteration (jb the row below, wrapped; 0 if inactive). The corner
-    above it, (i + 1, j), is the next row's, computed here again; zeroed by a factor, not a select
-    (which costs here more than the rest of the face)."""
-    above = _s12(i + 1, j, s12, inv_k, eta, e12, inv_a) * (1.0 if inv_k[i + 1, j] != 0.0 else 0.0)
+    above it, (i + 1, j), is the next row's, computed here again."""
+    x = _s12(i + 1, j, s12, inv_k, eta, e12, inv_a)
+    above = x if inv_k[i + 1, j] != 0.0 else 0.0
     div = (0.5 * (s1[i, j] - s2[i, j] - s1[i, jb] + s2[i, jb]) + above - s12_new[i, j]) * inv_dx
-    x = _velocity(v[i, j], wx[i, j], c[i, j], div, f, i, j, 1, prm)
-    return x if vid[i, j] >= 0 else 0.0
+    w = _velocity(v[i, j], wx[i, j], c[i, j], div, f, i, j, 1, prm)
+    return w if vid[i, j] >= 0 else 0.0
 
 
 # -- the Mohr-Coulomb law (Eqs. 7-9) under mEVP ------------------------------------------------
