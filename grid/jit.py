@@ -1,8 +1,11 @@
 """Numba options for the grid kernels, in one place.
 
-Every kernel is serial and keeps IEEE semantics (no fastmath): the assembly loops are a small
-part of a step (the sparse LU factorisation is most of it), and without reassociation the
-results are the same bits whatever the thread count, compiled fresh or loaded from the cache.
+Every kernel keeps IEEE semantics (no fastmath): without reassociation the results are the same
+bits compiled fresh or loaded from the cache. The kernels are serial (the Picard assembly loops
+are a small part of a step, the sparse LU factorisation is most of it) but for the elliptical
+mEVP iteration (``grid.mevp.solve``, ``parallel``), which is all of its step: its loops over rows
+of cells run on numba's threads, each entry written by its own row and nothing summed across
+rows, so its bits do not depend on the thread count either (tests/grid/test_mevp.py).
 ``error_model="numpy"`` lets a division by zero give inf or NaN, which the checks of a step
 catch, instead of raising inside a loop.
 
