@@ -202,14 +202,16 @@ def solve(
                     wx_v[i, j], c_v[i, j] = _v_cross(i, j, jb, u, v, wv, fv, prm)
                 if prm.periodic:
                     v_b[i, 0] = _v_face(
-                        i, 0, ny - 1, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, fv, wx_v, c_v, inv_dx, inv_a, prm
+                        i, 0, ny - 1, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, fv, wx_v, c_v, inv_dx,
+                        inv_a, prm,
                     )
                 else:
                     v_b[i, 0] = 0.0
                     v_b[i, ny] = 0.0
                 for j in range(1, ny):
                     v_b[i, j] = _v_face(
-                        i, j, j - 1, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, fv, wx_v, c_v, inv_dx, inv_a, prm
+                        i, j, j - 1, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, fv, wx_v, c_v, inv_dx,
+                        inv_a, prm,
                     )
         u, u_b = u_b, u
         v, v_b = v_b, v

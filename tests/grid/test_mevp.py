@@ -43,7 +43,8 @@ def test_the_elliptical_mevp_kernel_gives_the_same_bits_on_one_and_two_threads()
     for threads in (1, 2):
         numba.set_num_threads(threads)
         try:
-            sim = grid.Simulation(scenes.load("mehlmann_box", ["grid.dx=32000.0", "time.t_end=600.0", "time.output_interval=600.0"]))
+            sets = ["grid.dx=32000.0", "time.t_end=600.0", "time.output_interval=600.0"]
+            sim = grid.Simulation(scenes.load("mehlmann_box", sets))
             assert sim.advance(600.0, 10), sim.reason
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
