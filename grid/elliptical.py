@@ -272,9 +272,14 @@ def water_coefficient(w, w_cross, uw, vw, kind, prm):
     velocity (w along the face's normal, w_cross the other component; lagged) or ``C_w``."""
     if not prm.quadratic:
         return prm.C_w
+    # the square root of the sum of squares, as MITgcm, CICE and veris write it: math.hypot's
+    # guard against overflow is a library call per face and mEVP iteration, for speeds that are
+    # nowhere near overflow or underflow
     if kind == 0:
-        return prm.cdw * math.hypot(uw - w, vw - w_cross)
-    return prm.cdw * math.hypot(uw - w_cross, vw - w)
+        du, dv = uw - w, vw - w_cross
+    else:
+        du, dv = uw - w_cross, vw - w
+    return prm.cdw * math.sqrt(du * du + dv * dv)
 
 
 @inline

@@ -186,7 +186,7 @@ def solve(
             if i == 0 or i == nx:
                 u_b[i, :] = 0.0
             else:
-                # the cross velocity and the drag's coefficient first (math.hypot is a call: the
+                # the cross velocity and the drag's coefficient first (its square root is a call: the
                 # loop that does not make it can be vectorised)
                 for j in range(ny - 1):
                     wx_u[i, j], c_u[i, j] = _u_cross(i, j, j + 1, u, v, wu, fu, prm)

@@ -31,8 +31,11 @@ Keys (defaults in brackets):
   the box edge. ``box`` [none]: ``[x0, x1, y0, y1]`` instead (m), checked
   the same way (a side may stop short where land fills the rest).
 * ``max_speed`` [5 m/s]: faster ice stops the run as unstable.
-* ``threads`` [0]: accepted for the common interface; every kernel is serial and SuperLU runs
-  on one thread, so no result depends on it.
+* ``threads`` [0: all cores]: the threads of the mEVP kernel (``grid.mevp.solve``, the
+  elliptical law), whose rows of cells run in parallel with the same bits on any count; grids
+  of fewer than ``PARALLEL_MIN_CELLS`` cells run it on one (three thread barriers an iteration
+  cost more than the rows save there, and far more when other processes hold the cores). Every
+  other kernel is serial and SuperLU runs on one thread, so no result depends on it.
 * ``solver`` ["picard"]: the step's nonlinear solve, ``"picard"`` (``grid.implicit``: sparse LU
   solves, the step halved until it converges) or ``"mevp"`` (the modified EVP of Bouillon et al.
   2013 and Kimmritz et al. 2015, ``grid.mevp``: a fixed number of explicit pseudo-time
@@ -64,6 +67,9 @@ import numpy as np
 
 from scenes import Scene, SceneError, free_drift_velocity
 from scenes.errors import check_keys, choice, integer, number
+
+#: grids with fewer cells run the mEVP kernel on one thread (docs/grid.md, the cost of mehlmann_box)
+PARALLEL_MIN_CELLS = 2048
 
 KEYS = (
     "dx",

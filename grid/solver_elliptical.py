@@ -19,13 +19,14 @@ from __future__ import annotations
 import math
 import warnings
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 
 import scenes
 
 from . import elliptical, implicit, kernels, mevp, rheology
-from .numerics import MEVP_C_GRID, coast_boundary
+from .numerics import MEVP_C_GRID, PARALLEL_MIN_CELLS, coast_boundary
 from .solver import (
     D_CHANGE,
     D_DT_MAX,
@@ -115,6 +116,10 @@ class EllipticalSimulation(Simulation):
         self._faces = _face_positions(m)
         self.mevp_residual = math.nan
         self.mevp_gamma = math.nan
+        #: the threads of the mEVP kernel: one on a small grid, else ``grid.threads`` (0: all)
+        cores = numba.config.NUMBA_NUM_THREADS
+        small = m.nx * m.ny < PARALLEL_MIN_CELLS or num.solver != "mevp"
+        self.loop_threads = 1 if small else min(num.threads or cores, cores)
         if num.solver == "mevp":
             self.mevp_gamma = mevp_gamma(scene, num.dt_max, m.dx, MEVP_C_GRID)
             if num.mevp_alpha * num.mevp_beta < self.mevp_gamma:
@@ -241,7 +246,7 @@ class EllipticalSimulation(Simulation):
     def _solve(self, n: int, dt: float):
         """The velocities of a step into ``w.u_new, w.v_new``: ``(iterations, converged, last
         change, why it failed or None)``."""
-        m, w, ep, num = self.mesh, self.w, self.ep, self.num
+        w, num = self.w, self.num
         if n == 0:
             w.u_new[:] = 0.0
             w.v_new[:] = 0.0
@@ -252,33 +257,12 @@ class EllipticalSimulation(Simulation):
             w.uk[:] = self.u * (w.uid >= 0)
             w.vk[:] = self.v * (w.vid >= 0)
             w.s1[:], w.s2[:], w.s12[:] = self.s1, self.s2, self.s12
-            change = mevp.solve(
-                self.h,
-                self.A,
-                m.sea,
-                m.uwater,
-                m.vwater,
-                w.uid,
-                w.vid,
-                self.u,
-                self.v,
-                w.uk,
-                w.vk,
-                w.tax,
-                w.tay,
-                w.uwu,
-                w.vwu,
-                w.uwv,
-                w.vwv,
-                ep,
-                dt,
-                num.mevp_alpha,
-                num.mevp_beta,
-                num.mevp_iterations,
-                w.s1,
-                w.s2,
-                w.s12,
-            )
+            before = numba.get_num_threads()
+            numba.set_num_threads(self.loop_threads)
+            try:
+                change = self._mevp(dt)
+            finally:
+                numba.set_num_threads(before)
             w.u_new[:] = w.uk
             w.v_new[:] = w.vk
             self.mevp_residual = change
@@ -293,6 +277,38 @@ class EllipticalSimulation(Simulation):
             return it, False, change, failed
         kernels.scatter(x, w.uid, w.vid, w.u_new, w.v_new)
         return it, change <= num.tol, change, None
+
+    def _mevp(self, dt: float) -> float:
+        """One mEVP solve of the step from the state in ``self.w`` (``grid.mevp.solve``): the
+        largest velocity change of its last iteration."""
+        m, w, ep, num = self.mesh, self.w, self.ep, self.num
+        return mevp.solve(
+            self.h,
+            self.A,
+            m.sea,
+            m.uwater,
+            m.vwater,
+            w.uid,
+            w.vid,
+            self.u,
+            self.v,
+            w.uk,
+            w.vk,
+            w.tax,
+            w.tay,
+            w.uwu,
+            w.vwu,
+            w.uwv,
+            w.vwv,
+            ep,
+            dt,
+            num.mevp_alpha,
+            num.mevp_beta,
+            num.mevp_iterations,
+            w.s1,
+            w.s2,
+            w.s12,
+        )
 
     def _advect(self, dt: float) -> str | None:
         """h and A of the step's velocities into ``w.h_new, w.A_new`` (None), or why not."""
@@ -411,7 +427,7 @@ class EllipticalSimulation(Simulation):
             "volume_rel_change": (vol + float(d[D_REMOVED]) - self.mass0) / self.mass0 if self.mass0 else 0.0,
             "volume_removed_rel": float(d[D_REMOVED]) / self.mass0 if self.mass0 else 0.0,
             "A_max": float(self.A.max()),
-            "threads": 1,
+            "threads": self.loop_threads,
         }
         if self.num.solver == "mevp":
             out["mevp_iterations"] = self.num.mevp_iterations
