@@ -33,8 +33,10 @@ Stress (``stress``, see ``sph.implicit``):
   largest velocity residual of the step) in at most ``implicit_max_iter`` linearisations
   (``implicit_solver``: ``"newton"``, the default, or ``"picard"``, lagged viscosities), each
   by GMRES with a Krylov space of ``krylov_dim`` vectors to a residual reduction of
-  ``krylov_rtol``. Its step is not bound by Eq. 34, by the wall spring or, since the pressure
-  is implicit too, by the acoustic CFL condition: ``C`` may exceed 1.
+  ``krylov_rtol`` (``linear_solver = "gmres"``, Mohr-Coulomb's default) or by a sparse direct
+  solve of the assembled operator (``"direct"``, the elliptical law's default). Its step is not
+  bound by Eq. 34, by the wall spring or, since the pressure is implicit too, by the acoustic CFL
+  condition: ``C`` may exceed 1.
 """
 
 from __future__ import annotations
@@ -76,6 +78,7 @@ KEYS = (
     "implicit_max_iter",
     "krylov_dim",
     "krylov_rtol",
+    "linear_solver",
     "explicit_delta_min",
 )
 
@@ -153,6 +156,7 @@ class SPHNumerics:
     krylov_dim: int = 30
     krylov_rtol: float = 0.25
     explicit_delta_min: float | None = None
+    linear_solver: str | None = None
 
     @classmethod
     def from_scene(cls, scene: Scene, table: Mapping | None = None) -> SPHNumerics:
@@ -227,6 +231,7 @@ class SPHNumerics:
                 table.get("krylov_rtol", 0.25), "sph.krylov_rtol", lo=0, lo_open=True, hi=1.0, hi_open=True
             ),
             explicit_delta_min=_explicit_delta_min(scene, table, stress),
+            linear_solver=_linear_solver(scene, table, stress),
         )
 
     def to_dict(self) -> dict:
@@ -234,7 +239,25 @@ class SPHNumerics:
         d["dt"] = self.dt_fixed if self.dt_mode == "fixed" else self.dt_mode
         if d["explicit_delta_min"] is None:  # a Mohr-Coulomb run's resolved numerics as they were
             del d["explicit_delta_min"]
+        if d["linear_solver"] is None:  # an explicit run's resolved numerics as they were
+            del d["linear_solver"]
         return d
+
+
+def _linear_solver(scene: Scene, table: Mapping, stress: str) -> str | None:
+    """``sph.linear_solver``: how the implicit step solves each Newton correction, ``"gmres"``
+    (matrix-free, block-Jacobi preconditioned, compiled; ``sph.implicit``) or ``"direct"`` (the
+    assembled operator and SuperLU; ``sph.implicit_direct``). The default is the law's: GMRES for
+    Mohr-Coulomb, whose systems it solves in tens of iterations, the direct solve for the ellipse,
+    whose nearly rigid pack GMRES cannot resolve (docs/sph.md, "The implicit path"). None for an
+    explicit run (where the key is accepted and not read, as the other implicit keys)."""
+    given = table.get("linear_solver")
+    solver = None if given is None else choice(given, "sph.linear_solver", ("gmres", "direct"))
+    if stress != "implicit":
+        return None
+    rh = getattr(scene, "rheology", None)
+    elliptical = rh is not None and rh.kind == "elliptical"
+    return solver or ("direct" if elliptical else "gmres")
 
 
 def _explicit_delta_min(scene: Scene, table: Mapping, stress: str) -> float | None:

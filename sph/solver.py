@@ -15,7 +15,7 @@ import numpy as np
 
 import scenes
 
-from . import elliptical, forcing, implicit, implicit_operator, kernels, neighbours, stepping
+from . import elliptical, forcing, implicit, implicit_direct, implicit_operator, kernels, neighbours, stepping
 from . import numerics as _numerics
 from .numerics import PARALLEL_MIN_PARTICLES, SPHNumerics
 from .stepping import Params
@@ -310,6 +310,8 @@ class Simulation:
         return self.status == "ok" and self.t >= t_target
 
     def _advance(self, t_target: float, max_steps: int):
+        if self.implicit and self.num.linear_solver == "direct":
+            return implicit_direct.advance(self, float(t_target), int(max_steps))
         if self.implicit:
             taken, code, bad, self.cell_start, self.nl, self.nl_img, self.nl_g = implicit.advance(
                 self.st, self.ist, self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho,

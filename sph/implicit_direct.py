@@ -1,0 +1,198 @@
+"""The implicit step with a sparse direct solve of each Newton correction
+(``sph.linear_solver = "direct"``).
+
+Why. With the elliptical law the viscosity of nearly rigid ice is ``zeta = (1 + k_t) P /
+(2 delta_min)``, about 7e12 N s m^-1, and ``zeta dt / (rho_i h Delta^2)`` reaches 1e4-1e5 at steps
+of minutes to an hour: the operator of the step (``sph.implicit_operator``) is then dominated by a
+nearly incompressible, nearly rigid viscous coupling that the block-Jacobi preconditioner of
+``sph.gmres`` does not see, and Newton's iteration stalls above its tolerance (docs/sph.md). An
+exact solve of each correction has no such limit: Newton's convergence is then that of the
+nonlinear problem alone.
+
+The step is that of ``sph.implicit`` (the same residual, from the same compiled passes, the same
+start ``v_n + dt a_n``, the same backtracking line search on |R|^2 and the same convergence test on
+the largest residual, ``implicit_tol`` within ``implicit_max_iter`` corrections), with the
+correction ``A_k d = R(w_k)`` solved by SuperLU (``scipy.sparse.linalg.splu``) on A_k assembled by
+``sph.implicit_matrix``. The Newton loop and the time loop run in Python: each iteration costs a
+factorisation, far more than the Python around it. Every step is serial in scipy and each compiled
+pass gives the same bits on any number of threads, so the result does not depend on it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from . import implicit, implicit_matrix
+from .gmres import gmres
+from .implicit import MAX_HALVINGS, V_DU, V_DV, V_SXX, V_SYY, V_TXY, V_UN, V_UP, V_VN, V_VP, V_RU, V_RV
+from .implicit_operator import diagonal_blocks, field_terms, kernel_gradients
+from .neighbours import permute, resort_and_relist
+from .stepping import CODE_GRID, CODE_OK, CODE_SOLVE, close_step, first_flagged, landing_step, max_signal_speed
+from .stepping import planned_step
+
+#: SuperLU's column ordering: the minimum degree on A^T + A (A's pattern is symmetric: particle i
+#: couples to j as j to i) fills in less than COLAMD on these matrices (docs/sph.md)
+PERMC_SPEC = "MMD_AT_PLUS_A"
+
+
+def assemble(sim, dt: float) -> sp.csr_matrix:
+    """The Newton operator ``A_k`` (2N x 2N, unknowns interleaved ``(u_0, v_0, u_1, ...)``) at the
+    linearisation point in ``sim.co`` (``sph.implicit.evaluate_residual`` sets it) for a step of
+    ``dt`` seconds: ``I - dt (-m D T G + B)`` (``sph.implicit_matrix``)."""
+    n = sim.n
+    entries = implicit_matrix.PER_ENTRY * (int(sim.nl_start[n]) + n)
+    g_row, g_col = np.empty(entries, np.int64), np.empty(entries, np.int64)
+    d_row, d_col = np.empty(entries, np.int64), np.empty(entries, np.int64)
+    g_val, d_val = np.empty(entries), np.empty(entries)
+    implicit_matrix.gradient_and_divergence_entries(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img,
+                                                    sim.nl_g, sim.prm, g_row, g_col, g_val, d_row, d_col, d_val)
+    t_val, b_val = np.empty((n, 3, 4)), np.empty((n, 2, 2))
+    implicit_matrix.stress_and_local_blocks(sim.prm, sim.co, t_val, b_val)
+    G = sp.csr_matrix((g_val, (g_row, g_col)), shape=(4 * n, 2 * n))
+    D = sp.csr_matrix((d_val, (d_row, d_col)), shape=(2 * n, 3 * n))
+    diag = np.arange(n + 1)
+    T = sp.bsr_matrix((t_val, diag[:-1], diag), shape=(3 * n, 4 * n)).tocsr()
+    B = sp.bsr_matrix((b_val, diag[:-1], diag), shape=(2 * n, 2 * n)).tocsr()
+    return (sp.identity(2 * n, format="csr") - dt * (D @ (T @ G) + B)).tocsr()
+
+
+def _residual(sim, dt):
+    """``sph.implicit.evaluate_residual`` at the current iterate ``(sim.u, sim.v)``, the previous
+    one in ``vec[V_UP], vec[V_VP]``: ``(max |R|, sum R.R)``, the model's R in ``vec[V_RU], vec[V_RV]``."""
+    vec = sim.vec
+    return implicit.evaluate_residual(
+        sim.x, sim.y, sim.u, sim.v, vec[V_UP], vec[V_VP], vec[V_UN], vec[V_VN], sim.rho, sim.vol, sim.vpm, sim.apm,
+        sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs, sim.arcs, dt, sim.co, vec[V_SXX], vec[V_SYY],
+        vec[V_TXY], vec[V_RU], vec[V_RV], sim.red)
+
+
+def _direct_correction(sim, dt):
+    """The Newton correction into ``vec[V_DU], vec[V_DV]`` by SuperLU on the assembled A_k."""
+    vec = sim.vec
+    n = sim.n
+    r = np.empty(2 * n)
+    r[0::2] = vec[V_RU]
+    r[1::2] = vec[V_RV]
+    d = splu(assemble(sim, dt).tocsc(), permc_spec=PERMC_SPEC).solve(r)
+    vec[V_DU] = d[0::2]
+    vec[V_DV] = d[1::2]
+
+
+def _gmres_correction(sim, dt, forcing):
+    """The correction as ``sph.implicit.implicit_step`` takes it (block-Jacobi GMRES to the
+    relative residual ``forcing``): for measuring the two solvers side by side. Returns the
+    GMRES iterations."""
+    v = sim.vec
+    diagonal_blocks(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, sim.co)
+    return gmres(sim.x, sim.y, sim.rho, sim.vol, sim.vpm, sim.apm, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g,
+                 sim.prm, sim.segs, sim.arcs, dt, sim.co, v[V_RU], v[V_RV], v[V_DU], v[V_DV], v[implicit.V_ZU],
+                 v[implicit.V_ZV], v[implicit.V_WU], v[implicit.V_WV], v[V_SXX], v[V_SYY], v[V_TXY], sim.kb, sim.hs,
+                 sim.red, forcing)
+
+
+def implicit_step(sim, dt: float, t: float, out: np.ndarray, solver: str = "direct",
+                  history: list | None = None) -> bool:
+    """One implicit step of ``sim`` at its current positions, as ``sph.implicit.implicit_step``
+    (the same arguments held by ``sim``; ``t`` the time the step ends at), each correction by
+    ``solver``: ``"direct"`` (SuperLU) or ``"gmres"`` (the compiled step's own, with its
+    Eisenstat-Walker forcing; for measurements). ``history``, if given, receives the largest
+    residual (m s^-1) at the start and after each correction."""
+    prm, vec = sim.prm, sim.vec
+    u, v = sim.u, sim.v
+    un, vn, up, vp, du, dv = vec[V_UN], vec[V_VN], vec[V_UP], vec[V_VP], vec[V_DU], vec[V_DV]
+    kernel_gradients(sim.x, sim.y, sim.nl_start, sim.nl, sim.nl_img, prm, sim.nl_g)
+    implicit.start_step(sim.rho, prm.mass, sim.vol, u, v, un, vn, up, vp)
+    if prm.field_forcing:
+        field_terms(sim.x, sim.y, sim.rho, sim.vpm, sim.apm, prm, t, sim.co)
+    u += dt * sim.ax
+    v += dt * sim.ay
+    res, ss = _residual(sim, dt)
+    if history is not None:
+        history.append(res)
+    krylov = 0
+    it = 0
+    forcing = prm.krylov_rtol
+    ss_last = ss
+    while res > prm.implicit_tol and it < prm.implicit_max_iter:
+        if solver == "direct":
+            _direct_correction(sim, dt)
+        else:
+            if it > 0:
+                ew = 0.9 * ss / ss_last
+                safe = 0.9 * forcing * forcing
+                forcing = min(prm.krylov_rtol, max(ew, safe if safe > 0.1 else 0.0, 0.5 * prm.implicit_tol / res))
+            krylov += _gmres_correction(sim, dt, forcing)
+        ss_last = ss
+        # Backtracking on |R|^2, as the compiled step (Armijo, at most MAX_HALVINGS halvings).
+        lam = 1.0
+        up[:] = u
+        vp[:] = v
+        u += du
+        v += dv
+        res_new, ss_new = _residual(sim, dt)
+        halvings = 0
+        while not ss_new <= (1.0 - 1e-4 * lam) ** 2 * ss and halvings < MAX_HALVINGS:
+            lam *= 0.5
+            u -= lam * du
+            v -= lam * dv
+            res_new, ss_new = _residual(sim, dt)
+            halvings += 1
+        res, ss = res_new, ss_new
+        it += 1
+        if history is not None:
+            history.append(res)
+    out[implicit.O_ITER] = it
+    out[implicit.O_KRYLOV] = krylov
+    out[implicit.O_RES] = res
+    return res <= prm.implicit_tol
+
+
+def advance(sim, t_target: float, max_steps: int):
+    """``sph.implicit.advance`` with the direct solve: up to ``max_steps`` implicit steps of
+    ``sim`` towards ``t_target``, landing on it exactly. Returns ``(steps_taken, code, internal
+    index of the failing particle)``; the neighbour lists are updated on ``sim``."""
+    prm, st, ist, idiag, red = sim.prm, sim.st, sim.ist, sim.idiag, sim.red
+    taken = 0
+    fastest = max_signal_speed(sim.rho, sim.u, sim.v, prm)
+    out = np.zeros(3)
+    while taken < max_steps and st[0] < t_target:
+        t = float(st[0])
+        planned = planned_step(prm, fastest, st[1])
+        st[1] = planned
+        dt, landing = landing_step(t, planned, t_target)
+        if implicit._displacement(sim.x, sim.y, sim.x_ref, sim.y_ref) > 0.25 * prm.skin * prm.skin:
+            ok, sim.cell_start, sim.nl, sim.nl_img, sim.nl_g = resort_and_relist(
+                sim.x, sim.y, sim.u, sim.v, sim.ax, sim.ay, sim.rho, sim.drho, sim.order, sim.x_ref, sim.y_ref,
+                sim.pcell, sim.cell_start, sim.keys, sim.perm, sim.scratch_f, sim.scratch_i, sim.grid_f, sim.grid_i,
+                sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, prm)
+            if not ok:
+                return taken, CODE_GRID, 0
+            for a in (sim.p, sim.eta) + ((sim.vpm, sim.apm) if prm.field_forcing else ()):
+                permute(a, sim.perm, sim.scratch_f)
+            ist[1] += 1
+        t_end = t_target if landing else t + dt
+        converged = implicit_step(sim, dt, t_end, out)
+        idiag[implicit.I_STEPS] += 1
+        idiag[implicit.I_ITER_SUM] += out[implicit.O_ITER]
+        idiag[implicit.I_ITER_MAX] = max(idiag[implicit.I_ITER_MAX], out[implicit.O_ITER])
+        if not converged:
+            r = out[implicit.O_RES]
+            idiag[implicit.I_RES_MAX] = max(idiag[implicit.I_RES_MAX], r) if math.isfinite(r) else r
+            red[0, 0] = r
+            return taken, CODE_SOLVE, 0
+        idiag[implicit.I_RES_MAX] = max(idiag[implicit.I_RES_MAX], out[implicit.O_RES])
+        implicit._finish(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.apm, sim.p, sim.eta, sim.ax, sim.ay, sim.drho, sim.co,
+                         sim.vec[V_UN], sim.vec[V_VN], sim.segs, sim.arcs, sim.verts, prm, dt, sim.flags, red)
+        n_bad, err_hi, fastest = close_step(red, sim.diag, dt, landing)
+        st[0] = t_target if landing else t + dt
+        st[2] = dt
+        ist[0] += 1
+        taken += 1
+        if n_bad > 0:
+            code, i = first_flagged(sim.flags)
+            return taken, code, i
+    return taken, CODE_OK, 0
