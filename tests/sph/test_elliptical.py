@@ -43,8 +43,10 @@ ELLIPTICAL = {
 CAPPED = {"sph.explicit_delta_min": 1e-5}
 
 
-def _free_drift(stress, rheology, hours=3.0):
+def _free_drift(stress, rheology, hours=3.0, linear_solver=None):
     changes = {**QUADRATIC, "sph.stress": stress, "time.t_end": hours * 3600.0}
+    if linear_solver is not None:
+        changes["sph.linear_solver"] = linear_solver
     if rheology == "elliptical":
         changes |= ELLIPTICAL | (CAPPED if stress == "explicit" else {})
     if stress == "implicit":
@@ -52,13 +54,21 @@ def _free_drift(stress, rheology, hours=3.0):
     return scene_from("free_drift", changes)
 
 
-@pytest.mark.parametrize("stress", ["explicit", "implicit"])
-@pytest.mark.parametrize("rheology", ["elliptical", "mohr_coulomb"])
-def test_free_drift_with_quadratic_drag_reaches_the_closed_form(stress, rheology):
+@pytest.mark.parametrize(
+    "stress,rheology,linear_solver",
+    [
+        ("explicit", "elliptical", None),
+        ("implicit", "elliptical", None),   # the direct solve, the ellipse's default
+        ("implicit", "elliptical", "gmres"),
+        ("explicit", "mohr_coulomb", None),
+        ("implicit", "mohr_coulomb", None),
+    ],
+)
+def test_free_drift_with_quadratic_drag_reaches_the_closed_form(stress, rheology, linear_solver):
     """A uniform patch, no coast: every particle within 0.5 % of the quadratic free drift
     (``analytic.quadratic_free_drift_velocity``, m = rho_i h, A = 1) after 3 h (the inertial
     oscillation decays in under an hour); the elliptical patch stays rigid, h and A conserved."""
-    scene = _free_drift(stress, rheology)
+    scene = _free_drift(stress, rheology, linear_solver=linear_solver)
     sim = sph.Simulation(scene)
     assert sim.advance(scene.time.t_end, 10**7), sim.reason
     p = scene.physics
@@ -193,7 +203,8 @@ def test_the_elliptical_linearisation_is_the_derivative_of_the_residual():
 
 @pytest.mark.parametrize("regularisation", ["max", "sqrt"])
 def test_the_implicit_newton_iteration_converges_for_the_elliptical_law(regularisation):
-    """Four implicit steps of 120 s of the straight coast from rest (elliptical, quadratic drag):
+    """With block-Jacobi GMRES (``sph.linear_solver = "gmres"``; the direct solve's test is in
+    test_implicit_direct.py): four implicit steps of 120 s of the straight coast from rest (elliptical, quadratic drag):
     each solve brings the largest velocity residual from the scale of the wind's push in a step,
     1.8e-2 m/s, below 1e-4 m/s, in at most 60 corrections. (Below 1e-5 to 4e-5 m/s it stalls:
     the rigid pack's viscosity, zeta dt / (rho_i h Delta^2) ~ 1e4, leaves GMRES with the
@@ -203,6 +214,7 @@ def test_the_implicit_newton_iteration_converges_for_the_elliptical_law(regulari
         **QUADRATIC,
         "rheology.regularisation": regularisation,
         "sph.stress": "implicit",
+        "sph.linear_solver": "gmres",
         "sph.dt": 120.0,
         "sph.implicit_tol": 1e-4,
         "sph.implicit_max_iter": 60,

@@ -206,6 +206,8 @@ def test_a_solve_that_does_not_converge_stops_the_run_with_its_residual():
         ("krylov_dim", 0),
         ("krylov_rtol", 1.0),
         ("implicit_solver", "broyden"),
+        ("linear_solver", "cholesky"),
+        ("linear_solver", 1),
     ],
 )
 def test_bad_implicit_numerics_are_refused_naming_the_field(key, value):

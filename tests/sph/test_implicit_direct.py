@@ -1,0 +1,106 @@
+"""The implicit step with the direct solve (``sph.linear_solver = "direct"``, ``sph.implicit_direct``).
+
+The assembled operator is the matrix-free one for both laws, with walls and periodic images; with
+the ellipse, the step converges to ``implicit_tol`` on a jammed pack where block-Jacobi GMRES
+stalls; the solver's default follows the law; the result does not depend on the thread count.
+"""
+
+import numba
+import numpy as np
+import pytest
+
+import scenes
+import sph
+from comparisons.bench.sph import implicit_linearisation
+from sph import implicit_direct
+from sph import implicit_operator as op
+from tests.sph.helpers import apply_operator, scene_from
+from tests.sph.test_elliptical import ELLIPTICAL, QUADRATIC
+
+
+def _pack(rheology):
+    """A disordered pack against the straight coast (periodic in y, a wall at the east), implicit:
+    plastic, capped and pressed particles, some in contact with the wall."""
+    changes = {"sph.stress": "implicit", "time.t_end": 3600.0}
+    if rheology == "elliptical":
+        changes |= ELLIPTICAL | QUADRATIC
+    return sph.solver.disordered(scene_from("straight_coast", changes), seed=3)
+
+
+@pytest.mark.parametrize("rheology", ["mohr_coulomb", "elliptical"])
+def test_the_assembled_operator_is_the_matrix_free_operator(rheology):
+    sim = _pack(rheology)
+    assert sim.prm.periodic and sim.prm.has_walls
+    assert np.any(sim.nl_img != 0)   # periodic images among the neighbours
+    dt, step = implicit_linearisation(sim)
+    assert np.ptp(sim.co[op.B11]) > 0   # walls (and drag) make the local blocks differ
+    A = implicit_direct.assemble(sim, dt)
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        zu, zv = rng.normal(size=sim.n), rng.normal(size=sim.n)
+        au, av = apply_operator(sim, step, dt, zu, zv)
+        z = np.empty(2 * sim.n)
+        z[0::2], z[1::2] = zu, zv
+        ref = np.empty(2 * sim.n)
+        ref[0::2], ref[1::2] = au, av
+        az = A @ z
+        assert np.abs(az - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def _jammed(linear_solver):
+    """The straight coast from rest with the ellipse (quadratic drag, the law's max
+    regularisation), one implicit step of 600 s: the pack rigid against the coast."""
+    sets = {
+        **ELLIPTICAL,
+        **QUADRATIC,
+        "sph.stress": "implicit",
+        "sph.linear_solver": linear_solver,
+        "sph.dt": 600.0,
+        "sph.implicit_max_iter": 60,
+        "time.t_end": 600.0,
+        "time.output_interval": 600.0,
+    }
+    return sph.Simulation(scene_from("straight_coast", sets))
+
+
+def test_the_direct_solve_converges_on_a_jammed_pack_where_gmres_stalls():
+    gm = _jammed("gmres")
+    assert not gm.advance(600.0, 10)
+    assert "did not converge" in gm.reason and "60 linearisations" in gm.reason
+    direct = _jammed("direct")
+    assert direct.advance(600.0, 10), direct.reason
+    d = direct.diagnostics()
+    assert d["implicit_residual_max_m_s"] <= direct.num.implicit_tol
+    assert d["implicit_iterations_max"] <= 60 and d["implicit_krylov_max"] == 0
+    f = direct.fields()
+    assert np.all(f["h"] > 0) and np.all(f["A"] <= 1.0)
+
+
+def test_a_direct_solve_that_does_not_converge_stops_the_run_with_its_residual():
+    sim = sph.Simulation(scene_from("straight_coast", {
+        **ELLIPTICAL, **QUADRATIC, "sph.stress": "implicit", "sph.dt": 600.0, "sph.implicit_max_iter": 1,
+        "time.t_end": 600.0, "time.output_interval": 600.0}))
+    assert sim.num.linear_solver == "direct"
+    assert not sim.advance(600.0, 10)
+    assert sim.reason.startswith("step 1, t = 0 s")
+    assert "did not converge" in sim.reason and "after 1 linearisations" in sim.reason
+
+
+def test_the_default_linear_solver_follows_the_law():
+    mc = sph.numerics.SPHNumerics.from_scene(scenes.load("straight_coast", ["sph.stress=implicit"]))
+    ell = sph.numerics.SPHNumerics.from_scene(scene_from("straight_coast", {**ELLIPTICAL, "sph.stress": "implicit"}))
+    explicit = sph.numerics.SPHNumerics.from_scene(scenes.load("straight_coast"))
+    assert (mc.linear_solver, ell.linear_solver, explicit.linear_solver) == ("gmres", "direct", None)
+    assert "linear_solver" not in explicit.to_dict()
+
+
+def test_the_direct_solve_gives_the_same_bits_on_one_and_two_threads():
+    runs = []
+    for k in (1, 2):
+        sim = _jammed("direct")
+        sim.loop_threads = k
+        sim.advance(600.0, 10)
+        runs.append(sim)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for key in ("x", "y", "u", "v", "rho", "h"):
+        assert np.array_equal(runs[0].fields()[key], runs[1].fields()[key]), key
