@@ -28,11 +28,19 @@ from scipy.sparse.linalg import splu
 
 from . import implicit, implicit_matrix
 from .gmres import gmres
-from .implicit import MAX_HALVINGS, V_DU, V_DV, V_SXX, V_SYY, V_TXY, V_UN, V_UP, V_VN, V_VP, V_RU, V_RV
+from .implicit import MAX_HALVINGS, V_DU, V_DV, V_RU, V_RV, V_SXX, V_SYY, V_TXY, V_UN, V_UP, V_VN, V_VP
 from .implicit_operator import diagonal_blocks, field_terms, kernel_gradients
 from .neighbours import permute, resort_and_relist
-from .stepping import CODE_GRID, CODE_OK, CODE_SOLVE, close_step, first_flagged, landing_step, max_signal_speed
-from .stepping import planned_step
+from .stepping import (
+    CODE_GRID,
+    CODE_OK,
+    CODE_SOLVE,
+    close_step,
+    first_flagged,
+    landing_step,
+    max_signal_speed,
+    planned_step,
+)
 
 #: SuperLU's column ordering: the minimum degree on A^T + A (A's pattern is symmetric: particle i
 #: couples to j as j to i) fills in less than COLAMD on these matrices (docs/sph.md)

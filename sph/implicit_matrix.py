@@ -50,8 +50,8 @@ PER_ENTRY = 4
 
 
 @parallel
-def gradient_and_divergence_entries(x, y, vol, nl_start, nl, nl_img, nl_g, prm, g_row, g_col, g_val, d_row, d_col,
-                                    d_val):
+def gradient_and_divergence_entries(x, y, vol, nl_start, nl, nl_img, nl_g, prm, g_row, g_col, g_val,
+                                    d_row, d_col, d_val):
     """G's and D's triplets (see the module docstring), D with its factor ``-m``.
 
     List entry k (particle i, neighbour j) fills slots ``4 k .. 4 k + 3`` (the neighbour's

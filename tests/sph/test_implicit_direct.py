@@ -88,7 +88,8 @@ def test_a_direct_solve_that_does_not_converge_stops_the_run_with_its_residual()
 
 def test_the_default_linear_solver_follows_the_law():
     mc = sph.numerics.SPHNumerics.from_scene(scenes.load("straight_coast", ["sph.stress=implicit"]))
-    ell = sph.numerics.SPHNumerics.from_scene(scene_from("straight_coast", {**ELLIPTICAL, "sph.stress": "implicit"}))
+    ell_scene = scene_from("straight_coast", {**ELLIPTICAL, "sph.stress": "implicit"})
+    ell = sph.numerics.SPHNumerics.from_scene(ell_scene)
     explicit = sph.numerics.SPHNumerics.from_scene(scenes.load("straight_coast"))
     assert (mc.linear_solver, ell.linear_solver, explicit.linear_solver) == ("gmres", "direct", None)
     assert "linear_solver" not in explicit.to_dict()
