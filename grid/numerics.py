@@ -283,7 +283,7 @@ SECONDS_PER_ICE_CELL_STEP = 6.0e-3
 #: mEVP's wall time per cell of the box and per iteration, s: its loops visit every cell, so the
 #: box's cells times the iterations price a step (measured on mehlmann_box and rounded up for the
 #: shared machine: docs/grid.md, "Where the code's numbers come from")
-SECONDS_PER_CELL_ITERATION = 1.5e-7
+SECONDS_PER_CELL_ITERATION = 6e-8
 #: more cells than this and GridNumerics refuses the box
 MAX_CELLS = 4_000_000
 #: fields recorded per cell at each output (``Simulation.fields``: x y u v rho p eta mass area)
