@@ -123,9 +123,7 @@ def compare(
     sph = runner.execute(sc, "sph")
     after = resource.getrusage(resource.RUSAGE_SELF)
     # our CPU time includes the set-up (neighbour lists, loading the compiled kernels)
-    sph.diagnostics["cpu_time_with_setup_s"] = (after.ru_utime - before.ru_utime) + (
-        after.ru_stime - before.ru_stime
-    )
+    sph.diagnostics["cpu_time_with_setup_s"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return {
         "scene": scene,
         "t_end_s": float(t_end),
@@ -145,9 +143,7 @@ def compare(
     }
 
 
-def self_difference(
-    t_end: float = 60.0, *, output_interval: float | None = None, path=None, nice: int = 10
-) -> dict:
+def self_difference(t_end: float = 60.0, *, output_interval: float | None = None, path=None, nice: int = 10) -> dict:
     """SIMP's shipped experiment against SIMP run from ``nares_marquis``, to ``t_end`` (s) with
     outputs every ``output_interval`` (``t_end / 5``): at each output the largest and rms
     difference of the speed at matched particles, and the largest speed, m s^-1. The two differ
@@ -182,25 +178,19 @@ def self_difference(
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m comparisons.simp_compare", description=__doc__.splitlines()[0]
-    )
+    ap = argparse.ArgumentParser(prog="python -m comparisons.simp_compare", description=__doc__.splitlines()[0])
     ap.add_argument("--t-end", type=float, default=300.0, help="simulated seconds (default 300)")
     ap.add_argument("--output-interval", type=float, default=None, help="s between outputs (t_end / 10)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--simp", default=None, help=f"SIMP checkout (default ${simp_peer.ENV})")
     ap.add_argument("--json", default=None, help="write the result here (default: stdout)")
-    ap.add_argument(
-        "--self", action="store_true", help="SIMP's shipped run against SIMP from our scene instead"
-    )
+    ap.add_argument("--self", action="store_true", help="SIMP's shipped run against SIMP from our scene instead")
     args = ap.parse_args(argv)
     try:
         if args.self:
             res = self_difference(args.t_end, output_interval=args.output_interval, path=args.simp)
         else:
-            res = compare(
-                args.t_end, output_interval=args.output_interval, path=args.simp, threads=args.threads
-            )
+            res = compare(args.t_end, output_interval=args.output_interval, path=args.simp, threads=args.threads)
     except simp_peer.SimpError as err:
         print(f"simp_compare: error: {err}", file=sys.stderr)
         return 2

@@ -56,8 +56,22 @@ def assemble(sim, dt: float) -> sp.csr_matrix:
     g_row, g_col = np.empty(entries, np.int64), np.empty(entries, np.int64)
     d_row, d_col = np.empty(entries, np.int64), np.empty(entries, np.int64)
     g_val, d_val = np.empty(entries), np.empty(entries)
-    implicit_matrix.gradient_and_divergence_entries(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img,
-                                                    sim.nl_g, sim.prm, g_row, g_col, g_val, d_row, d_col, d_val)
+    implicit_matrix.gradient_and_divergence_entries(
+        sim.x,
+        sim.y,
+        sim.vol,
+        sim.nl_start,
+        sim.nl,
+        sim.nl_img,
+        sim.nl_g,
+        sim.prm,
+        g_row,
+        g_col,
+        g_val,
+        d_row,
+        d_col,
+        d_val,
+    )
     t_val, b_val = np.empty((n, 3, 4)), np.empty((n, 2, 2))
     implicit_matrix.stress_and_local_blocks(sim.prm, sim.co, t_val, b_val)
     G = sp.csr_matrix((g_val, (g_row, g_col)), shape=(4 * n, 2 * n))
@@ -73,9 +87,34 @@ def _residual(sim, dt):
     one in ``vec[V_UP], vec[V_VP]``: ``(max |R|, sum R.R)``, the model's R in ``vec[V_RU], vec[V_RV]``."""
     vec = sim.vec
     return implicit.evaluate_residual(
-        sim.x, sim.y, sim.u, sim.v, vec[V_UP], vec[V_VP], vec[V_UN], vec[V_VN], sim.rho, sim.vol, sim.vpm, sim.apm,
-        sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, sim.segs, sim.arcs, dt, sim.co, vec[V_SXX], vec[V_SYY],
-        vec[V_TXY], vec[V_RU], vec[V_RV], sim.red)
+        sim.x,
+        sim.y,
+        sim.u,
+        sim.v,
+        vec[V_UP],
+        vec[V_VP],
+        vec[V_UN],
+        vec[V_VN],
+        sim.rho,
+        sim.vol,
+        sim.vpm,
+        sim.apm,
+        sim.nl_start,
+        sim.nl,
+        sim.nl_img,
+        sim.nl_g,
+        sim.prm,
+        sim.segs,
+        sim.arcs,
+        dt,
+        sim.co,
+        vec[V_SXX],
+        vec[V_SYY],
+        vec[V_TXY],
+        vec[V_RU],
+        vec[V_RV],
+        sim.red,
+    )
 
 
 def _direct_correction(sim, dt):
@@ -96,14 +135,43 @@ def _gmres_correction(sim, dt, forcing):
     GMRES iterations."""
     v = sim.vec
     diagonal_blocks(sim.x, sim.y, sim.vol, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, sim.co)
-    return gmres(sim.x, sim.y, sim.rho, sim.vol, sim.vpm, sim.apm, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g,
-                 sim.prm, sim.segs, sim.arcs, dt, sim.co, v[V_RU], v[V_RV], v[V_DU], v[V_DV], v[implicit.V_ZU],
-                 v[implicit.V_ZV], v[implicit.V_WU], v[implicit.V_WV], v[V_SXX], v[V_SYY], v[V_TXY], sim.kb, sim.hs,
-                 sim.red, forcing)
+    return gmres(
+        sim.x,
+        sim.y,
+        sim.rho,
+        sim.vol,
+        sim.vpm,
+        sim.apm,
+        sim.nl_start,
+        sim.nl,
+        sim.nl_img,
+        sim.nl_g,
+        sim.prm,
+        sim.segs,
+        sim.arcs,
+        dt,
+        sim.co,
+        v[V_RU],
+        v[V_RV],
+        v[V_DU],
+        v[V_DV],
+        v[implicit.V_ZU],
+        v[implicit.V_ZV],
+        v[implicit.V_WU],
+        v[implicit.V_WV],
+        v[V_SXX],
+        v[V_SYY],
+        v[V_TXY],
+        sim.kb,
+        sim.hs,
+        sim.red,
+        forcing,
+    )
 
 
-def implicit_step(sim, dt: float, t: float, out: np.ndarray, solver: str = "direct",
-                  history: list | None = None) -> bool:
+def implicit_step(
+    sim, dt: float, t: float, out: np.ndarray, solver: str = "direct", history: list | None = None
+) -> bool:
     """One implicit step of ``sim`` at its current positions, as ``sph.implicit.implicit_step``
     (the same arguments held by ``sim``; ``t`` the time the step ends at), each correction by
     ``solver``: ``"direct"`` (SuperLU) or ``"gmres"`` (the compiled step's own, with its
@@ -174,9 +242,31 @@ def advance(sim, t_target: float, max_steps: int):
         dt, landing = landing_step(t, planned, t_target)
         if implicit._displacement(sim.x, sim.y, sim.x_ref, sim.y_ref) > 0.25 * prm.skin * prm.skin:
             ok, sim.cell_start, sim.nl, sim.nl_img, sim.nl_g = resort_and_relist(
-                sim.x, sim.y, sim.u, sim.v, sim.ax, sim.ay, sim.rho, sim.drho, sim.order, sim.x_ref, sim.y_ref,
-                sim.pcell, sim.cell_start, sim.keys, sim.perm, sim.scratch_f, sim.scratch_i, sim.grid_f, sim.grid_i,
-                sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, prm)
+                sim.x,
+                sim.y,
+                sim.u,
+                sim.v,
+                sim.ax,
+                sim.ay,
+                sim.rho,
+                sim.drho,
+                sim.order,
+                sim.x_ref,
+                sim.y_ref,
+                sim.pcell,
+                sim.cell_start,
+                sim.keys,
+                sim.perm,
+                sim.scratch_f,
+                sim.scratch_i,
+                sim.grid_f,
+                sim.grid_i,
+                sim.nl_start,
+                sim.nl,
+                sim.nl_img,
+                sim.nl_g,
+                prm,
+            )
             if not ok:
                 return taken, CODE_GRID, 0
             for a in (sim.p, sim.eta) + ((sim.vpm, sim.apm) if prm.field_forcing else ()):
@@ -193,8 +283,29 @@ def advance(sim, t_target: float, max_steps: int):
             red[0, 0] = r
             return taken, CODE_SOLVE, 0
         idiag[implicit.I_RES_MAX] = max(idiag[implicit.I_RES_MAX], out[implicit.O_RES])
-        implicit._finish(sim.x, sim.y, sim.u, sim.v, sim.rho, sim.apm, sim.p, sim.eta, sim.ax, sim.ay, sim.drho, sim.co,
-                         sim.vec[V_UN], sim.vec[V_VN], sim.segs, sim.arcs, sim.verts, prm, dt, sim.flags, red)
+        implicit._finish(
+            sim.x,
+            sim.y,
+            sim.u,
+            sim.v,
+            sim.rho,
+            sim.apm,
+            sim.p,
+            sim.eta,
+            sim.ax,
+            sim.ay,
+            sim.drho,
+            sim.co,
+            sim.vec[V_UN],
+            sim.vec[V_VN],
+            sim.segs,
+            sim.arcs,
+            sim.verts,
+            prm,
+            dt,
+            sim.flags,
+            red,
+        )
         n_bad, err_hi, fastest = close_step(red, sim.diag, dt, landing)
         st[0] = t_target if landing else t + dt
         st[2] = dt

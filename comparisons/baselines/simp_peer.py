@@ -121,9 +121,7 @@ def commit_of(path: str | os.PathLike | None = None) -> str | None:
     """The checkout's git commit, or None when it is not a git work tree."""
     root = checkout(path)
     try:
-        out = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
-        )
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, check=True)
     except (OSError, subprocess.CalledProcessError):
         return None
     return out.stdout.strip() or None
@@ -188,17 +186,13 @@ def settings(scene: scenes.Scene) -> Settings:
     if rh.kind != "elliptical":
         _refuse("rheology.kind", rh.kind, '"elliptical" only (SIMP\'s Mohr-Coulomb option is unmaintained)')
     if rh.regularisation != "max":
-        _refuse(
-            "rheology.regularisation", rh.regularisation, 'SIMP takes max(Delta, delta_min) ("max" only)'
-        )
+        _refuse("rheology.regularisation", rh.regularisation, 'SIMP takes max(Delta, delta_min) ("max" only)')
     if not scene.wind.uniform:
         _refuse("wind.kind", scene.wind.kind, 'SIMP\'s wind is uniform ("uniform" only)')
     if scene.ocean.kind == "gyre":
         _refuse("ocean.kind", "gyre", 'SIMP\'s current is uniform ("rest" or "uniform")')
     if ice.floes:
-        _refuse(
-            "ice.floes", f"{len(ice.floes)} floes", "SIMP places particles on a lattice (a region only)"
-        )
+        _refuse("ice.floes", f"{len(ice.floes)} floes", "SIMP places particles on a lattice (a region only)")
     if any(v != 0.0 for v in ice.velocity):
         _refuse("ice.velocity", list(ice.velocity), "SIMP starts at rest ([0, 0] only)")
     if ice.thickness_amplitude != 0.0:
@@ -310,8 +304,7 @@ def _check_on_edges(coast, lo_x: float, hi_y: float, d: float) -> None:
             _refuse(
                 "coast.points",
                 [[ax, ay], [bx, by]],
-                "SIMP's walls follow its mask's cell edges: segments along x or y, "
-                "half a spacing from the sites",
+                "SIMP's walls follow its mask's cell edges: segments along x or y, half a spacing from the sites",
             )
 
 
@@ -324,9 +317,7 @@ def _set(text: str, name: str, value: str, source: str) -> str:
     pattern = re.compile(rf"(?im)(\b{re.escape(name)}\s*=\s*)(.+?)(\s*,\s*&|\s*\)\s*$|\s*$)")
     found = pattern.findall(text)
     if len(found) != 1:
-        raise SimpError(
-            f"{source}: {name} = ... found {len(found)} times, expected once (SIMP {COMMIT[:7]})"
-        )
+        raise SimpError(f"{source}: {name} = ... found {len(found)} times, expected once (SIMP {COMMIT[:7]})")
     return pattern.sub(lambda m: m.group(1) + value + m.group(3), text, count=1)
 
 
@@ -427,14 +418,10 @@ def write_sources(
         count=1,
     )
     if k != 1:
-        raise SimpError(
-            f"integration/time_integration.f90: the end of the time loop not found (SIMP {COMMIT[:7]})"
-        )
+        raise SimpError(f"integration/time_integration.f90: the end of the time loop not found (SIMP {COMMIT[:7]})")
     ti.write_text(text)
     main = src / "simp.f90"
-    main.write_text(
-        re.sub(r"(?m)^(\s*output_folder\s*=\s*)'[^']*'", rf"\1'{OUTPUT}'", main.read_text(), count=1)
-    )
+    main.write_text(re.sub(r"(?m)^(\s*output_folder\s*=\s*)'[^']*'", rf"\1'{OUTPUT}'", main.read_text(), count=1))
     if s is None:
         return src
     patch("modules/data_variables.f90", {k: _f(v) for k, v in s.constants.items()})
@@ -455,8 +442,7 @@ def build(src: Path, build_dir: Path) -> Path:
     obj = build_dir / "obj"
     obj.mkdir(parents=True, exist_ok=True)
     cmds = [
-        [fc, *FFLAGS, f"-J{obj}", "-c", str(src / "modules" / f"{m}.f90"), "-o", str(obj / f"{m}.o")]
-        for m in MODULES
+        [fc, *FFLAGS, f"-J{obj}", "-c", str(src / "modules" / f"{m}.f90"), "-o", str(obj / f"{m}.o")] for m in MODULES
     ]
     others = sorted(f for folder in FOLDERS for f in (src / folder).glob("*.f90")) + [src / "simp.f90"]
     cmds += [[fc, *FFLAGS, f"-I{obj}", "-c", str(f), "-o", str(obj / f"{f.stem}.o")] for f in others]
@@ -519,9 +505,7 @@ class Execution:
         return int(it) + max(int(extra), 1)
 
 
-def execute(
-    exe: Path, run_dir: Path, *, threads: int = 1, nice: int = 10, timeout_s: float | None = None
-) -> Execution:
+def execute(exe: Path, run_dir: Path, *, threads: int = 1, nice: int = 10, timeout_s: float | None = None) -> Execution:
     """Run SIMP's executable in ``run_dir`` (it writes below ``$PWD/fortran/data``), on
     ``threads`` OpenMP threads at ``nice``; its wall and CPU time (user + system)."""
     (run_dir / "fortran" / "data").mkdir(parents=True, exist_ok=True)
@@ -531,9 +515,7 @@ def execute(
     cmd = (["nice", "-n", str(int(nice))] if nice else []) + [str(exe)]
     with open(run_dir / "simp.log", "w") as log:
         try:
-            r = subprocess.run(
-                cmd, cwd=run_dir, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s
-            )
+            r = subprocess.run(cmd, cwd=run_dir, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s)
             code = r.returncode
         except subprocess.TimeoutExpired:
             code = -9
@@ -563,19 +545,14 @@ def read_outputs(out_dir: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     return t[:k], f
 
 
-def to_result(
-    scene: scenes.Scene, s: Settings, t: np.ndarray, raw: dict, ex: Execution, commit: str | None
-):
+def to_result(scene: scenes.Scene, s: Settings, t: np.ndarray, raw: dict, ex: Execution, commit: str | None):
     """SIMP's outputs as a :class:`comparisons.runner.RunResult` of ``scene`` (``method = "simp"``):
     columns in our initial particle order, the initial state prepended at t = 0, ``p`` the
     strength ``P* h exp(-C (1 - A))`` (SIMP's own replacement pressure is ``p_r``), ``rho`` the
     areal mass over the floe thickness as ours, ``area`` m / (rho_ice h)."""
     sites = scene.particle_sites()
     d = s.resolution
-    key = {
-        (int(round((x - s.x_mingeom) / d)), int(round((s.y_maxgeom - y) / d))): j
-        for j, (x, y) in enumerate(sites)
-    }
+    key = {(int(round((x - s.x_mingeom) / d)), int(round((s.y_maxgeom - y) / d))): j for j, (x, y) in enumerate(sites)}
     # SIMP numbers the mask's cells y row by y row from the top, x fastest (initialize.f90:495-516)
     rows, cols = np.nonzero(s.map.T)
     simp_cells = list(zip(cols, rows))
@@ -606,11 +583,7 @@ def to_result(
     fields["rho"] = fields["particle_mass"] / area / ph.h_ice
     tt = np.concatenate([[0.0], t])
     ok = ex.returncode == 0 and np.all(np.isfinite(fields["x"]))
-    reason = (
-        ""
-        if ok
-        else f"SIMP exited with status {ex.returncode}" + ("" if ex.returncode else ": non-finite output")
-    )
+    reason = "" if ok else f"SIMP exited with status {ex.returncode}" + ("" if ex.returncode else ": non-finite output")
     params = {
         "peer": "simp",
         "commit": commit,
@@ -664,8 +637,11 @@ def run(
     try:
         t0 = time.perf_counter()
         # SIMP prints three lines a printed step: every step for short runs, about 20000 in all
-        dt0 = s.constants["rho_ice"] * (3 * s.resolution) ** 2 * s.constants["delta_min"] / (
-            s.constants["P_star"] + s.constants["T_star"]
+        dt0 = (
+            s.constants["rho_ice"]
+            * (3 * s.resolution) ** 2
+            * s.constants["delta_min"]
+            / (s.constants["P_star"] + s.constants["T_star"])
         )
         every = max(1, int(t_end / dt0 / 20000))
         src = write_sources(root, tmp, s, t_end=t_end, save_step=save, print_step=every)
@@ -704,9 +680,7 @@ def shipped(
     root = checkout(path)
     tmp = Path(tempfile.mkdtemp(prefix="simp-shipped-", dir=work_dir))
     t0 = time.perf_counter()
-    src = write_sources(
-        root, tmp, None, t_end=t_end, save_step=save_step, print_step=print_step, int_stat=int_stat
-    )
+    src = write_sources(root, tmp, None, t_end=t_end, save_step=save_step, print_step=print_step, int_stat=int_stat)
     exe = build(src, tmp)
     build_s = time.perf_counter() - t0
     ex = execute(exe, tmp / "run", threads=threads, nice=nice, timeout_s=timeout_s)

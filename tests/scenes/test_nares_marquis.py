@@ -8,9 +8,7 @@ import scenes
 
 # domain.f90's mask (21 x 21 cells of 30 km; cell (m, n) centred at x = -195 km + 30 km m,
 # y = 525 km - 30 km n): the basin m = 2..11, n = 7..16 and the channel m = 6..7, n = 17..19.
-SIMP_CELLS = [(m, n) for n in range(7, 17) for m in range(2, 12)] + [
-    (m, n) for n in range(17, 20) for m in (6, 7)
-]
+SIMP_CELLS = [(m, n) for n in range(7, 17) for m in range(2, 12)] + [(m, n) for n in range(17, 20) for m in (6, 7)]
 
 
 def simp_sites() -> np.ndarray:

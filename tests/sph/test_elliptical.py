@@ -58,7 +58,7 @@ def _free_drift(stress, rheology, hours=3.0, linear_solver=None):
     "stress,rheology,linear_solver",
     [
         ("explicit", "elliptical", None),
-        ("implicit", "elliptical", None),   # the direct solve, the ellipse's default
+        ("implicit", "elliptical", None),  # the direct solve, the ellipse's default
         ("implicit", "elliptical", "gmres"),
         ("explicit", "mohr_coulomb", None),
         ("implicit", "mohr_coulomb", None),

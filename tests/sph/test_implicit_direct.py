@@ -31,9 +31,9 @@ def _pack(rheology):
 def test_the_assembled_operator_is_the_matrix_free_operator(rheology):
     sim = _pack(rheology)
     assert sim.prm.periodic and sim.prm.has_walls
-    assert np.any(sim.nl_img != 0)   # periodic images among the neighbours
+    assert np.any(sim.nl_img != 0)  # periodic images among the neighbours
     dt, step = implicit_linearisation(sim)
-    assert np.ptp(sim.co[op.B11]) > 0   # walls (and drag) make the local blocks differ
+    assert np.ptp(sim.co[op.B11]) > 0  # walls (and drag) make the local blocks differ
     A = implicit_direct.assemble(sim, dt)
     rng = np.random.default_rng(5)
     for _ in range(3):
@@ -77,9 +77,20 @@ def test_the_direct_solve_converges_on_a_jammed_pack_where_gmres_stalls():
 
 
 def test_a_direct_solve_that_does_not_converge_stops_the_run_with_its_residual():
-    sim = sph.Simulation(scene_from("straight_coast", {
-        **ELLIPTICAL, **QUADRATIC, "sph.stress": "implicit", "sph.dt": 600.0, "sph.implicit_max_iter": 1,
-        "time.t_end": 600.0, "time.output_interval": 600.0}))
+    sim = sph.Simulation(
+        scene_from(
+            "straight_coast",
+            {
+                **ELLIPTICAL,
+                **QUADRATIC,
+                "sph.stress": "implicit",
+                "sph.dt": 600.0,
+                "sph.implicit_max_iter": 1,
+                "time.t_end": 600.0,
+                "time.output_interval": 600.0,
+            },
+        )
+    )
     assert sim.num.linear_solver == "direct"
     assert not sim.advance(600.0, 10)
     assert sim.reason.startswith("step 1, t = 0 s")
