@@ -296,6 +296,12 @@ SPH_BYTES_PER_PARTICLE = 720.0
 #: Wall time per particle-step, s, on one core (the loop of a run below PARALLEL_MIN_PARTICLES) and
 #: on all, measured by ``broken-ice bench`` (docs/bench.json "sizes").
 SPH_SECONDS_PER_PARTICLE_STEP = {1: 3.1e-7, "all": 1.6e-7}
+#: Wall time per particle-step of the implicit step, s, by ``linear_solver``: its Newton
+#: corrections, each a linear solve (docs/sph.md, "The direct solve"). "gmres": the Mohr-Coulomb
+#: fingerprint runs (corner 5.6e-6, strait 8.8e-6), rounded up. "direct": the strait at e = 2
+#: (39 corrections a step of assembly, factorisation and line search, 4.1-9.5 ms per particle; the
+#: straight coast's 5 corrections cost 0.7 ms), so the guard prices the hard case.
+SPH_IMPLICIT_SECONDS_PER_PARTICLE_STEP = {"gmres": 1e-5, "direct": 5e-3}
 
 
 def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
@@ -339,6 +345,8 @@ def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:
             )
     steps = math.ceil(scene.time.t_end / dt)
     rate = SPH_SECONDS_PER_PARTICLE_STEP[1 if n < PARALLEL_MIN_PARTICLES or num.threads == 1 else "all"]
+    if num.stress == "implicit":
+        rate = SPH_IMPLICIT_SECONDS_PER_PARTICLE_STEP[num.linear_solver]
     return {
         "count": n,
         "what": "particles",
