@@ -333,30 +333,21 @@ class EllipticalSimulation(Simulation):
         if np.any(self.h[self.mesh.sea == 0] != 0.0):
             return self._fail(dt, "ice on a land cell")
 
+    def viscosities_at(self, u, v):
+        """The law's strength, viscosities, replacement pressure and strain rates at the velocities
+        ``(u, v)`` (faces) and the step's h, A, into the work arrays (``grid.elliptical.viscosities``)."""
+        m, w = self.mesh, self.w
+        elliptical.viscosities(
+            self.h, self.A, m.sea, m.uwater, m.vwater, u, v, self.ep,
+            w.P, w.zeta, w.eta, w.P_r, w.e11, w.e22, w.e12, w.cok, w.eta_z,
+        )  # fmt: skip
+
     # -- outputs ---------------------------------------------------------------------------------
     def _strain_and_stress(self):
         """Strength, viscosities, strain rates and the stress (the VP stress of the velocities under
         Picard, the iterated one under mEVP) on the cells; s12 at the corners."""
-        m, w, ep = self.mesh, self.w, self.ep
-        elliptical.viscosities(
-            self.h,
-            self.A,
-            m.sea,
-            m.uwater,
-            m.vwater,
-            self.u,
-            self.v,
-            ep,
-            w.P,
-            w.zeta,
-            w.eta,
-            w.P_r,
-            w.e11,
-            w.e22,
-            w.e12,
-            w.cok,
-            w.eta_z,
-        )
+        w = self.w
+        self.viscosities_at(self.u, self.v)
         s11, s22, s12 = np.zeros_like(self.h), np.zeros_like(self.h), np.zeros_like(self.s12)
         if self.num.solver == "mevp":
             s11[:] = 0.5 * (self.s1 + self.s2)
@@ -476,25 +467,7 @@ class _PicardSystem:
     def linearise(self, x, pressure_at_start: bool = False):
         s, w, m, ep = self.sim, self.sim.w, self.sim.mesh, self.sim.ep
         kernels.scatter(x, w.uid, w.vid, w.uk, w.vk)
-        elliptical.viscosities(
-            s.h,
-            s.A,
-            m.sea,
-            m.uwater,
-            m.vwater,
-            w.uk,
-            w.vk,
-            ep,
-            w.P,
-            w.zeta,
-            w.eta,
-            w.P_r,
-            w.e11,
-            w.e22,
-            w.e12,
-            w.cok,
-            w.eta_z,
-        )
+        s.viscosities_at(w.uk, w.vk)
         rows, cols, vals, b, diag = elliptical.assemble(
             s.h,
             s.A,
