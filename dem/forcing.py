@@ -19,6 +19,25 @@ none), so ``Gamma = -C_w cos b w int_0^r rho^2 2 pi rho drho = -C_w cos b w pi r
 A translation adds a uniform stress (no torque about the centroid) and the spin adds no net
 force (``int k x r' dA = 0``), so the two decouple. With ``I = rho h pi r^4 / 2``,
 ``dw/dt = -C_w cos(b) w / (rho h)``: spin decays with the same e-folding time as drift.
+
+Quadratic drag (``physics.drag = "quadratic"``, the field's law of scenes/params.py). A floe is
+solid ice, A = 1 on its area, and the water is at rest, so Eq. 2 and Eq. 3 become::
+
+    A tau_a = A rho_a C_da |U_a| R(a) U_a                (constant: a uniform wind)
+    -A tau_w = A rho_w C_dw |u| R(b) (-u)                 (:func:`quadratic_water_drag_force`)
+
+which is the linear form with ``C_a -> rho_a C_da |U_a|`` and ``C_w -> rho_w C_dw |u|``. Its
+torque (:func:`quadratic_water_drag_torque`): the bottom at r' moves at ``v_local = w k x r'``,
+of speed ``|w| r'``, so ``tau_w = -rho_w C_dw |w| r' R(b) v_local = -rho_w C_dw |w| w r'
+(cos b k x r' - sin b r')``. The torque density ``r' x tau_w`` has z-component
+``-rho_w C_dw cos b |w| w r'^3``, and ``Gamma = -rho_w C_dw cos b |w| w int_0^r rho^3 2 pi rho
+drho = -rho_w C_dw cos b |w| w 2 pi r^5 / 5``. With ``I = rho h pi r^4 / 2`` a lone spinning floe
+obeys ``dw/dt = -k |w| w``, ``k = 4 rho_w C_dw cos(b) r / (5 rho h)``, so
+``w(t) = w0 / (1 + k |w0| t)``: the spin-down slows as the spin falls, and a larger floe stops
+sooner (k grows with r, unlike the linear rate). The law is not linear, so translation and spin
+no longer decouple exactly (``|u + w k x r'|`` mixes them); the floe takes the force of its
+centre's velocity and the torque of its spin alone, each exact when the other motion is zero.
+The spin adds no net force (the integrand is odd in r'), as in the linear law.
 """
 
 from __future__ import annotations
@@ -32,14 +51,36 @@ from scenes import Scene, wind_drag
 
 from .jit import JIT
 
-Forcing = namedtuple("Forcing", "tau_ax tau_ay C_w cos_b sin_b f use_wind use_drag use_coriolis")
-Forcing.__doc__ = """External forcing: wind stress (N m^-2), C_w (kg m^-2 s^-1), cos/sin beta,
-f (s^-1), and which terms the scene needs."""
+Forcing = namedtuple(
+    "Forcing", "tau_ax tau_ay C_w cos_b sin_b f use_wind use_drag use_coriolis quadratic rho_w_C_dw"
+)
+Forcing.__doc__ = """External forcing: wind stress (N m^-2), C_w (kg m^-2 s^-1; 0 with quadratic
+drag), cos/sin beta, f (s^-1), which terms the scene needs, whether the water drag is quadratic
+and its ``rho_w C_dw`` (kg m^-3; 0 with linear drag)."""
 
 
 def scene_forcing(scene: Scene) -> Forcing:
-    """The forcing of a scene: its wind stress, drag and Coriolis, each used only when nonzero."""
+    """The forcing of a scene: its wind stress, drag and Coriolis, each used only when nonzero.
+
+    With quadratic drag the wind stress is ``rho_a C_da |U_a| R(alpha) U_a`` (per unit floe
+    area, A = 1) and the water drag's coefficient ``rho_w C_dw`` (the module docstring)."""
     ph = scene.physics
+    if ph.quadratic:
+        tau_ax, tau_ay = quadratic_wind_stress(scene)
+        rho_w_C_dw = ph.rho_w * ph.C_dw
+        return Forcing(
+            tau_ax,
+            tau_ay,
+            0.0,
+            math.cos(ph.beta),
+            math.sin(ph.beta),
+            ph.f,
+            bool(tau_ax != 0.0 or tau_ay != 0.0),
+            bool(rho_w_C_dw > 0.0),
+            bool(ph.f != 0.0),
+            True,
+            rho_w_C_dw,
+        )
     tau_ax, tau_ay = wind_drag(ph, scene.wind)
     return Forcing(
         tau_ax,
@@ -51,7 +92,18 @@ def scene_forcing(scene: Scene) -> Forcing:
         bool(tau_ax != 0.0 or tau_ay != 0.0),
         bool(ph.C_w > 0.0),
         bool(ph.f != 0.0),
+        False,
+        0.0,
     )
+
+
+def quadratic_wind_stress(scene: Scene) -> tuple[float, float]:
+    """Quadratic air stress on solid ice, ``rho_a C_da |U_a| R(alpha) U_a``, N m^-2 (the law of
+    scenes/params.py with A = 1; a uniform wind, so one value for every floe)."""
+    ph, wind = scene.physics, scene.wind
+    ca, sa = math.cos(ph.alpha), math.sin(ph.alpha)
+    k = ph.rho_a * ph.C_da * math.hypot(wind.U, wind.V)
+    return k * (wind.U * ca - wind.V * sa), k * (wind.U * sa + wind.V * ca)
 
 
 @njit(**JIT)
@@ -90,6 +142,24 @@ def water_drag_torque(w, r, C_w, cos_b):
 
 
 @njit(**JIT)
+def quadratic_water_drag_force(u, v, area, rho_w_C_dw, cos_b, sin_b):
+    """Quadratic water drag on a floe in water at rest, ``A rho_w C_dw |u| R(b) (-u)``, N.
+
+    The linear :func:`water_drag_force` with ``C_w = rho_w C_dw |u|``; u, v in m s^-1,
+    ``rho_w_C_dw`` in kg m^-3.
+    """
+    k = area * rho_w_C_dw * math.sqrt(u * u + v * v)
+    return k * (v * sin_b - u * cos_b), -k * (v * cos_b + u * sin_b)
+
+
+@njit(**JIT)
+def quadratic_water_drag_torque(w, r, rho_w_C_dw, cos_b):
+    """Quadratic water-drag torque on a floe spinning at w (s^-1),
+    ``-rho_w C_dw cos(b) |w| w 2 pi r^5 / 5``, N m (derived in the module docstring)."""
+    return -rho_w_C_dw * cos_b * abs(w) * w * 2.0 * math.pi * r**5 / 5.0
+
+
+@njit(**JIT)
 def add_external(u, v, w, r, m, area, forcing, fcx, fcy, tcz):
     """Total force and torque on a floe: its contact sums ``(fcx, fcy, tcz)`` (N, N m) plus the
     terms the scene needs.
@@ -100,8 +170,12 @@ def add_external(u, v, w, r, m, area, forcing, fcx, fcy, tcz):
     if forcing.use_wind:
         wx, wy = wind_drag_force(area, forcing.tau_ax, forcing.tau_ay)
     if forcing.use_drag:
-        dx, dy = water_drag_force(u, v, area, forcing.C_w, forcing.cos_b, forcing.sin_b)
-        dtq = water_drag_torque(w, r, forcing.C_w, forcing.cos_b)
+        if forcing.quadratic:
+            dx, dy = quadratic_water_drag_force(u, v, area, forcing.rho_w_C_dw, forcing.cos_b, forcing.sin_b)
+            dtq = quadratic_water_drag_torque(w, r, forcing.rho_w_C_dw, forcing.cos_b)
+        else:
+            dx, dy = water_drag_force(u, v, area, forcing.C_w, forcing.cos_b, forcing.sin_b)
+            dtq = water_drag_torque(w, r, forcing.C_w, forcing.cos_b)
     if forcing.use_coriolis:
         cx, cy = coriolis_force(u, v, m, forcing.f)
     # Eq. 35 (signs of Eqs. 4-5) and Eq. 36: one visible sum.

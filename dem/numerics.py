@@ -1,7 +1,8 @@
 """Numerics of the discrete methods: the ``[dem]`` and ``[pymunk]`` sections, validated.
 
-The physical constants (rho, h_ice, C_a, C_w, f, the turning angles, the coast friction
-``coast.mu``) come from the scene; these sections hold only how the floes are simulated.
+The physical constants (rho, h_ice, C_a, C_w or the quadratic drag's rho_a, C_da, rho_w,
+C_dw, f, the turning angles, the coast friction ``coast.mu``, 0 on a free-slip coast) come from
+the scene; these sections hold only how the floes are simulated.
 
 ``[dem]`` (defaults in brackets; Section 5 of Gutfraind & Savage 1997 and docs/physics.md):
 
@@ -15,7 +16,7 @@ The physical constants (rho, h_ice, C_a, C_w, f, the turning angles, the coast f
   the tangential stiffness ``KT0 = KT0_over_K1 K1`` scales with it.
 * ``e`` [0.7]: coefficient of restitution, in (0, 1].
 * ``mu`` [0.3]: floe-floe Coulomb friction coefficient of the incrementally slipping model.
-  Floe-coast contacts use the scene's ``coast.mu``.
+  Floe-coast contacts use the scene's ``coast.mu`` (0 on a free-slip coast: normal spring only).
 * ``KT0_over_K1`` [1/3]: initial tangential stiffness over K1. Not given anywhere we found;
   1/3 gives equal normal (loading) and tangential periods for equal disks with I = m r^2/2.
 * ``gamma_t`` [1/3]: exponent of the tangential stiffness decay (Mindlin & Deresiewicz).
@@ -46,7 +47,8 @@ the velocity-Verlet limit of 2. The period goes as ``K1^(-1/2)``, and so does th
 a stiffer contact costs ``sqrt(K1)`` in steps.
 
 The automatic stiffness (:func:`auto_K1`): the largest contact force a wind-driven pack puts on a
-floe is taken as the wind stress ``C_a |U_a|`` (Eq. 2, the paper's linear law) on a column of ice
+floe is taken as the wind stress ``C_a |U_a|`` (Eq. 2, the paper's linear law; ``rho_a C_da |U_a|^2``
+with quadratic drag, :func:`wind_stress`) on a column of ice
 one largest floe diameter wide and as long as the ice field's extent along the wind, the whole
 fetch pressed against one floe; ``K1 = F / (OVERLAP_TARGET r_min)`` then keeps a floe of the
 smallest radius pressed by it within the target. In the coast scenes it gives 37x (straight
@@ -128,9 +130,10 @@ OVERLAP_TARGET = 0.01
 
 def pressing_force(scene: Scene) -> float:
     """The largest contact force the wind can press on one floe against the coast, N: the wind
-    stress ``C_a |U_a|`` (Eq. 2) on a column of ice one largest floe diameter wide and as long as
-    the ice's extent along the wind (the extent of its bounding box projected on the wind
-    direction). Zero without a coast (nothing to press against) or without wind."""
+    stress (:func:`wind_stress`: ``C_a |U_a|``, Eq. 2, or the quadratic ``rho_a C_da |U_a|^2``)
+    on a column of ice one largest floe diameter wide and as long as the ice's extent along the
+    wind (the extent of its bounding box projected on the wind direction). Zero without a coast
+    (nothing to press against) or without wind."""
     if scene.coast is None:
         return 0.0
     ice, wind = scene.ice, scene.wind
@@ -140,7 +143,17 @@ def pressing_force(scene: Scene) -> float:
         fetch = abs(x1 - x0) * abs(math.cos(wind.zeta)) + abs(y1 - y0) * abs(math.sin(wind.zeta))
     else:  # a wind turning over the field: its largest extent
         fetch = math.hypot(x1 - x0, y1 - y0)
-    return scene.physics.C_a * abs(wind.speed) * fetch * d_max
+    return wind_stress(scene) * fetch * d_max
+
+
+def wind_stress(scene: Scene) -> float:
+    """The magnitude of the air stress on solid ice, N m^-2: ``C_a |U_a|`` (Eq. 2, the paper's
+    linear law) or ``rho_a C_da |U_a|^2`` (the field's quadratic law, A = 1); the turning angle
+    does not change it."""
+    ph, speed = scene.physics, abs(scene.wind.speed)
+    if ph.quadratic:
+        return ph.rho_a * ph.C_da * speed * speed
+    return ph.C_a * speed
 
 
 def auto_K1(scene: Scene) -> float:

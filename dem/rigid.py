@@ -65,7 +65,7 @@ class PymunkSimulation(FloeRun):
 
         self._pymunk = pymunk
         self._batch = pymunk.batch
-        check_forcing(scene)
+        check_forcing(scene, self.method)
         self.scene = scene
         self.num = num = PymunkNumerics.from_scene(scene, numerics)
         ph = scene.physics

@@ -8,24 +8,56 @@ import numpy as np
 from scenes import Scene, SceneError
 
 
-def check_forcing(scene: Scene) -> None:
-    """Refuse what the discrete methods do not model (the continua's field laws), naming the
-    field: the floes feel the paper's linear drag of a uniform wind over water at rest, against
-    coasts with Coulomb friction."""
-    if scene.physics.quadratic:
-        raise SceneError("physics.drag", scene.physics.drag, 'the DEM and pymunk take the linear drag only ("linear")')
+def check_forcing(scene: Scene, method: str) -> None:
+    """Refuse what the discrete methods do not model, naming the field.
+
+    Both take a uniform wind over water at rest. The DEM (``method = "dem"``) takes the paper's
+    linear drag or the field's quadratic drag, and coasts with Coulomb friction or free slip
+    (:func:`coast_friction`); the rigid-body baseline (``"pymunk"``) the paper's linear drag and
+    Coulomb coasts only: its drag is the DEM's :mod:`dem.forcing` handed to pymunk, which we have
+    not checked against the quadratic law's closed forms, and its coasts are pymunk segments whose
+    friction we have only set, not tested, at zero.
+    """
+    dem = method == "dem"
+    if scene.physics.quadratic and not dem:
+        raise SceneError(
+            "physics.drag",
+            scene.physics.drag,
+            'pymunk takes the linear drag only ("linear"; the DEM also takes "quadratic")',
+        )
     if not scene.wind.uniform:
         raise SceneError("wind.kind", scene.wind.kind, 'the DEM and pymunk take a uniform wind only ("uniform")')
     if not scene.ocean.at_rest:
         raise SceneError("ocean.kind", scene.ocean.kind, 'the DEM and pymunk take water at rest only ("rest")')
     for i, c in enumerate(scene.coasts):
-        if c.boundary != "friction":
-            where = "coast" if len(scene.coasts) == 1 else f"coasts[{i}]"
-            raise SceneError(
-                f"{where}.boundary",
-                c.boundary,
-                'the DEM and pymunk coasts have Coulomb friction only ("friction"; their mu is the method\'s own)',
+        if c.boundary == "friction" or (dem and c.boundary == "free_slip"):
+            continue
+        where = "coast" if len(scene.coasts) == 1 else f"coasts[{i}]"
+        if dem:
+            allowed = (
+                'the DEM coasts have Coulomb friction ("friction", coast.mu) or none ("free_slip"); '
+                '"no_slip" is a condition on the ice velocity at the wall, which a floe touching the '
+                "coast at one contact point does not have (its centre still moves and it can roll): "
+                'a sticking coast is "friction" with a large coast.mu'
             )
+        else:
+            allowed = 'pymunk coasts have Coulomb friction only ("friction"; their mu is the method\'s own)'
+        raise SceneError(f"{where}.boundary", c.boundary, allowed)
+
+
+def coast_friction(scene: Scene) -> float:
+    """The floe-coast friction coefficient of the DEM: the coasts' ``coast.mu``, and 0 on a
+    free-slip coast (no tangential stress: the floe-coast contact is its normal spring only).
+
+    The scene gives all its coasts one law and one mu (``scenes.Scene``, ``scenes.CoastSet``), so
+    one coefficient serves every coast particle; 0 without a coast.
+    """
+    if scene.coast is None:
+        return 0.0
+    mus = {0.0 if c.boundary == "free_slip" else c.mu for c in scene.coasts}
+    if len(mus) != 1:
+        raise SceneError("coasts", sorted(mus), "must share one friction (the DEM coast contacts have one mu)")
+    return 0.0 if scene.coast.boundary == "free_slip" else scene.coast.mu
 
 
 class FloeRun:

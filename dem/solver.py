@@ -29,7 +29,7 @@ from . import contacts, kernels, neighbours
 from . import floes as floe_mod
 from .forcing import scene_forcing
 from .numerics import DEMNumerics, estimate
-from .run import FloeRun, check_forcing, copy_into
+from .run import FloeRun, check_forcing, coast_friction, copy_into
 
 OVERLAP_NOTE_THRESHOLD = 0.1
 # Skin of the neighbour lists over the smallest floe radius: a wider skin rebuilds the lists
@@ -51,7 +51,7 @@ class Simulation(FloeRun):
     estimate = staticmethod(estimate)
 
     def __init__(self, scene: Scene, numerics=None):
-        check_forcing(scene)
+        check_forcing(scene, self.method)
         self.scene = scene
         self.num = num = DEMNumerics.from_scene(scene, numerics)
         ph = scene.physics
@@ -83,7 +83,7 @@ class Simulation(FloeRun):
         c_cell = (float(r.max()) + (float(cr.max()) if len(cr) else 0.0) + self.skin) * (1 + 1e-12)
         self.cgrid = neighbours.cell_list(cx, cy, c_cell, self.period, self.y0, 4 * len(cx) + 64)
 
-        mu_coast = scene.coast.mu if scene.coast is not None else 0.0
+        mu_coast = coast_friction(scene)
         self.law = contacts.ContactLaw(num.K1, num.K2, num.KT0, num.gamma_t, num.mu, mu_coast)
         self.forcing = scene_forcing(scene)
 
