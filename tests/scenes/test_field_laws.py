@@ -181,23 +181,29 @@ def test_overrides_reach_the_new_keys():
 
 @pytest.mark.parametrize("method", ["dem", "pymunk"])
 def test_the_discrete_methods_refuse_the_field_laws_by_name(method):
+    """Both refuse a current; pymunk also quadratic drag and free slip, which the DEM takes
+    (tests/dem/test_field_laws.py), and the DEM no slip."""
     from comparisons.methods import simulation_class
 
     cls = simulation_class(method)
-    for overrides, field in [
-        (
-            [
-                "physics.drag=quadratic",
-                "physics.rho_a=1.3",
-                "physics.C_da=1.2e-3",
-                "physics.rho_w=1026",
-                "physics.C_dw=5.5e-3",
-            ],
-            "physics.drag",
-        ),
-        (["ocean.kind=uniform", "ocean.u=0.1"], "ocean.kind"),
-        (["coast.boundary=free_slip"], "coast.boundary"),
-    ]:
+    cases = [(["ocean.kind=uniform", "ocean.u=0.1"], "ocean.kind")]
+    if method == "pymunk":
+        cases += [
+            (
+                [
+                    "physics.drag=quadratic",
+                    "physics.rho_a=1.3",
+                    "physics.C_da=1.2e-3",
+                    "physics.rho_w=1026",
+                    "physics.C_dw=5.5e-3",
+                ],
+                "physics.drag",
+            ),
+            (["coast.boundary=free_slip"], "coast.boundary"),
+        ]
+    else:
+        cases += [(["coast.boundary=no_slip"], "coast.boundary")]
+    for overrides, field in cases:
         with pytest.raises(scenes.SceneError) as err:
             cls(scenes.load("straight_coast", overrides=overrides))
         assert err.value.field == field
