@@ -6,10 +6,12 @@ Equations of motion of floe i (Eq. 35 with the signs of Eqs. 4-5, see erratum 6;
     m dv/dt = sum_c F_y + A C_a (U_a sin a + V_a cos a) - A C_w (v cos b + u sin b) - m f u
     I dw/dt = sum_c r_i T_c - C_w cos(b) w pi r^4 / 2
 
-with A = pi r^2 the floe area, m = rho h_ice A, I = m r^2 / 2. Each term is a small function
-below (:func:`wind_drag_force`, :func:`water_drag_force`, :func:`coriolis_force`,
-:func:`water_drag_torque`), :func:`add_external` is their visible sum, and a term the scene does
-not need is not computed. The contact sums ``sum_c`` are :mod:`dem.contacts`'.
+with A = pi r^2 the floe area, m = rho h_ice A, I = m r^2 / 2 (the paper's linear drag; the
+quadratic law below replaces the water terms). Each term is a small function below
+(:func:`wind_drag_force`, :func:`water_drag_force`, :func:`coriolis_force`,
+:func:`water_drag_torque`, :func:`quadratic_water_drag_force`,
+:func:`quadratic_water_drag_torque`), :func:`add_external` is their visible sum, and a term the
+scene does not need is not computed. The contact sums ``sum_c`` are :mod:`dem.contacts`'.
 
 Water-drag torque. Eq. 3 applied locally, ``tau_w = -C_w (cos b + sin b k x) v_local``, with
 the velocity of the floe's bottom at r' from its centre ``v_local = w k x r'``: since

@@ -5,9 +5,11 @@ of the last step stored in the state, so Python is called once per ``advance``, 
 Slip increments use the half-step velocities that moved the floes, so T is the integral of the
 tangential spring along the path actually taken (:mod:`dem.contacts`). The velocity-dependent
 terms (water drag, Coriolis, drag torque; :mod:`dem.forcing`) are evaluated with the same
-half-step velocities, a first-order lag of dt/2 that changes the drag decay rate by a relative
-``k dt / 4`` (k = C_w cos b / rho h) and leaves steady states exact. The neighbour lists
-(:mod:`dem.neighbours`) are rebuilt when stale; the forces do not depend on when.
+half-step velocities, a first-order lag of dt/2: the half-step velocities then decay by forward
+Euler, ``u <- (1 - k dt) u``, a rate ``-ln(1 - k dt) / dt``, larger by a relative ``k dt / 2``
+(k = C_w cos b / rho h; ``rho_w C_dw |u| cos b / rho h`` with quadratic drag), and steady states
+are exact. The neighbour lists (:mod:`dem.neighbours`) are rebuilt when stale; the forces do not
+depend on when.
 """
 
 from __future__ import annotations

@@ -100,7 +100,7 @@ def test_quadratic_spin_down_follows_the_closed_form(beta_deg, make_lone_floe):
     for t in (600.0, 3600.0, t_end):
         assert sim.advance(t, 10**7)
         exact = w0 / (1.0 + k * w0 * t)
-        # The half-step lag of the drag changes the rate by a relative k w dt / 4 or so.
+        # The half-step lag of the drag raises the rate by a relative k w dt / 2 or so.
         assert sim.fields()["omega"][0] == pytest.approx(exact, rel=max(1e-4, 0.6 * k * w0 * sim.dt))
     assert k * w0 * t_end > 10  # far into the algebraic tail, where the linear law's exponential is not
     f = sim.fields()
@@ -152,7 +152,7 @@ def test_a_floe_slides_along_a_free_slip_coast_slowed_by_the_water_alone():
     ph = scene.physics
     k = ph.C_w / (ph.rho * ph.h_ice)
     rate = -math.log(f["v"][0] / 0.2) / scene.time.t_end
-    # Along the coast only the water drag: dv/dt = -k v, to the half-step lag of the drag.
+    # Along the coast only the water drag: dv/dt = -k v, to the half-step lag (k dt / 2).
     assert rate == pytest.approx(k, rel=max(1e-4, 0.6 * k * sim.dt))
     assert f["omega"][0] == 0.0  # no tangential force, no torque
 

@@ -94,7 +94,7 @@ def test_spin_decays_at_the_derived_rate(dt, make_lone_floe):
     ph = scene.physics
     k = ph.C_w * math.cos(ph.beta) / (ph.rho * ph.h_ice)
     measured = -math.log(sim.fields()["omega"][0] / w0) / scene.time.t_end
-    # The half-step lag of the velocity-dependent terms changes the rate by about k dt / 4.
+    # The half-step lag of the velocity-dependent terms raises the rate by about k dt / 2.
     assert measured == pytest.approx(k, rel=max(1e-4, 0.6 * k * sim.dt))
     f = sim.fields()
     assert f["u"][0] == 0.0 and f["v"][0] == 0.0  # spin does not drive translation
