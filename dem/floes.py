@@ -27,7 +27,9 @@ as given.
 
 Coast particles (Fig. 10b, "fixed particles which model the solid surface"): disks of radius
 r_c at points along the coast ``spacing`` apart, their centres moved r_c onto the land side
-along the local normal, so their water-side surfaces lie on the coast line. Neighbours
+along the local normal, so their water-side surfaces lie on the coast line (at a sharp corner
+pointing into the water, those closer than r_c to the other side's line take that depth as
+their radius, so none stands into the water). Neighbours
 overlap (spacing < diameter) so the wall is nearly smooth. A periodic scene gets one period of
 particles, equally spaced so the pattern wraps seamlessly.
 """
@@ -313,6 +315,10 @@ def periodic_coast_piece(
     return np.column_stack([px, py]), np.column_stack([nx / nn, ny / nn])
 
 
+#: The smallest coast particle kept at a sharp corner, over r_c (:func:`coast_particles`).
+CORNER_PARTICLE_MIN = 0.25
+
+
 def coast_particles(scene: Scene, diameter: float, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Fixed particles along the coast (Fig. 10b): centres (x, y) and radii, m.
 
@@ -325,7 +331,7 @@ def coast_particles(scene: Scene, diameter: float, spacing: float) -> tuple[np.n
         return empty, empty.copy(), empty.copy()
     rc = diameter / 2.0
     period = scene.domain.periodic_y
-    centres = []
+    centres, radii = [], []
     for coast in scene.coasts:
         g = coast.geometry
         if period:
@@ -335,12 +341,25 @@ def coast_particles(scene: Scene, diameter: float, spacing: float) -> tuple[np.n
             if coast.closed and len(pts) > 1 and np.hypot(*(pts[-1] - pts[0])) <= 1e-6 * spacing:
                 pts = pts[:-1]
             nrm = _water_normals(pts, coast.land, coast.closed)
-        centres.append(pts - rc * nrm)
+        c = pts - rc * nrm
+        r = np.full(len(c), rc)
+        if coast.corners == "sharp":
+            # Near a sharp corner that points into the water the centres lie closer than r_c to
+            # the other side's line, and a disk of r_c would stand into the water there, where
+            # the packing (which keeps floes off the coast line) may have put a floe. Such a
+            # particle takes its depth below the coast as its radius (the corner is rounded off
+            # a little), or is left out when that is a small part of r_c (its neighbours cover
+            # it). Rounded corners need neither: their particles follow the arc.
+            depth = -g.signed_distance(c[:, 0], c[:, 1])
+            r = np.where(depth >= rc * (1.0 - 1e-6), rc, depth)
+        keep = r >= CORNER_PARTICLE_MIN * rc
+        centres.append(c[keep])
+        radii.append(r[keep])
     centres = np.vstack(centres)
     cx, cy = np.ascontiguousarray(centres[:, 0]), np.ascontiguousarray(centres[:, 1])
     if period:
         cy = scene.domain.y0 + np.mod(cy - scene.domain.y0, period)
-    return cx, cy, np.full(len(cx), rc)
+    return cx, cy, np.ascontiguousarray(np.concatenate(radii))
 
 
 def coast_polyline(scene: Scene, max_arc_angle: float, copies: int = 1) -> list[np.ndarray]:

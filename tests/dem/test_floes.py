@@ -129,3 +129,23 @@ def test_coast_particles_line_the_coast(name):
     # Neighbours overlap: the dip between two is small against floe overlaps.
     dip = 1000.0 - math.sqrt(1000.0**2 - (step.max() / 2) ** 2)
     assert dip < 40.0
+
+
+def test_no_coast_particle_stands_into_the_water_at_a_sharp_corner():
+    """nares_marquis' channel mouth has sharp corners pointing into the water: the particles
+    near them take their depth below the coast as their radius, so none reaches past the coast
+    line, and the packed floes (kept off the line) start without a coast contact."""
+    import dem
+
+    scene = scenes.load("nares_marquis")
+    num = dem.numerics.DEMNumerics.from_scene(scene)
+    rc = num.coast_particle_diameter / 2
+    cx, cy, cr = floes.coast_particles(scene, num.coast_particle_diameter, num.coast_particle_spacing)
+    depth = -scene.coast.geometry.signed_distance(cx, cy)
+    assert np.all(depth >= cr * (1 - 1e-9))
+    assert cr.max() == rc and 0.25 * rc <= cr.min() < rc  # only the corners' particles shrink
+    # The surface still follows the coast away from the corners.
+    assert np.mean(cr == rc) > 0.99
+    field = floes.generate(scene, num.max_fill)
+    gap = np.hypot(field.x[:, None] - cx, field.y[:, None] - cy) - field.r[:, None] - cr
+    assert gap.min() > 0.0
