@@ -38,8 +38,8 @@ def test_the_quadratic_terms_are_the_laws_closed_forms(make_lone_floe):
     tax, tay = qd.quadratic_air_stress(U_a=wind.U, V_a=wind.V, alpha_deg=ph.alpha_deg, rho_a=1.3, C_da=1.2e-3)
     wx, wy = qd.quadratic_water_stress(u, v, beta_deg=ph.beta_deg, rho_w=1026.0, C_dw=5.5e-3)
     assert (fc.tau_ax, fc.tau_ay) == pytest.approx((tax, tay), rel=1e-14)
-    assert forcing.quadratic_water_drag_force(u, v, area, fc.rho_w_C_dw, fc.cos_b, fc.sin_b) == pytest.approx(
-        (area * wx, area * wy), rel=1e-14)
+    drag = forcing.quadratic_water_drag_force(u, v, area, fc.rho_w_C_dw, fc.cos_b, fc.sin_b)
+    assert drag == pytest.approx((area * wx, area * wy), rel=1e-14)
     fx, fy, tq = forcing.add_external(u, v, w, r, m, area, fc, 1.0, 2.0, 3.0)
     assert fx == pytest.approx(1.0 + area * (tax + wx) + m * ph.f * v, rel=1e-14)
     assert fy == pytest.approx(2.0 + area * (tay + wy) - m * ph.f * u, rel=1e-14)
@@ -69,9 +69,8 @@ def test_a_lone_floe_reaches_the_quadratic_free_drift(make_lone_floe):
 def test_floes_far_apart_drift_alike_under_quadratic_drag(make_lone_floe):
     """Per unit area the forcing does not depend on a floe's size: a 4 km and a 10 km floe, 50 km
     apart, both reach the same free drift."""
-    scene = make_lone_floe({**QUADRATIC, "ice.floes": [
-        {"x": 0.0, "y": 0.0, "diameter": 4000.0}, {"x": 50000.0, "y": 0.0, "diameter": 10000.0}]},
-        t_end=3 * 86400.0)
+    two = [{"x": 0.0, "y": 0.0, "diameter": 4000.0}, {"x": 50000.0, "y": 0.0, "diameter": 10000.0}]
+    scene = make_lone_floe({**QUADRATIC, "ice.floes": two}, t_end=3 * 86400.0)
     sim = dem.Simulation(scene, {})
     assert sim.advance(scene.time.t_end, 10**7)
     ph, wind = scene.physics, scene.wind
