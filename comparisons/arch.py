@@ -8,7 +8,8 @@ first output of it). Otherwise the ice **flows**, provided the series could have
 it runs at least two days (the first day, which sets the peak, and one more); a shorter series,
 or one whose first-day peak is zero (no ice reached the gate), is **undecided**. An arch that
 breaks later (``|F_m|`` back above the threshold after the stretch) is still an arch, with the
-time it broke (``t_break_s``). A series that ends below the threshold, for less than a day, is
+time it broke (``t_break_s``) and, when the ice arched again for a whole day or more and held
+to the end, the time that last arch formed (``t_rearch_s``). A series that ends below the threshold, for less than a day, is
 **undecided** too: the jam may be an arch the run stopped too soon to see (the DEM at floe
 friction 0.9 in the strait's 20 km channel: two runs below it for their last 3 and 9 h of six
 days, which the rule once called flow).
@@ -44,6 +45,7 @@ class Verdict:
     threshold_kg_s: float | None = None
     t_arch_s: float | None = None
     t_break_s: float | None = None
+    t_rearch_s: float | None = None
 
     def to_dict(self) -> dict:
         return {("arch_" + k if not k.startswith("t_") else k): v for k, v in asdict(self).items()}
@@ -76,12 +78,18 @@ def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION
         if t[j] - t[i] >= window - 1e-6:
             after = np.nonzero(~below[j + 1 :])[0]
             t_break = float(t[j + 1 + after[0]]) if after.size else None
+            t_rearch = None
+            if t_break is not None and below[-1]:  # the last stretch, held to the end
+                start = int(np.nonzero(~below)[0][-1]) + 1
+                if t[-1] - t[start] >= window - 1e-6:
+                    t_rearch = float(t[start])
             why = (
                 f"|F| < {fraction:.0%} of the first-day peak from {t[i] / DAY:.3g} d for "
                 f"{(t[j] - t[i]) / DAY:.3g} d"
                 + (f"; broke at {t_break / DAY:.3g} d" if t_break else "; held to the end")
+                + (f"; arched again from {t_rearch / DAY:.3g} d to the end" if t_rearch is not None else "")
             )
-            return Verdict("arch", why, peak, thr, float(t[i]), t_break)
+            return Verdict("arch", why, peak, thr, float(t[i]), t_break, t_rearch)
         i = j + 1
     if below[-1]:
         start = t[np.nonzero(~below)[0][-1] + 1]

@@ -1,5 +1,6 @@
 """The implicit step with a sparse direct solve of each Newton correction
-(``sph.linear_solver = "direct"``).
+(``sph.linear_solver = "direct"``), or with its factorisation kept as GMRES's preconditioner
+(``"frozen_lu"``).
 
 Why. With the elliptical law the viscosity of nearly rigid ice is ``zeta = (1 + k_t) P /
 (2 delta_min)``, about 7e12 N s m^-1, and ``zeta dt / (rho_i h Delta^2)`` reaches 1e4-1e5 at steps
@@ -14,7 +15,16 @@ start ``v_n + dt a_n``, the same backtracking line search on |R|^2 and the same 
 the largest residual, ``implicit_tol`` within ``implicit_max_iter`` corrections), with the
 correction ``A_k d = R(w_k)`` solved by SuperLU (``scipy.sparse.linalg.splu``) on A_k assembled by
 ``sph.implicit_matrix``. The Newton loop and the time loop run in Python: each iteration costs a
-factorisation, far more than the Python around it. Every step is serial in scipy and each compiled
+factorisation, far more than the Python around it.
+
+``linear_solver = "frozen_lu"`` (the elliptical law's default) keeps the factorisation and solves
+the corrections after it by GMRES on the matrix-free operator (the compiled passes of
+``sph.gmres``), right-preconditioned by it: the operator changes little from one correction, or
+one step, to the next, and a few preconditioned iterations (a matrix-free product and two
+triangular solves each) cost far less than a factorisation of A_k, which is made again only when
+GMRES does not reach ``FROZEN_RTOL`` within ``FROZEN_MAX_ITER`` iterations, when the particles
+were resorted, and at the start of each ``advance`` call (so a run resumed from a checkpoint
+repeats an uninterrupted one bit for bit). Every step is serial in scipy and each compiled
 pass gives the same bits on any number of threads, so the result does not depend on it.
 """
 
@@ -28,8 +38,25 @@ from scipy.sparse.linalg import splu
 
 from . import implicit, implicit_matrix
 from .gmres import gmres
-from .implicit import MAX_HALVINGS, V_DU, V_DV, V_RU, V_RV, V_SXX, V_SYY, V_TXY, V_UN, V_UP, V_VN, V_VP
-from .implicit_operator import diagonal_blocks, field_terms, kernel_gradients
+from .implicit import (
+    MAX_HALVINGS,
+    V_DU,
+    V_DV,
+    V_RU,
+    V_RV,
+    V_SXX,
+    V_SYY,
+    V_TXY,
+    V_UN,
+    V_UP,
+    V_VN,
+    V_VP,
+    V_WU,
+    V_WV,
+    V_ZU,
+    V_ZV,
+)
+from .implicit_operator import diagonal_blocks, divergence_pass, field_terms, gradient_pass, kernel_gradients
 from .neighbours import permute, resort_and_relist
 from .stepping import (
     CODE_GRID,
@@ -45,6 +72,15 @@ from .stepping import (
 #: SuperLU's column ordering: the minimum degree on A^T + A (A's pattern is symmetric: particle i
 #: couples to j as j to i) fills in less than COLAMD on these matrices (docs/sph.md)
 PERMC_SPEC = "MMD_AT_PLUS_A"
+
+#: ``linear_solver = "frozen_lu"``: GMRES on the matrix-free operator, right-preconditioned by the
+#: last factorisation, must bring the correction's residual below this fraction of |R| (an
+#: inexact Newton step; Newton's own test on the true residual decides convergence, so this only
+#: trades corrections for factorisations: 0.1 ran the nares_marquis day fastest of 1e-4, 1e-2
+#: and 0.1, docs/sph.md) ...
+FROZEN_RTOL = 0.1
+#: ... within this many iterations, or the operator is assembled and factorised afresh
+FROZEN_MAX_ITER = 10
 
 
 def assemble(sim, dt: float) -> sp.csr_matrix:
@@ -117,16 +153,77 @@ def _residual(sim, dt):
     )
 
 
-def _direct_correction(sim, dt):
-    """The Newton correction into ``vec[V_DU], vec[V_DV]`` by SuperLU on the assembled A_k."""
+def _direct_correction(sim, dt, frozen: bool = False):
+    """The Newton correction into ``vec[V_DU], vec[V_DV]`` by SuperLU on the assembled A_k; with
+    ``frozen``, first by GMRES preconditioned with the factorisation kept from an earlier
+    correction (:func:`_frozen_gmres`), factorising afresh only when that fails. Returns the
+    GMRES iterations taken (0 for a fresh factorisation)."""
     vec = sim.vec
     n = sim.n
     r = np.empty(2 * n)
     r[0::2] = vec[V_RU]
     r[1::2] = vec[V_RV]
-    d = splu(assemble(sim, dt).tocsc(), permc_spec=PERMC_SPEC).solve(r)
+    kept = getattr(sim, "frozen_lu", None)
+    # the factor is of the particles in their stored order: a resort (ist[1] counts them) voids it
+    if frozen and kept is not None and kept[1] == int(sim.ist[1]) and kept[0].shape[0] == 2 * n:
+        d, iters = _frozen_gmres(sim, dt, kept[0], r)
+        if d is not None:
+            vec[V_DU] = d[0::2]
+            vec[V_DV] = d[1::2]
+            return iters
+    lu = splu(assemble(sim, dt).tocsc(), permc_spec=PERMC_SPEC)
+    if frozen:
+        sim.frozen_lu = (lu, int(sim.ist[1]))
+    d = lu.solve(r)
     vec[V_DU] = d[0::2]
     vec[V_DV] = d[1::2]
+    return 0
+
+
+def _apply(sim, dt, z):
+    """``A_k z`` the matrix-free way (the compiled passes GMRES uses), interleaved in and out."""
+    vec = sim.vec
+    zu, zv, wu, wv = vec[V_ZU], vec[V_ZV], vec[V_WU], vec[V_WV]
+    zu[:] = z[0::2]
+    zv[:] = z[1::2]
+    gradient_pass(sim.x, sim.y, zu, zv, zu, zv, sim.rho, sim.vol, sim.vpm, sim.apm, sim.nl_start, sim.nl,
+                  sim.nl_img, sim.nl_g, sim.prm, sim.segs, sim.arcs, dt, False, sim.co, vec[V_SXX], vec[V_SYY],
+                  vec[V_TXY])  # fmt: skip
+    divergence_pass(sim.x, sim.y, zu, zv, zu, zv, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt, False,
+                    sim.co, vec[V_SXX], vec[V_SYY], vec[V_TXY], wu, wv, sim.red)  # fmt: skip
+    w = np.empty_like(z)
+    w[0::2] = wu
+    w[1::2] = wv
+    return w
+
+
+def _frozen_gmres(sim, dt, lu, r):
+    """``A_k d = r`` by GMRES on the matrix-free A_k, right-preconditioned by the factorisation
+    ``lu`` of an earlier A (the same particles in the same order, a little earlier in the step or
+    in the run), to ``FROZEN_RTOL`` within ``FROZEN_MAX_ITER`` iterations (modified Gram-Schmidt,
+    no restart). Returns ``(d, iterations)``, or ``(None, iterations)`` when it did not get there."""
+    beta = float(np.linalg.norm(r))
+    if beta == 0.0:
+        return np.zeros_like(r), 0
+    m = FROZEN_MAX_ITER
+    basis = [r / beta]
+    pre = []
+    hess = np.zeros((m + 1, m))
+    rhs = np.zeros(m + 1)
+    rhs[0] = beta
+    for j in range(m):
+        pre.append(lu.solve(basis[j]))
+        w = _apply(sim, dt, pre[j])
+        for i in range(j + 1):
+            hess[i, j] = float(w @ basis[i])
+            w -= hess[i, j] * basis[i]
+        hess[j + 1, j] = float(np.linalg.norm(w))
+        y, *_ = np.linalg.lstsq(hess[: j + 2, : j + 1], rhs[: j + 2], rcond=None)
+        left = float(np.linalg.norm(hess[: j + 2, : j + 1] @ y - rhs[: j + 2]))
+        if left <= FROZEN_RTOL * beta or hess[j + 1, j] == 0.0:
+            return sum(c * z for c, z in zip(y, pre)), j + 1
+        basis.append(w / hess[j + 1, j])
+    return None, m
 
 
 def _gmres_correction(sim, dt, forcing):
@@ -174,7 +271,8 @@ def implicit_step(
 ) -> bool:
     """One implicit step of ``sim`` at its current positions, as ``sph.implicit.implicit_step``
     (the same arguments held by ``sim``; ``t`` the time the step ends at), each correction by
-    ``solver``: ``"direct"`` (SuperLU) or ``"gmres"`` (the compiled step's own, with its
+    ``solver``: ``"direct"`` (SuperLU), ``"frozen_lu"`` (GMRES preconditioned by a kept SuperLU
+    factorisation, :func:`_direct_correction`) or ``"gmres"`` (the compiled step's own, with its
     Eisenstat-Walker forcing; for measurements). ``history``, if given, receives the largest
     residual (m s^-1) at the start and after each correction."""
     prm, vec = sim.prm, sim.vec
@@ -194,8 +292,8 @@ def implicit_step(
     forcing = prm.krylov_rtol
     ss_last = ss
     while res > prm.implicit_tol and it < prm.implicit_max_iter:
-        if solver == "direct":
-            _direct_correction(sim, dt)
+        if solver in ("direct", "frozen_lu"):
+            krylov += _direct_correction(sim, dt, frozen=solver == "frozen_lu")
         else:
             if it > 0:
                 ew = 0.9 * ss / ss_last
@@ -232,6 +330,9 @@ def advance(sim, t_target: float, max_steps: int):
     ``sim`` towards ``t_target``, landing on it exactly. Returns ``(steps_taken, code, internal
     index of the failing particle)``; the neighbour lists are updated on ``sim``."""
     prm, st, ist, idiag, red = sim.prm, sim.st, sim.ist, sim.idiag, sim.red
+    # Each call factorises afresh: a run resumed from a checkpoint (taken between calls) then
+    # repeats an uninterrupted one bit for bit, whatever factorisation it last held.
+    sim.frozen_lu = None
     taken = 0
     fastest = max_signal_speed(sim.rho, sim.u, sim.v, prm)
     out = np.zeros(3)
@@ -273,10 +374,12 @@ def advance(sim, t_target: float, max_steps: int):
                 permute(a, sim.perm, sim.scratch_f)
             ist[1] += 1
         t_end = t_target if landing else t + dt
-        converged = implicit_step(sim, dt, t_end, out)
+        converged = implicit_step(sim, dt, t_end, out, solver=sim.num.linear_solver)
         idiag[implicit.I_STEPS] += 1
         idiag[implicit.I_ITER_SUM] += out[implicit.O_ITER]
         idiag[implicit.I_ITER_MAX] = max(idiag[implicit.I_ITER_MAX], out[implicit.O_ITER])
+        idiag[implicit.I_KRY_SUM] += out[implicit.O_KRYLOV]
+        idiag[implicit.I_KRY_MAX] = max(idiag[implicit.I_KRY_MAX], out[implicit.O_KRYLOV])
         if not converged:
             r = out[implicit.O_RES]
             idiag[implicit.I_RES_MAX] = max(idiag[implicit.I_RES_MAX], r) if math.isfinite(r) else r

@@ -33,8 +33,10 @@ Stress (``stress``, see ``sph.implicit``):
   largest velocity residual of the step) in at most ``implicit_max_iter`` linearisations
   (``implicit_solver``: ``"newton"``, the default, or ``"picard"``, lagged viscosities), each
   by GMRES with a Krylov space of ``krylov_dim`` vectors to a residual reduction of
-  ``krylov_rtol`` (``linear_solver = "gmres"``, Mohr-Coulomb's default) or by a sparse direct
-  solve of the assembled operator (``"direct"``, the elliptical law's default). Its step is not
+  ``krylov_rtol`` (``linear_solver = "gmres"``, Mohr-Coulomb's default), by a sparse direct
+  solve of the assembled operator (``"direct"``), or by GMRES preconditioned with a kept
+  factorisation of it, factorised again only when that fails (``"frozen_lu"``, the elliptical
+  law's default; ``sph.implicit_direct``). Its step is not
   bound by Eq. 34, by the wall spring or, since the pressure is implicit too, by the acoustic CFL
   condition: ``C`` may exceed 1.
 """
@@ -247,17 +249,18 @@ class SPHNumerics:
 def _linear_solver(scene: Scene, table: Mapping, stress: str) -> str | None:
     """``sph.linear_solver``: how the implicit step solves each Newton correction, ``"gmres"``
     (matrix-free, block-Jacobi preconditioned, compiled; ``sph.implicit``) or ``"direct"`` (the
-    assembled operator and SuperLU; ``sph.implicit_direct``). The default is the law's: GMRES for
-    Mohr-Coulomb, whose systems it solves in tens of iterations, the direct solve for the ellipse,
-    whose nearly rigid pack GMRES cannot resolve (docs/sph.md, "The implicit path"). None for an
+    assembled operator and SuperLU; ``sph.implicit_direct``) or ``"frozen_lu"`` (SuperLU's factor
+    kept as GMRES's preconditioner). The default is the law's: GMRES for Mohr-Coulomb, whose
+    systems it solves in tens of iterations, the kept factorisation for the ellipse, whose nearly
+    rigid pack block-Jacobi GMRES cannot resolve (docs/sph.md, "The implicit path"). None for an
     explicit run (where the key is accepted and not read, as the other implicit keys)."""
     given = table.get("linear_solver")
-    solver = None if given is None else choice(given, "sph.linear_solver", ("gmres", "direct"))
+    solver = None if given is None else choice(given, "sph.linear_solver", ("gmres", "direct", "frozen_lu"))
     if stress != "implicit":
         return None
     rh = getattr(scene, "rheology", None)
     elliptical = rh is not None and rh.kind == "elliptical"
-    return solver or ("direct" if elliptical else "gmres")
+    return solver or ("frozen_lu" if elliptical else "gmres")
 
 
 def _explicit_delta_min(scene: Scene, table: Mapping, stress: str) -> float | None:
@@ -300,8 +303,9 @@ SPH_SECONDS_PER_PARTICLE_STEP = {1: 3.1e-7, "all": 1.6e-7}
 #: corrections, each a linear solve (docs/sph.md, "The direct solve"). "gmres": the Mohr-Coulomb
 #: fingerprint runs (corner 5.6e-6, strait 8.8e-6), rounded up. "direct": the strait at e = 2
 #: (39 corrections a step of assembly, factorisation and line search, 4.1-9.5 ms per particle; the
-#: straight coast's 5 corrections cost 0.7 ms), so the guard prices the hard case.
-SPH_IMPLICIT_SECONDS_PER_PARTICLE_STEP = {"gmres": 1e-5, "direct": 5e-3}
+#: straight coast's 5 corrections cost 0.7 ms), so the guard prices the hard case; "frozen_lu" as
+#: "direct": its damped first steps factorise nearly as often (a whole run's mean is far less).
+SPH_IMPLICIT_SECONDS_PER_PARTICLE_STEP = {"gmres": 1e-5, "direct": 5e-3, "frozen_lu": 5e-3}
 
 
 def estimate(scene: Scene, numerics: Mapping | None = None) -> dict:

@@ -310,7 +310,7 @@ class Simulation:
         return self.status == "ok" and self.t >= t_target
 
     def _advance(self, t_target: float, max_steps: int):
-        if self.implicit and self.num.linear_solver == "direct":
+        if self.implicit and self.num.linear_solver in ("direct", "frozen_lu"):
             return implicit_direct.advance(self, float(t_target), int(max_steps))
         if self.implicit:
             taken, code, bad, self.cell_start, self.nl, self.nl_img, self.nl_g = implicit.advance(

@@ -55,11 +55,18 @@ FIGURES = (
     "strait_elliptical",
     "arch_regime_map",
     "mehlmann_box",
+    "nares_arch",
 )
 
 
 #: figures whose runs take hours: drawn by ``--long``, ``--only`` or ``--quick`` (see ``modules``)
-LONG_FIGURES = ("corner_speed_vs_accuracy", "arch_regime_map", "mehlmann_box", "dem_stiffness_convergence")
+LONG_FIGURES = (
+    "corner_speed_vs_accuracy",
+    "arch_regime_map",
+    "mehlmann_box",
+    "dem_stiffness_convergence",
+    "nares_arch",
+)
 
 
 def style() -> None:

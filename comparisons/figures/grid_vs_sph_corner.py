@@ -125,7 +125,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     )
 
 
-def _speed(result):
-    gx, gy, u = _grid_map(result, "u")
-    _, _, v = _grid_map(result, "v")
+def _speed(result, k: int = -1):
+    gx, gy, u = _grid_map(result, "u", k)
+    _, _, v = _grid_map(result, "v", k)
     return gx, gy, np.hypot(u, v)

@@ -36,10 +36,11 @@ def cases(quick: bool, runs_spec=RUNS, base=None):
     return [case(STRAIT, method, quick=quick, **{**(base or {}), **sets}) for _, _, method, sets in runs_spec]
 
 
-def _map(result, bounds):
+def _map(result, bounds, k: int = -1):
+    """Speed at output ``k`` (m/s): the grid's on its cells, particles' kernel-averaged on a coarse grid."""
     if is_grid(result):
-        return _speed(result)
-    gx, gy, _, f = edges.coarse_fields(result, -1, names=("u", "v"), bounds=bounds)
+        return _speed(result, k)
+    gx, gy, _, f = edges.coarse_fields(result, k, names=("u", "v"), bounds=bounds)
     return gx, gy, np.hypot(f["u"], f["v"])
 
 

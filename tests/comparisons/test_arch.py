@@ -45,6 +45,20 @@ def test_an_arch_that_breaks():
     assert v.t_break_s == pytest.approx(3.5 * DAY)
 
 
+def test_an_arch_that_breaks_and_forms_again_is_dated_both_times():
+    # jammed from day 1 to day 2.5, flowing to day 4, jammed again to the end (the implicit SPH on
+    # nares_marquis at 5.3 m/s: docs/strait.md)
+    jam = (T > DAY) & (T < 2.5 * DAY) | (T >= 4 * DAY)
+    v = arch.detect(T, ramp_then(T, lambda t: np.where(jam, 1e-4 * PEAK, 0.5 * PEAK)))
+    assert v.regime == "arch" and v.t_arch_s == pytest.approx(DAY + 3600.0)
+    assert v.t_break_s == pytest.approx(2.5 * DAY) and v.t_rearch_s == pytest.approx(4 * DAY)
+    assert "arched again from 4 d" in v.reason
+    # a second jam shorter than a day at the end is not a second arch
+    late = (T > DAY) & (T < 2.5 * DAY) | (T >= 5.5 * DAY)
+    v = arch.detect(T, ramp_then(T, lambda t: np.where(late, 1e-4 * PEAK, 0.5 * PEAK)))
+    assert v.t_break_s == pytest.approx(2.5 * DAY) and v.t_rearch_s is None
+
+
 def test_a_jam_shorter_than_a_day_is_not_an_arch():
     # below the threshold for 23 h only, then flowing: flow
     f = ramp_then(T, lambda t: np.where((t >= 2 * DAY) & (t < 2 * DAY + 23 * 3600.0), 0.0, 0.4 * PEAK))

@@ -91,7 +91,7 @@ def test_a_direct_solve_that_does_not_converge_stops_the_run_with_its_residual()
             },
         )
     )
-    assert sim.num.linear_solver == "direct"
+    assert sim.num.linear_solver == "frozen_lu"
     assert not sim.advance(600.0, 10)
     assert sim.reason.startswith("step 1, t = 0 s")
     assert "did not converge" in sim.reason and "after 1 linearisations" in sim.reason
@@ -102,7 +102,7 @@ def test_the_default_linear_solver_follows_the_law():
     ell_scene = scene_from("straight_coast", {**ELLIPTICAL, "sph.stress": "implicit"})
     ell = sph.numerics.SPHNumerics.from_scene(ell_scene)
     explicit = sph.numerics.SPHNumerics.from_scene(scenes.load("straight_coast"))
-    assert (mc.linear_solver, ell.linear_solver, explicit.linear_solver) == ("gmres", "direct", None)
+    assert (mc.linear_solver, ell.linear_solver, explicit.linear_solver) == ("gmres", "frozen_lu", None)
     assert "linear_solver" not in explicit.to_dict()
 
 
@@ -116,3 +116,61 @@ def test_the_direct_solve_gives_the_same_bits_on_one_and_two_threads():
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     for key in ("x", "y", "u", "v", "rho", "h"):
         assert np.array_equal(runs[0].fields()[key], runs[1].fields()[key]), key
+
+
+def _frozen_run(**sets):
+    """The straight coast with the ellipse from rest, three implicit steps of 600 s."""
+    base = {
+        **ELLIPTICAL,
+        **QUADRATIC,
+        "sph.stress": "implicit",
+        "sph.dt": 600.0,
+        "time.t_end": 1800.0,
+        "time.output_interval": 600.0,
+    }
+    return sph.Simulation(scene_from("straight_coast", base | sets))
+
+
+def test_the_kept_factorisation_converges_to_the_direct_solves_answer_with_fewer_factorisations(monkeypatch):
+    """Each correction's GMRES on the kept factor, or a fresh factorisation when it fails, converges
+    the step to the same tolerance as factorising every correction: the two runs agree to the
+    tolerance of the nonlinear solve (1e-6 m/s on a drift of 0.03 m/s)."""
+    made = {"direct": 0, "frozen_lu": 0}
+    real = implicit_direct.splu
+
+    def counting(solver):
+        def splu(*a, **kw):
+            made[solver] += 1
+            return real(*a, **kw)
+
+        return splu
+
+    runs = {}
+    for solver in ("direct", "frozen_lu"):
+        monkeypatch.setattr(implicit_direct, "splu", counting(solver))
+        sim = _frozen_run(**{"sph.linear_solver": solver})
+        assert sim.advance(1800.0, 10), sim.reason
+        runs[solver] = sim
+    d, f = runs["direct"], runs["frozen_lu"]
+    assert f.diagnostics()["implicit_residual_max_m_s"] <= f.num.implicit_tol
+    assert f.diagnostics()["implicit_krylov_max"] > 0  # some corrections were GMRES's
+    assert made["frozen_lu"] < made["direct"]
+    drift = np.abs(d.fields()["v"]).max()
+    for key in ("u", "v"):
+        assert np.abs(f.fields()[key] - d.fields()[key]).max() <= 20 * d.num.implicit_tol, key
+    assert drift > 100 * d.num.implicit_tol
+
+
+def test_the_kept_factorisation_resumes_bit_for_bit():
+    """A run restored from a checkpoint taken between two advance calls repeats the uninterrupted
+    run: each call factorises afresh, so no kept factor carries over."""
+    whole = _frozen_run()
+    assert whole.num.linear_solver == "frozen_lu"
+    assert whole.advance(600.0, 10) and whole.advance(1800.0, 10)
+    first = _frozen_run()
+    assert first.advance(600.0, 10)
+    resumed = _frozen_run()
+    resumed.restore(first.state())
+    assert resumed.advance(1800.0, 10)
+    for key in ("x", "y", "u", "v", "rho", "h"):
+        assert np.array_equal(whole.fields()[key], resumed.fields()[key]), key

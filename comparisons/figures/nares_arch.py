@@ -1,0 +1,277 @@
+"""Marquis et al.'s Nares Strait (docs/strait.md, "Marquis et al.'s Nares Strait"): the scene
+``nares_marquis``, rebuilt from SIMP's source, through every method that can run it, 28 days at
+5.3 m/s (Marquis et al.'s arch), at 7.5 m/s (no stable arch, they report) and at 7.5 m/s with ice
+twice as thick (an arch again, they report, for thicker ice). Fields of speed at the arch's
+formation (or at the first-day peak of the flux, where none forms) and at the end for each method
+at 5.3 m/s; the gate's mass flux of every method against time, one panel per forcing, with the
+arch threshold (1 % of the first-day peak, comparisons/arch.py).
+
+The methods: the implicit SPH at 7.5 km (the explicit step of this law is 3 ms: 28 days are 8e8
+steps, out of reach; docs/strait.md measures its first minutes against SIMP), the grid with mEVP
+and with Picard at 15 km and at 7.5 km (two cell sizes), and the DEM where it can run the scene.
+Each 28-day run takes minutes to an hour of one core (REPORT.md states each one's wall time), so
+the figure is ``--long``; ``figures --cached`` draws what the cache holds of it (a missing run is
+left out and named). ``--quick`` draws six hours at twice the spacing, a smoke test.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .. import edges, gates
+from .common import Section, case, colour_top, draw_coast, save
+from .strait_arch import _map
+
+NAME = "nares_arch"  # in LONG_FIGURES
+PARTIAL = True  # ``figures --cached`` draws it from the runs there are
+SCENE = "nares_marquis"
+GATE = "mouth"
+
+#: (label, colour, method, numerics overrides); the grid's step at 15 km keeps Kimmritz et al.'s
+#: gamma = c zeta_max dt / (m dx^2) of the scene's 7.5 km and 120 s (docs/strait.md); Picard takes
+#: the grid's usual 600 s step at both sizes
+METHODS = (
+    ("SPH implicit, 7.5 km", "C2", "sph", {"sph__stress": "implicit", "sph__dt": 900.0}),
+    ("grid mEVP, 15 km", "C4", "grid", {"grid__dx": 15000.0, "grid__dt_max": 480.0}),
+    ("grid Picard, 15 km", "C3", "grid", {"grid__solver": "picard", "grid__dx": 15000.0, "grid__dt_max": 600.0}),
+    ("grid mEVP, 7.5 km", "C9", "grid", {}),
+    ("grid Picard, 7.5 km", "C5", "grid", {"grid__solver": "picard", "grid__dt_max": 600.0}),
+)
+#: the DEM: five packings (the scene's seed 1997 and four more) at floe friction 0.3 (the default)
+#: and 0.9, free-slip walls (coast friction 0) and quadratic drag (docs/dem.md), at 5.3 m/s;
+#: its label carries the seed so each is its own row of the table
+DEM_SEEDS = (1997, 1, 2, 3, 4)
+DEM_MU = (0.3, 0.9)
+DEM_COLOURS = {0.3: "C1", 0.9: "C8"}
+#: (label, overrides): Marquis et al.'s three cases
+FORCINGS = (
+    ("5.3 m/s, h = 1 m", {}),
+    ("7.5 m/s, h = 1 m", {"wind__speed": 7.5}),
+    ("7.5 m/s, h = 2 m", {"wind__speed": 7.5, "physics__h_ice": 2.0}),
+)
+#: quick mode: six hours at twice the spacing (and cells of 15 km), the first forcing only
+QUICK = {
+    "time__t_end": 21600.0,
+    "time__output_interval": 3600.0,
+    "ice__spacing": 15000.0,
+    "grid__dx": 15000.0,
+    "grid__dt_max": 480.0,
+}
+QUICK_METHODS = (0, 1, 2)
+#: the shear strength's sweep at 7.5 m/s, h = 1 m (Marquis et al.'s flowing case): the largest e at
+#: which each method arches, against Dumont et al. (2009)'s stable bridges for e <= 1.8; the
+#: methods of the sweep (indices into METHODS): the SPH and the grid at 15 km
+E_SWEEP = (1.8, 1.6, 1.4)
+E_METHODS = (0, 1, 2)
+E_FORCING = 1
+
+
+def _methods(quick: bool):
+    return [METHODS[i] for i in QUICK_METHODS] if quick else list(METHODS)
+
+
+def _forcings(quick: bool):
+    return FORCINGS[:1] if quick else FORCINGS
+
+
+def table(quick: bool):
+    """``(method label, colour, forcing label, case)`` for every run of the figure."""
+    out = []
+    for label, colour, method, sets in _methods(quick):
+        for flabel, forcing in _forcings(quick):
+            items = {**sets, **forcing}
+            if quick:
+                items.update({k: v for k, v in QUICK.items() if k not in sets or k == "grid__dx"})
+                if method == "sph":
+                    items = {k: v for k, v in items.items() if not k.startswith("grid__")}
+            out.append((label, colour, flabel, case(SCENE, method, **items)))
+    if not quick:
+        flabel = FORCINGS[0][0]
+        for mu in DEM_MU:
+            for seed in DEM_SEEDS:
+                sets = {"dem__mu": mu} if mu != 0.3 else {}
+                sets |= {} if seed == 1997 else {"ice__seed": seed}
+                out.append((_dem_label(mu, seed), DEM_COLOURS[mu], flabel, case(SCENE, "dem", **sets)))
+        flabel, forcing = FORCINGS[E_FORCING]
+        for i in E_METHODS:
+            label, colour, method, sets = METHODS[i]
+            for e in E_SWEEP:
+                out.append((label, colour, _e_label(flabel, e), case(SCENE, method, **sets, **forcing, rheology__e=e)))
+    return out
+
+
+def _dem_label(mu: float, seed: int) -> str:
+    return f"DEM, mu = {mu:g}, seed {seed}"
+
+
+def _e_label(flabel: str, e: float) -> str:
+    return f"{flabel}, e = {e:g}"
+
+
+def cases(quick: bool):
+    return [c for *_, c in table(quick)]
+
+
+def _snapshot(result, t: float) -> int:
+    return int(np.argmin(np.abs(np.asarray(result.t, dtype=float) - t)))
+
+
+def _verdict_text(g: dict) -> str:
+    text = g.get("arch_regime", "n/a")
+    if text == "arch":
+        when = g.get("t_arch_s")
+        where = (g.get("arch_at_end") or {}).get("distance_m")
+        text += f" from {when / 86400:.2f} d" if when is not None else ""
+        text += f", {where / 1e3:.0f} km upstream" if where is not None else ""
+        if g.get("t_break_s"):
+            text += f", broke at {g['t_break_s'] / 86400:.2f} d"
+        if g.get("t_rearch_s"):
+            text += f", arched again from {g['t_rearch_s'] / 86400:.2f} d to the end"
+    return text
+
+
+def draw(runs, out_dir, quick: bool) -> Section:
+    rows = [(lab, col, flab, c) for lab, col, flab, c in table(quick)]
+    have = [r for r in rows if r[3] in runs]
+    missing = [f"{lab} at {flab}" for lab, _, flab, c in rows if c not in runs]
+    first = _forcings(quick)[0][0]
+    # the maps: every continuum and the DEM's first packing at each friction
+    shown = [r for r in have if r[2] == first and (not r[0].startswith("DEM") or r[0].endswith("seed 1997"))]
+    scene = runs[have[0][3]].result.scene
+    gate = next(g for g in scene.gates if g.name == GATE)
+    bounds = (-170e3, 170e3, -100e3, 345e3)
+    ncol = max(len(shown), len(_forcings(quick)) + (0 if quick else 2))
+    fig = plt.figure(figsize=(3.4 * ncol + 1.5, 15), layout="constrained")
+    gs = fig.add_gridspec(3, ncol, height_ratios=(1.25, 1.25, 1.0))
+    maps, when = [], []
+    for _lab, _, _, c in shown:
+        run = runs[c]
+        r, g = run.result, (run.summary.get("gates") or {}).get(GATE, {})
+        t_form = g.get("t_arch_s") if g.get("arch_regime") == "arch" else g.get("t_peak_s")
+        k = _snapshot(r, t_form if t_form is not None else r.t[-1])
+        when.append((k, "formation" if g.get("arch_regime") == "arch" else "first-day peak"))
+        maps.append([_map(r, bounds, k), _map(r, bounds, -1)])
+    top = colour_top([m[2] for pair in maps for m in pair]) if maps else 1.0
+    letters = iter("abcdefghijklmnopqrstuvwxyz")
+    mesh = None
+    for n, ((lab, _, _, c), pair, (k, what)) in enumerate(zip(shown, maps, when)):
+        run = runs[c]
+        r, g = run.result, (run.summary.get("gates") or {}).get(GATE, {})
+        for row, ((gx, gy, speed), kk) in enumerate(zip(pair, (k, -1))):
+            ax = fig.add_subplot(gs[row, n])
+            mesh = ax.pcolormesh(gx / 1e3, gy / 1e3, speed, vmin=0, vmax=top, cmap="viridis", shading="nearest")
+            draw_coast(ax, scene, lw=1.2)
+            for ring in edges.outline(r, kk).rings:
+                ax.plot(ring[:, 0] / 1e3, ring[:, 1] / 1e3, color="r", lw=0.8)
+            ax.plot([gate.a[0] / 1e3, gate.b[0] / 1e3], [gate.a[1] / 1e3, gate.b[1] / 1e3], color="m", lw=2)
+            pos = g.get("arch_at_formation" if row == 0 else "arch_at_end") or {}
+            if g.get("arch_regime") == "arch" and pos.get("distance_m") is not None:
+                ys = gate.a[1] + pos["distance_m"] * (1 if gate.normal[1] < 0 else -1)
+                ax.plot([gate.a[0] / 1e3, gate.b[0] / 1e3], [ys / 1e3, ys / 1e3], "w--", lw=1.5)
+            stamp = f"{float(r.t[kk]) / 86400:.2f} d"
+            title = f"({next(letters)}) {lab}\n{what if row == 0 else 'end'}, {stamp}"
+            ax.set(
+                aspect="equal",
+                xlim=(bounds[0] / 1e3, bounds[1] / 1e3),
+                ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
+                xlabel="x (km)",
+                ylabel="y (km)" if n == 0 else None,
+                title=title,
+            )
+            ax.title.set_fontsize(9)
+    if mesh is not None:
+        fig.colorbar(mesh, ax=fig.axes[:], shrink=0.5, label="speed (m/s)", location="right")
+    forcings = _forcings(quick)
+    flux_axes = []
+    for n, (flab, _) in enumerate(forcings):
+        ax = fig.add_subplot(gs[2, n])
+        flux_axes.append(ax)
+        drawn = False
+        labelled = set()
+        for lab, col, fl, c in have:
+            if fl != flab:
+                continue
+            run = runs[c]
+            s = gates.series(run.result)[GATE]
+            peak = (run.summary.get("gates") or {}).get(GATE, {}).get("arch_peak_kg_s")
+            dem = lab.startswith("DEM")
+            key = lab.rsplit(", seed", 1)[0] + f" ({len(DEM_SEEDS)} packings)" if dem else lab
+            ax.semilogy(s["t"] / 86400, np.maximum(np.abs(s["mass_flux"]), 1.0), color=col, lw=0.7 if dem else 1.1,
+                        label=None if key in labelled else key)  # fmt: skip
+            labelled.add(key)
+            if peak:
+                ax.axhline(0.01 * peak, color=col, ls=":", lw=0.7)
+            drawn = True
+        ax.set(
+            xlabel="time (days)",
+            ylabel="|mass flux through the mouth| (kg/s)" if n == 0 else None,
+            ylim=(1.0, 3e7),
+            title=f"({next(letters)}) gate flux, {flab}" + ("" if drawn else ": no run cached"),
+        )
+        ax.title.set_fontsize(9)
+        if drawn and n == 0:
+            ax.legend(fontsize=7, loc="lower left")
+    if not quick:
+        _draw_e_sweep(fig.add_subplot(gs[2, len(forcings) :]), runs, rows, next(letters))
+    path = save(fig, out_dir, NAME)
+    numbers = []
+    for lab, _, flab, c in have:
+        run = runs[c]
+        g, summary = (run.summary.get("gates") or {}).get(GATE, {}), run.summary
+        numbers.append(
+            (
+                f"{lab}, {flab}: first-day peak {g.get('arch_peak_kg_s') or 0:.3g} kg/s, "
+                f"{g.get('mass_through_kg') or 0:.3g} kg through in {float(run.result.t[-1]) / 86400:.3g} d "
+                f"(run {summary.get('status')}, {summary.get('wall_time_s') or 0:.0f} s)",
+                _verdict_text(g),
+                _paper(flab),
+            )
+        )
+    what = (
+        "Marquis et al.'s idealised Nares Strait from SIMP's source (scenes/data/nares_marquis.toml: "
+        "elliptical law at e = 2, free-slip walls, quadratic drag, no Coriolis, compact ice at rest). "
+        f"Top rows: speed at {first} at the arch's formation (or the flux's first-day peak where none "
+        "forms) and at the end (SPH kernel-averaged with h = Delta, the grid on its cells; blank where "
+        "the ice covers less than half the sea), coasts (black), the 1/2 ice edge (red), the gate "
+        "(magenta) and the arch's mean position (white dashes). Bottom row: |mass flux| through the "
+        "gate on a log axis per forcing, with each run's arch threshold (dotted, 1 % of its first-day "
+        "peak): an arch is a whole day below it."
+    )
+    if missing:
+        what += " Not cached, so not drawn: " + "; ".join(missing) + "."
+    return Section(NAME, "Marquis et al.'s Nares Strait: arch or flow, method by method", [path], what, numbers)
+
+
+def _draw_e_sweep(ax, runs, rows, letter: str) -> None:
+    """Arch or flow at 7.5 m/s, h = 1 m, by method and e (2 from the forcing's own runs)."""
+    flabel = FORCINGS[E_FORCING][0]
+    es = (2.0, *E_SWEEP)
+    methods = [METHODS[i][0] for i in E_METHODS]
+    colours = {"arch": "#d6604d", "flow": "#4c9be8", "undecided": "#bbbbbb", None: "#ffffff"}
+    for i, lab in enumerate(methods):
+        for j, e in enumerate(es):
+            want = flabel if e == 2.0 else _e_label(flabel, e)
+            c = next((c for la, _, fl, c in rows if la == lab and fl == want), None)
+            g = ((runs.summary(c).get("gates") or {}).get(GATE, {})) if c is not None and c in runs else None
+            regime = g.get("arch_regime") if g is not None else None
+            ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, color=colours.get(regime, "#ffffff"), ec="k"))
+            text = "not run" if g is None else regime
+            if regime == "arch" and g.get("t_arch_s") is not None:
+                text += f"\nfrom {g['t_arch_s'] / 86400:.1f} d"
+            ax.text(j, i, text, ha="center", va="center", fontsize=7)
+    ax.set_xticks(range(len(es)), [f"{e:g}" for e in es])
+    ax.set_yticks(range(len(methods)), methods, fontsize=7)
+    ax.set(xlim=(-0.5, len(es) - 0.5), ylim=(-0.5, len(methods) - 0.5), xlabel="ellipse's aspect ratio e")
+    ax.set_title(f"({letter}) arch or flow at {flabel} by e (red: arch, blue: flow)", fontsize=9)
+    ax.grid(False)
+
+
+def _paper(flab: str) -> str:
+    if "e = " in flab:
+        return "Dumont et al. (2009): stable bridges for e <= 1.8"
+    if flab.startswith("5.3"):
+        return "Marquis et al. (2024): the SPH arches upstream of the strait"
+    if "2 m" in flab:
+        return "Marquis et al. (2024): thicker ice arches at 7.5 m/s"
+    return "Marquis et al. (2024): no stable arch at 7.5 m/s with h = 1 m"
