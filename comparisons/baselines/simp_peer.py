@@ -219,19 +219,27 @@ def settings(scene: scenes.Scene) -> Settings:
     grid[ix, iy] = 1
 
     # The land mask on the same lattice over the coasts' extent (as SIMP's own mask ends where its
-    # walls do), one cell wider on a side that a wall runs along, to hold the land behind it.
+    # walls do), one cell wider on a side that a wall runs along with its land outside, to hold
+    # the land behind it (a wall along the side with its land inside, as nares_marquis's land's
+    # end at y = -90 km, needs no row beyond it).
     verts = np.vstack([sites] + [np.asarray(c.points, dtype=float) for c in coasts])
-    segs = [(a, b) for c in coasts for a, b in _segments(c)]
+    segs = [(a, b, c) for c in coasts for a, b in _segments(c)]
 
-    def along(axis: int, value: float) -> bool:
-        return any(a[axis] == b[axis] and abs(a[axis] - value) < 1e-6 * d for a, b in segs)
+    def along(axis: int, value: float, outward: float) -> bool:
+        for a, b, c in segs:
+            if a[axis] == b[axis] and abs(a[axis] - value) < 1e-6 * d:
+                mid = 0.5 * (np.asarray(a, dtype=float) + np.asarray(b, dtype=float))
+                mid[axis] += outward * 0.5 * d
+                if _land(c, mid[:1], mid[1:]).any():
+                    return True
+        return False
 
     xmin, ymin = verts.min(axis=0)
     xmax, ymax = verts.max(axis=0)
-    k_w = math.floor((xmin - x0) / d + 0.5 + 1e-9) - along(0, xmin)
-    k_e = math.ceil((xmax - x0) / d - 0.5 - 1e-9) + along(0, xmax)
-    k_n = math.ceil((ymax - y1) / d - 0.5 - 1e-9) + along(1, ymax)
-    k_s = math.ceil((y1 - ymin) / d - 0.5 - 1e-9) + along(1, ymin)
+    k_w = math.floor((xmin - x0) / d + 0.5 + 1e-9) - along(0, xmin, -1.0)
+    k_e = math.ceil((xmax - x0) / d - 0.5 - 1e-9) + along(0, xmax, 1.0)
+    k_n = math.ceil((ymax - y1) / d - 0.5 - 1e-9) + along(1, ymax, 1.0)
+    k_s = math.ceil((y1 - ymin) / d - 0.5 - 1e-9) + along(1, ymin, -1.0)
     lo_x, hi_y = x0 + k_w * d, y1 + k_n * d
     cx = lo_x + np.arange(k_e - k_w + 1) * d
     cy = hi_y - np.arange(k_n + k_s + 1) * d
@@ -273,18 +281,10 @@ def settings(scene: scenes.Scene) -> Settings:
 
 
 def _land(coast, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Cell centres on the coast's land side; past an open coast's ends (the nearest coast point
-    an end point) they are water, so that SIMP puts no wall across the open ends."""
-    g = coast.geometry
-    land = g.signed_distance(x, y) < 0
-    if coast.closed:
-        return land
-    pts = np.asarray(coast.points, dtype=float)
-    for (ax, ay), (bx, by) in ((pts[0], pts[1]), (pts[-1], pts[-2])):
-        # beyond the end a, on the far side of the line through a normal to the end segment
-        beyond = (x - ax) * (ax - bx) + (y - ay) * (ay - by) > 0
-        land &= ~beyond
-    return land
+    """Cell centres on the coast's land side, as the scene's own coast geometry tells it: the mask
+    spans the coasts' extent only (one row or column more where a wall runs along a side with its
+    land outside), so no cell lies past an open end, and SIMP puts no wall across one."""
+    return coast.geometry.signed_distance(x, y) < 0
 
 
 def _segments(coast) -> list:

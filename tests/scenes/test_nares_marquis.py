@@ -61,6 +61,21 @@ def test_the_law_and_forcing_are_simps():
     assert [g.name for g in scene.gates] == ["mouth"]
 
 
+def test_the_channel_opens_to_the_sea_below_the_land():
+    """SIMP's land beside the channel ends with its mask at y = -90 km: beyond it, water on every
+    side (a coast's land would otherwise run on past its end along the last segment's normal)."""
+    scene = scenes.load("nares_marquis")
+    water = [(100e3, -120e3), (-100e3, -120e3), (0.0, -120e3), (0.0, -60e3), (0.0, 200e3)]
+    land = [(100e3, -50e3), (-100e3, -50e3), (100e3, 0.0), (-160e3, 200e3), (160e3, 200e3)]
+    for coast in scene.coasts:
+        d = coast.geometry.signed_distance(*np.array(water).T)
+        assert np.all(d > 0), d
+    on_land = np.zeros(len(land), dtype=bool)
+    for coast in scene.coasts:
+        on_land |= coast.geometry.signed_distance(*np.array(land).T) < 0
+    assert np.all(on_land)
+
+
 @pytest.mark.parametrize(
     "override",
     [
