@@ -33,6 +33,10 @@ GATE = "mouth"
 #: the grid's usual 600 s step at both sizes
 METHODS = (
     ("SPH implicit, 7.5 km", "C2", "sph", {"sph__stress": "implicit", "sph__dt": 900.0}),
+    # twice the spacing: the wall spring at the same beta_bc_star (it goes as Delta^3: the scene's
+    # file says why it is given in N/m)
+    ("SPH implicit, 15 km", "C6", "sph",
+     {"sph__stress": "implicit", "sph__dt": 900.0, "ice__spacing": 15000.0, "sph__beta_bc": 6.3e7}),
     ("grid mEVP, 15 km", "C4", "grid", {"grid__dx": 15000.0, "grid__dt_max": 480.0}),
     ("grid Picard, 15 km", "C3", "grid", {"grid__solver": "picard", "grid__dx": 15000.0, "grid__dt_max": 600.0}),
     ("grid mEVP, 7.5 km", "C9", "grid", {}),
@@ -44,6 +48,15 @@ METHODS = (
 DEM_SEEDS = (1997, 1, 2, 3, 4)
 DEM_MU = (0.3, 0.9)
 DEM_COLOURS = {0.3: "C1", 0.9: "C8"}
+#: the methods whose fields are drawn (the DEM's first packing at each friction)
+MAPS = (
+    "SPH implicit, 7.5 km",
+    "SPH implicit, 15 km",
+    "grid mEVP, 15 km",
+    "grid Picard, 15 km",
+    "DEM, mu = 0.3, seed 1997",
+    "DEM, mu = 0.9, seed 1997",
+)
 #: (label, overrides): Marquis et al.'s three cases
 FORCINGS = (
     ("5.3 m/s, h = 1 m", {}),
@@ -58,12 +71,12 @@ QUICK = {
     "grid__dx": 15000.0,
     "grid__dt_max": 480.0,
 }
-QUICK_METHODS = (0, 1, 2)
+QUICK_METHODS = (0, 2, 3)
 #: the shear strength's sweep at 7.5 m/s, h = 1 m (Marquis et al.'s flowing case): the largest e at
 #: which each method arches, against Dumont et al. (2009)'s stable bridges for e <= 1.8; the
 #: methods of the sweep (indices into METHODS): the SPH and the grid at 15 km
 E_SWEEP = (1.8, 1.6, 1.4)
-E_METHODS = (0, 1, 2)
+E_METHODS = (0, 2, 3)
 E_FORCING = 1
 
 
@@ -75,12 +88,29 @@ def _forcings(quick: bool):
     return FORCINGS[:1] if quick else FORCINGS
 
 
+#: the finer grid (16864 cells at 7.5 km: Picard about 40 min, mEVP hours) only at 5.3 m/s, for
+#: the cell size's effect on Marquis et al.'s arch
+FIRST_FORCING_ONLY = ("grid mEVP, 7.5 km", "grid Picard, 7.5 km")
+
+
+#: the implicit SPH's step at 7.5 m/s: at 900 s Newton does not converge within 100 corrections in
+#: the first hour (step 4 or 5, with either linear solver), at 600 s it does (docs/strait.md)
+SPH_DT_STRONG = 600.0
+
+
+def _sets(method: str, sets: dict, forcing: dict) -> dict:
+    items = {**sets, **forcing}
+    if method == "sph" and forcing.get("wind__speed", 5.3) > 5.3:
+        items["sph__dt"] = SPH_DT_STRONG
+    return items
+
+
 def table(quick: bool):
     """``(method label, colour, forcing label, case)`` for every run of the figure."""
     out = []
     for label, colour, method, sets in _methods(quick):
-        for flabel, forcing in _forcings(quick):
-            items = {**sets, **forcing}
+        for flabel, forcing in _forcings(quick)[: 1 if label in FIRST_FORCING_ONLY else None]:
+            items = _sets(method, sets, forcing)
             if quick:
                 items.update({k: v for k, v in QUICK.items() if k not in sets or k == "grid__dx"})
                 if method == "sph":
@@ -97,7 +127,8 @@ def table(quick: bool):
         for i in E_METHODS:
             label, colour, method, sets = METHODS[i]
             for e in E_SWEEP:
-                out.append((label, colour, _e_label(flabel, e), case(SCENE, method, **sets, **forcing, rheology__e=e)))
+                items = _sets(method, sets, forcing) | {"rheology__e": e}
+                out.append((label, colour, _e_label(flabel, e), case(SCENE, method, **items)))
     return out
 
 
@@ -136,8 +167,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     have = [r for r in rows if r[3] in runs]
     missing = [f"{lab} at {flab}" for lab, _, flab, c in rows if c not in runs]
     first = _forcings(quick)[0][0]
-    # the maps: every continuum and the DEM's first packing at each friction
-    shown = [r for r in have if r[2] == first and (not r[0].startswith("DEM") or r[0].endswith("seed 1997"))]
+    shown = [r for r in have if r[2] == first and r[0] in MAPS]
     scene = runs[have[0][3]].result.scene
     gate = next(g for g in scene.gates if g.name == GATE)
     bounds = (-170e3, 170e3, -100e3, 345e3)
