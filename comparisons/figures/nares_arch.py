@@ -35,8 +35,12 @@ METHODS = (
     ("SPH implicit, 7.5 km", "C2", "sph", {"sph__stress": "implicit", "sph__dt": 900.0}),
     # twice the spacing: the wall spring at the same beta_bc_star (it goes as Delta^3: the scene's
     # file says why it is given in N/m)
-    ("SPH implicit, 15 km", "C6", "sph",
-     {"sph__stress": "implicit", "sph__dt": 900.0, "ice__spacing": 15000.0, "sph__beta_bc": 6.3e7}),
+    (
+        "SPH implicit, 15 km",
+        "C6",
+        "sph",
+        {"sph__stress": "implicit", "sph__dt": 900.0, "ice__spacing": 15000.0, "sph__beta_bc": 6.3e7},
+    ),
     ("grid mEVP, 15 km", "C4", "grid", {"grid__dx": 15000.0, "grid__dt_max": 480.0}),
     ("grid Picard, 15 km", "C3", "grid", {"grid__solver": "picard", "grid__dx": 15000.0, "grid__dt_max": 600.0}),
     ("grid mEVP, 7.5 km", "C9", "grid", {}),
