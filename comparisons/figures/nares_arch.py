@@ -41,6 +41,12 @@ METHODS = (
         "sph",
         {"sph__stress": "implicit", "sph__dt": 900.0, "ice__spacing": 15000.0, "sph__beta_bc": 6.3e7},
     ),
+    (
+        "SPH implicit, 5 km",
+        "C7",
+        "sph",
+        {"sph__stress": "implicit", "sph__dt": 900.0, "ice__spacing": 5000.0, "sph__beta_bc": 2.34e6},
+    ),
     ("grid mEVP, 15 km", "C4", "grid", {"grid__dx": 15000.0, "grid__dt_max": 480.0}),
     ("grid Picard, 15 km", "C3", "grid", {"grid__solver": "picard", "grid__dx": 15000.0, "grid__dt_max": 600.0}),
     ("grid mEVP, 7.5 km", "C9", "grid", {}),
@@ -56,8 +62,9 @@ DEM_COLOURS = {0.3: "C1", 0.9: "C8"}
 MAPS = (
     "SPH implicit, 7.5 km",
     "SPH implicit, 15 km",
-    "grid mEVP, 15 km",
+    "SPH implicit, 5 km",
     "grid Picard, 15 km",
+    "grid Picard, 7.5 km",
     "DEM, mu = 0.3, seed 1997",
     "DEM, mu = 0.9, seed 1997",
 )
@@ -75,12 +82,12 @@ QUICK = {
     "grid__dx": 15000.0,
     "grid__dt_max": 480.0,
 }
-QUICK_METHODS = (0, 2, 3)
+QUICK_METHODS = (0, 3, 4)
 #: the shear strength's sweep at 7.5 m/s, h = 1 m (Marquis et al.'s flowing case): the largest e at
 #: which each method arches, against Dumont et al. (2009)'s stable bridges for e <= 1.8; the
-#: methods of the sweep (indices into METHODS): the SPH and the grid at 15 km
+#: methods of the sweep (indices into METHODS): the SPH at 7.5 and 15 km and the grid at 15 km
 E_SWEEP = (1.8, 1.6, 1.4)
-E_METHODS = (0, 2, 3)
+E_METHODS = (0, 1, 3, 4)
 E_FORCING = 1
 
 
@@ -92,9 +99,9 @@ def _forcings(quick: bool):
     return FORCINGS[:1] if quick else FORCINGS
 
 
-#: the finer grid (16864 cells at 7.5 km: Picard about 40 min, mEVP hours) only at 5.3 m/s, for
-#: the cell size's effect on Marquis et al.'s arch
-FIRST_FORCING_ONLY = ("grid mEVP, 7.5 km", "grid Picard, 7.5 km")
+#: the finer SPH and grid only at 5.3 m/s, for the particle and cell size's effect on Marquis et
+#: al.'s arch (the 7.5 km mEVP takes hours: 16864 cells, 500 iterations of 2 min steps)
+FIRST_FORCING_ONLY = ("SPH implicit, 5 km", "grid mEVP, 7.5 km", "grid Picard, 7.5 km")
 
 
 #: the implicit SPH's step at 7.5 m/s: at 900 s Newton does not converge within 100 corrections in
