@@ -19,9 +19,9 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .. import edges, gates
-from .common import Section, case, colour_top, draw_coast, save
-from .strait_arch import _map
+from .. import gates
+from .common import Section, case, colour_top, save
+from .strait_arch import _map, arch_panel
 
 NAME = "nares_arch"  # in LONG_FIGURES
 PARTIAL = True  # ``figures --cached`` draws it from the runs there are
@@ -199,27 +199,13 @@ def draw(runs, out_dir, quick: bool) -> Section:
     for n, ((lab, _, _, c), pair, (k, what)) in enumerate(zip(shown, maps, when)):
         run = runs[c]
         r, g = run.result, (run.summary.get("gates") or {}).get(GATE, {})
-        for row, ((gx, gy, speed), kk) in enumerate(zip(pair, (k, -1))):
+        for row, (field, kk) in enumerate(zip(pair, (k, -1))):
             ax = fig.add_subplot(gs[row, n])
-            mesh = ax.pcolormesh(gx / 1e3, gy / 1e3, speed, vmin=0, vmax=top, cmap="viridis", shading="nearest")
-            draw_coast(ax, scene, lw=1.2)
-            for ring in edges.outline(r, kk).rings:
-                ax.plot(ring[:, 0] / 1e3, ring[:, 1] / 1e3, color="r", lw=0.8)
-            ax.plot([gate.a[0] / 1e3, gate.b[0] / 1e3], [gate.a[1] / 1e3, gate.b[1] / 1e3], color="m", lw=2)
             pos = g.get("arch_at_formation" if row == 0 else "arch_at_end") or {}
-            if g.get("arch_regime") == "arch" and pos.get("distance_m") is not None:
-                ys = gate.a[1] + pos["distance_m"] * (1 if gate.normal[1] < 0 else -1)
-                ax.plot([gate.a[0] / 1e3, gate.b[0] / 1e3], [ys / 1e3, ys / 1e3], "w--", lw=1.5)
+            where = pos.get("distance_m") if g.get("arch_regime") == "arch" else None
             stamp = f"{float(r.t[kk]) / 86400:.2f} d"
             title = f"({next(letters)}) {lab}\n{what if row == 0 else 'end'}, {stamp}"
-            ax.set(
-                aspect="equal",
-                xlim=(bounds[0] / 1e3, bounds[1] / 1e3),
-                ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
-                xlabel="x (km)",
-                ylabel="y (km)" if n == 0 else None,
-                title=title,
-            )
+            mesh = arch_panel(ax, r, kk, field, top, gate, where, bounds, ylabel=n == 0, title=title)
             ax.title.set_fontsize(9)
     if mesh is not None:
         fig.colorbar(mesh, ax=fig.axes[:], shrink=0.5, label="speed (m/s)", location="right")

@@ -44,6 +44,31 @@ def _map(result, bounds, k: int = -1):
     return gx, gy, np.hypot(f["u"], f["v"])
 
 
+def arch_panel(ax, result, k: int, field, top: float, gate, where, bounds, *, ylabel: bool, title: str):
+    """A map of the speed ``field`` ``(gx, gy, speed)`` of ``result`` at output ``k`` on a scale up to
+    ``top`` (m/s): the coasts, the 1/2 ice edge, the gate and, when ``where`` (m upstream of the
+    gate) is given, the arch's mean position. Returns the mesh, for a colour bar."""
+    gx, gy, speed = field
+    mesh = ax.pcolormesh(gx / 1e3, gy / 1e3, speed, vmin=0, vmax=top, cmap="viridis", shading="nearest")
+    draw_coast(ax, result.scene, lw=1.2)
+    for ring in edges.outline(result, k).rings:
+        ax.plot(ring[:, 0] / 1e3, ring[:, 1] / 1e3, color="r", lw=0.8)
+    ax.plot([gate.a[0] / 1e3, gate.b[0] / 1e3], [gate.a[1] / 1e3, gate.b[1] / 1e3], color="m", lw=2)
+    if where is not None:
+        # the arch's mean distance upstream of the gate (the flow is down the channel, -n)
+        ys = gate.a[1] + where * (1 if gate.normal[1] < 0 else -1)
+        ax.plot([gate.a[0] / 1e3, gate.b[0] / 1e3], [ys / 1e3, ys / 1e3], "w--", lw=1.5)
+    ax.set(
+        aspect="equal",
+        xlim=(bounds[0] / 1e3, bounds[1] / 1e3),
+        ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
+        xlabel="x (km)",
+        ylabel="y (km)" if ylabel else None,
+        title=title,
+    )
+    return mesh
+
+
 def verdicts(runs, quick: bool, runs_spec=RUNS, base=None) -> list[dict]:
     """Per method: its label, colour, run and the gate's summary (arch or flow, when, where)."""
     out = []
@@ -71,26 +96,19 @@ def draw_strait(runs, out_dir, quick: bool, *, name: str, title: str, runs_spec=
     top = colour_top([m[2] for m in maps])
     fig = plt.figure(figsize=(15, 10), layout="constrained")
     gs = fig.add_gridspec(2, 4, height_ratios=(1.6, 1.0))
-    for n, (it, (gx, gy, speed)) in enumerate(zip(items, maps)):
-        r = it["run"].result
-        ax = fig.add_subplot(gs[0, n])
-        m = ax.pcolormesh(gx / 1e3, gy / 1e3, speed, vmin=0, vmax=top, cmap="viridis", shading="nearest")
-        draw_coast(ax, scene, lw=1.2)
-        for ring in edges.outline(r, -1).rings:
-            ax.plot(ring[:, 0] / 1e3, ring[:, 1] / 1e3, color="r", lw=0.8)
-        ax.plot([gate.a[0] / 1e3, gate.b[0] / 1e3], [gate.a[1] / 1e3, gate.b[1] / 1e3], color="m", lw=2)
+    for n, (it, field) in enumerate(zip(items, maps)):
         g = it["gate"]
-        where = (g.get("arch_at_end") or {}).get("distance_m")
-        if g.get("arch_regime") == "arch" and where is not None:
-            # the arch's mean distance upstream of the gate (the flow is down the channel, -n)
-            ys = gate.a[1] + where * (1 if gate.normal[1] < 0 else -1)
-            ax.plot([gate.a[0] / 1e3, gate.b[0] / 1e3], [ys / 1e3, ys / 1e3], "w--", lw=1.5)
-        ax.set(
-            aspect="equal",
-            xlim=(bounds[0] / 1e3, bounds[1] / 1e3),
-            ylim=(bounds[2] / 1e3, bounds[3] / 1e3),
-            xlabel="x (km)",
-            ylabel="y (km)" if n == 0 else None,
+        where = (g.get("arch_at_end") or {}).get("distance_m") if g.get("arch_regime") == "arch" else None
+        m = arch_panel(
+            fig.add_subplot(gs[0, n]),
+            it["run"].result,
+            -1,
+            field,
+            top,
+            gate,
+            where,
+            bounds,
+            ylabel=n == 0,
             title=f"({'abcd'[n]}) {it['label']}: {g.get('arch_regime', 'n/a')}",
         )
     fig.colorbar(m, ax=fig.axes[:4], shrink=0.7, label="speed (m/s)")
