@@ -67,6 +67,8 @@ def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION
         return Verdict("undecided", "no ice crossed the gate in the first day (zero peak)", peak_kg_s=peak)
     thr = fraction * peak
     below = np.isfinite(f) & (f < thr)
+    # where the stretch below the threshold that runs to the end begins (if the series ends below it)
+    end_start = float(t[np.nonzero(~below)[0][-1] + 1]) if below[-1] else None
     i = 0
     while i < len(t):
         if not below[i]:
@@ -78,11 +80,8 @@ def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION
         if t[j] - t[i] >= window - 1e-6:
             after = np.nonzero(~below[j + 1 :])[0]
             t_break = float(t[j + 1 + after[0]]) if after.size else None
-            t_rearch = None
-            if t_break is not None and below[-1]:  # the last stretch, held to the end
-                start = int(np.nonzero(~below)[0][-1]) + 1
-                if t[-1] - t[start] >= window - 1e-6:
-                    t_rearch = float(t[start])
+            held = t_break is not None and end_start is not None and t[-1] - end_start >= window - 1e-6
+            t_rearch = end_start if held else None
             why = (
                 f"|F| < {fraction:.0%} of the first-day peak from {t[i] / DAY:.3g} d for "
                 f"{(t[j] - t[i]) / DAY:.3g} d"
@@ -91,12 +90,11 @@ def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION
             )
             return Verdict("arch", why, peak, thr, float(t[i]), t_break, t_rearch)
         i = j + 1
-    if below[-1]:
-        start = t[np.nonzero(~below)[0][-1] + 1]
+    if end_start is not None:
         return Verdict(
             "undecided",
             f"|F| < {fraction:.0%} of the first-day peak for the last "
-            f"{(t[-1] - start) / 3600:.3g} h, less than the whole day an arch needs: "
+            f"{(t[-1] - end_start) / 3600:.3g} h, less than the whole day an arch needs: "
             "the series ends too soon to tell",
             peak,
             thr,

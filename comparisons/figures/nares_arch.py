@@ -21,7 +21,8 @@ import numpy as np
 
 from .. import gates
 from .common import Section, case, colour_top, save
-from .strait_arch import _map, arch_panel
+from .corner_common import nearest_output
+from .strait_arch import _map, arch_panel, verdict_text
 
 NAME = "nares_arch"  # in LONG_FIGURES
 PARTIAL = True  # ``figures --cached`` draws it from the runs there are
@@ -155,24 +156,6 @@ def cases(quick: bool):
     return [c for *_, c in table(quick)]
 
 
-def _snapshot(result, t: float) -> int:
-    return int(np.argmin(np.abs(np.asarray(result.t, dtype=float) - t)))
-
-
-def _verdict_text(g: dict) -> str:
-    text = g.get("arch_regime", "n/a")
-    if text == "arch":
-        when = g.get("t_arch_s")
-        where = (g.get("arch_at_end") or {}).get("distance_m")
-        text += f" from {when / 86400:.2f} d" if when is not None else ""
-        text += f", {where / 1e3:.0f} km upstream" if where is not None else ""
-        if g.get("t_break_s"):
-            text += f", broke at {g['t_break_s'] / 86400:.2f} d"
-        if g.get("t_rearch_s"):
-            text += f", arched again from {g['t_rearch_s'] / 86400:.2f} d to the end"
-    return text
-
-
 def draw(runs, out_dir, quick: bool) -> Section:
     rows = [(lab, col, flab, c) for lab, col, flab, c in table(quick)]
     have = [r for r in rows if r[3] in runs]
@@ -190,7 +173,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         run = runs[c]
         r, g = run.result, (run.summary.get("gates") or {}).get(GATE, {})
         t_form = g.get("t_arch_s") if g.get("arch_regime") == "arch" else g.get("t_peak_s")
-        k = _snapshot(r, t_form if t_form is not None else r.t[-1])
+        k = nearest_output(r, t_form if t_form is not None else r.t[-1])
         when.append((k, "formation" if g.get("arch_regime") == "arch" else "first-day peak"))
         maps.append([_map(r, bounds, k), _map(r, bounds, -1)])
     top = colour_top([m[2] for pair in maps for m in pair]) if maps else 1.0
@@ -251,7 +234,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
                 f"{lab}, {flab}: first-day peak {g.get('arch_peak_kg_s') or 0:.3g} kg/s, "
                 f"{g.get('mass_through_kg') or 0:.3g} kg through in {float(run.result.t[-1]) / 86400:.3g} d "
                 f"(run {summary.get('status')}, {summary.get('wall_time_s') or 0:.0f} s)",
-                _verdict_text(g),
+                verdict_text(g),
                 _paper(flab),
             )
         )

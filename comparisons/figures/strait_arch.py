@@ -69,6 +69,22 @@ def arch_panel(ax, result, k: int, field, top: float, gate, where, bounds, *, yl
     return mesh
 
 
+def verdict_text(g: dict) -> str:
+    """A gate summary's verdict in words: arch or flow and, for an arch, when it formed, where it
+    sits at the end, when it broke and when it formed again."""
+    text = g.get("arch_regime", "n/a")
+    if text == "arch":
+        when = g.get("t_arch_s")
+        where = (g.get("arch_at_end") or {}).get("distance_m")
+        text += f", from {when / 86400:.2f} d" if when is not None else ""
+        text += f", {where / 1e3:.0f} km upstream of the gate" if where is not None else ", position n/a"
+        if g.get("t_break_s"):
+            text += f", broke at {g['t_break_s'] / 86400:.2f} d"
+        if g.get("t_rearch_s"):
+            text += f", arched again from {g['t_rearch_s'] / 86400:.2f} d to the end"
+    return text
+
+
 def verdicts(runs, quick: bool, runs_spec=RUNS, base=None) -> list[dict]:
     """Per method: its label, colour, run and the gate's summary (arch or flow, when, where)."""
     out = []
@@ -142,14 +158,7 @@ def draw_strait(runs, out_dir, quick: bool, *, name: str, title: str, runs_spec=
     numbers = []
     for it in items:
         g, summary = it["gate"], it["run"].summary
-        when = g.get("t_arch_s")
-        where = (g.get("arch_at_end") or {}).get("distance_m")
-        text = g.get("arch_regime", "n/a")
-        if text == "arch":
-            text += f", from {when / 86400:.2f} d" if when is not None else ""
-            text += f", {where / 1e3:.0f} km upstream of the gate" if where is not None else ", position n/a"
-            if g.get("t_break_s"):
-                text += f", broke at {g['t_break_s'] / 86400:.2f} d"
+        text = verdict_text(g)
         numbers.append(
             (
                 f"{it['label']}: arch or flow (first-day peak {g.get('arch_peak_kg_s') or 0:.3g} kg/s; "

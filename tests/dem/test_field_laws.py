@@ -23,7 +23,7 @@ QUADRATIC = {
     "physics.rho_w": 1026.0,
     "physics.C_dw": 5.5e-3,
 }
-DRAG = {"rho_a": 1.3, "C_da": 1.2e-3, "rho_w": 1026.0, "C_dw": 5.5e-3}
+DRAG = {k.split(".")[1]: v for k, v in QUADRATIC.items() if k != "physics.drag"}  # rho_a, C_da, rho_w, C_dw
 
 
 def test_the_quadratic_terms_are_the_laws_closed_forms(make_lone_floe):
@@ -51,14 +51,19 @@ def test_the_quadratic_terms_are_the_laws_closed_forms(make_lone_floe):
     assert fc.C_w == 0.0
 
 
+def quadratic_free_drift(scene):
+    """The closed-form free drift of solid ice (A = 1) under the scene's wind and quadratic drag, m/s."""
+    ph, wind = scene.physics, scene.wind
+    return analytic.quadratic_free_drift_velocity(
+        U_a=wind.U, V_a=wind.V, m=ph.rho * ph.h_ice, f=ph.f, alpha_deg=ph.alpha_deg, beta_deg=ph.beta_deg, **DRAG
+    )
+
+
 def test_a_lone_floe_reaches_the_quadratic_free_drift(make_lone_floe):
     scene = make_lone_floe(QUADRATIC, t_end=3 * 86400.0)
     sim = dem.Simulation(scene, {})
     assert sim.advance(scene.time.t_end, 10**7)
-    ph, wind = scene.physics, scene.wind
-    u, v = analytic.quadratic_free_drift_velocity(
-        U_a=wind.U, V_a=wind.V, m=ph.rho * ph.h_ice, f=ph.f, alpha_deg=ph.alpha_deg, beta_deg=ph.beta_deg, **DRAG
-    )
+    u, v = quadratic_free_drift(scene)
     f = sim.fields()
     err = math.hypot(f["u"][0] - u, f["v"][0] - v) / math.hypot(u, v)
     assert err < 0.005
@@ -73,10 +78,7 @@ def test_floes_far_apart_drift_alike_under_quadratic_drag(make_lone_floe):
     scene = make_lone_floe({**QUADRATIC, "ice.floes": two}, t_end=3 * 86400.0)
     sim = dem.Simulation(scene, {})
     assert sim.advance(scene.time.t_end, 10**7)
-    ph, wind = scene.physics, scene.wind
-    u, v = analytic.quadratic_free_drift_velocity(
-        U_a=wind.U, V_a=wind.V, m=ph.rho * ph.h_ice, f=ph.f, alpha_deg=ph.alpha_deg, beta_deg=ph.beta_deg, **DRAG
-    )
+    u, v = quadratic_free_drift(scene)
     f = sim.fields()
     np.testing.assert_allclose(f["u"], u, rtol=0.005)
     np.testing.assert_allclose(f["v"], v, rtol=0.005)
