@@ -222,8 +222,9 @@ class Simulation:
     def _ice_state(self, sites: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(vpm, apm)`` per particle in the initial order (see ``__init__``). Elliptical: the
         initial mean thickness is the scene's floe thickness times the concentration, A the
-        concentration. Otherwise (the field's forcing on Mohr-Coulomb ice, or unused) the pack of
-        Eq. 2-3's mass ``rho h_ice``, ``M = rho_i vpm rho``, and ``A = min(1, rho / rho_i)``."""
+        concentration. The field's forcing on Mohr-Coulomb ice: the pack of Eq. 2-3's mass ``rho h_ice``,
+        ``M = rho_i vpm rho``, and ``A = min(1, rho / rho_i)``. Neither: empty, no kernel reads them
+        (16 bytes a particle saved)."""
         scene, rho_0 = self.scene, self.num.rho_0
         conc = scene.ice.concentration
         if self.prm.elliptical:
@@ -232,6 +233,8 @@ class Simulation:
             else:
                 h0 = np.full(self.n, scene.physics.h_ice * conc)
             return np.ascontiguousarray(h0 / rho_0), np.full(self.n, conc / rho_0)
+        if not self.prm.field_forcing:   # unused: Mohr-Coulomb ice under the paper's forcing
+            return np.zeros(0), np.zeros(0)
         rho_i = scene.physics.rho
         return np.full(self.n, scene.physics.h_ice / rho_i), np.full(self.n, 1.0 / rho_i)
 
@@ -253,7 +256,7 @@ class Simulation:
             self.x, self.y, self.u, self.v, self.ax, self.ay, self.rho, self.drho, self.order, self.x_ref,
             self.y_ref, self.pcell, self.cell_start, self.keys, self.perm, self.scratch_f, self.scratch_i,
             self.grid_f, self.grid_i, self.prm)
-        if ok:
+        if ok and self.prm.field_forcing:
             neighbours.permute(self.vpm, self.perm, self.scratch_f)
             neighbours.permute(self.apm, self.perm, self.scratch_f)
         return bool(ok)

@@ -1,7 +1,8 @@
 """``broken-ice bench``: speed, scaling and memory of the methods, measured in one run on this machine.
 
 One module per method (:mod:`.sph`, :mod:`.dem`, :mod:`.grid`), one for the peers (:mod:`.peers`:
-pymunk, numpy, PySPH), and :mod:`.table`, which runs them all and writes the table and the JSON.
+pymunk, numpy, PySPH), one for the roofline (:mod:`.roofline`, its probes compiled in
+:mod:`.roofline_kernels`), and :mod:`.table`, which runs them all and writes the table and the JSON.
 
 Every figure is a minimum over repetitions (other jobs may share the machine; the load
 averages at the start and the end are recorded beside the figures). Nothing here asserts a
@@ -29,6 +30,11 @@ time. The figures:
    the allocation until a jammed pack touches them). ``comparisons.budget`` uses these figures.
 11. The implicit SPH step: one Newton linear solve on the corner's jammed pack and on a patch,
    the compiled matrix-free GMRES against scipy.sparse, and the chatter of the jammed pack.
+12. The roofline of the pair passes (:mod:`.roofline`): this machine's FMA peak and STREAM triad,
+   the cost of the passes' gathered loads alone, the operations per pair counted in the passes'
+   machine code and their memory traffic per pair; each pass's ceiling and the fraction of it
+   reached, the implicit step's matrix-free product beside them; with ``--json FILE`` the figure
+   ``roofline.png`` beside the file.
 """
 
 from .sph import disordered_sim, implicit_linearisation, passes, patch_scene

@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import dem, grid, peers, sph
+from . import dem, grid, peers, roofline, sph
 from .timing import all_threads
 
 #: SPH patch sizes of the cost and memory table (particles)
@@ -24,6 +24,26 @@ ROWS = [
     ("sph_strain_pairs_per_s_per_core", "  strain-rate pass", "1/s", ".3g"),
     ("sph_force_pairs_per_s_per_core", "  force pass", "1/s", ".3g"),
     ("list_entries_per_pair", "  list entries per real pair", "", ".3f"),
+    ("roofline_reachable_pairs_per_s", "  roofline: the best reachable, both passes, 1 core", "1/s", ".3g"),
+    ("roofline_fraction", "  reached", "", ".2f"),
+    ("roofline_strain_reachable_pairs_per_s", "  strain-rate pass: its ceiling", "1/s", ".3g"),
+    ("roofline_strain_bound", "    set by", "", ""),
+    ("roofline_strain_fraction", "    reached", "", ".2f"),
+    ("roofline_strain_flops_per_pair", "    flop per pair (counted in its machine code)", "", ".1f"),
+    ("roofline_strain_bytes_per_pair", "    bytes of memory traffic per pair", "B", ".1f"),
+    ("roofline_force_reachable_pairs_per_s", "  force pass: its ceiling", "1/s", ".3g"),
+    ("roofline_force_bound", "    set by", "", ""),
+    ("roofline_force_fraction", "    reached", "", ".2f"),
+    ("roofline_force_flops_per_pair", "    flop per pair (counted in its machine code)", "", ".1f"),
+    ("roofline_force_bytes_per_pair", "    bytes of memory traffic per pair", "B", ".1f"),
+    ("roofline_implicit_gradient_pairs_per_s", "  implicit product: gradient pass, 1 core", "1/s", ".3g"),
+    ("roofline_implicit_gradient_fraction", "    of its ceiling (gathers or compute)", "", ".2f"),
+    ("roofline_implicit_divergence_pairs_per_s", "  implicit product: divergence pass, 1 core", "1/s", ".3g"),
+    ("roofline_implicit_divergence_fraction", "    of its ceiling (gathers or compute)", "", ".2f"),
+    ("roofline_peak_flops_per_s_1_core", "  machine: FMA peak, 1 core", "flop/s", ".3g"),
+    ("roofline_peak_flops_per_s_all_cores", "    all cores", "flop/s", ".3g"),
+    ("roofline_triad_bytes_per_s_1_core", "    STREAM triad, 1 core", "B/s", ".3g"),
+    ("roofline_triad_bytes_per_s_all_cores", "    all cores", "B/s", ".3g"),
     ("sph_parallel_speedup", "parallel speed-up of the passes, all cores vs 1", "x", ".2f"),
     ("sph_parallel_same_bits", "  same bits as one thread", "", ""),
     ("sph_step_parallel_speedup", "parallel speed-up of whole steps", "x", ".2f"),
@@ -105,13 +125,16 @@ def main(args) -> int:
             "cores": os.cpu_count(),
             "numba_threads": all_threads(),
             "python": platform.python_version(),
+            **roofline.cpu(),
         },
         "load_average_start": os.getloadavg(),
     }
     t0 = time.perf_counter()
     reps = 3 if quick else 15
+    n_pairs = 10_000 if quick else 100_000
     steps = [
-        ("pairs", lambda: sph.bench_pairs(10_000 if quick else 100_000, reps, 2.0 if quick else 20.0)),
+        ("pairs", lambda: sph.bench_pairs(n_pairs, reps, 2.0 if quick else 20.0)),
+        ("roofline", lambda: roofline.bench_roofline(res, n_pairs, quick)),
         (
             "step_speedup",
             lambda: sph.bench_step_speedup(10_000 if quick else 100_000, 1.0 if quick else 20.0),
@@ -147,4 +170,8 @@ def main(args) -> int:
     if getattr(args, "json", None):
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(res, indent=1, default=float) + "\n")
+        if "roofline" in res:
+            figure = Path(args.json).with_name("roofline.png")
+            roofline.draw(res, figure)
+            print(f"roofline figure: {figure}")
     return 0

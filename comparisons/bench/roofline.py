@@ -1,0 +1,430 @@
+"""The roofline of the SPH pair passes on this machine (``broken-ice bench``, part ``roofline``).
+
+Three ceilings, each measured here, and where each pass sits under them:
+
+- **compute**: the peak rate of multiply-adds on one core (``roofline_kernels.multiply_adds``,
+  eight dependent FMAs per element over independent elements in the first-level cache), divided by
+  the floating-point operations per real pair that the compiled pass executes;
+- **memory**: STREAM's triad on one core (``roofline_kernels.triad``, 3 arrays of 256 MB), divided
+  by the bytes a pass must move to and from memory per real pair: every array it reads once, every
+  array it writes twice (the store allocates the line first), its neighbour list included;
+- **gathers**: the passes' memory access alone (``roofline_kernels.gathered_loads_store`` and
+  ``_read``): the five fields each pass gathers through the same lists, and the one store (pass 1)
+  or load (pass 2) of the list's kernel factor per entry, on the same particles, one core; the
+  faster of the two probes is the ceiling of every pass.
+
+The operations per pair are counted from the machine code, not from the source: the pass is
+compiled afresh (numba will not show the code of a cached function), its innermost loops that
+gather are found in the assembly, and their vector instructions counted, lanes times one operation
+(an FMA two; comparisons, conversions and the mask are not counted), divided by the list entries
+one trip of the loop covers. The open-domain loop is the one without the byte load of the periodic
+image; the bench's patch is open. Times the list entries per real pair. What runs once per
+particle (the yield test, the stress, the horizontal sums of the vector accumulators) is not in
+these counts; the gap between a pass and the gather ceiling is mostly that.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+import warnings
+
+import numba
+import numpy as np
+
+from sph import kernels
+
+from . import roofline_kernels as rk
+from .timing import all_threads, best_time, set_threads
+
+#: elements of each triad array: 256 MB, far beyond any cache
+TRIAD_N = 1 << 25
+#: elements per thread of the multiply-add probe: 2 kB, in the first-level cache
+FMA_N = 256
+
+#: vector registers' lanes of float64
+_LANES = {"zmm": 8, "ymm": 4, "xmm": 2}
+#: operations per lane of the counted instructions; packed forms only (the loops are vectorised)
+_FLOPS = {
+    "vfmadd": 2,
+    "vfmsub": 2,
+    "vfnmadd": 2,
+    "vfnmsub": 2,
+    "vaddpd": 1,
+    "vsubpd": 1,
+    "vmulpd": 1,
+    "vdivpd": 1,
+    "vminpd": 1,
+    "vmaxpd": 1,
+    "vsqrtpd": 1,
+}
+
+
+def cpu() -> dict:
+    """What the compiler sees of this CPU: its name and the vector extensions the loops may use."""
+    import llvmlite.binding as ll
+
+    features = ll.get_host_cpu_features()
+    return {
+        "llvm_cpu": ll.get_host_cpu_name(),
+        "avx2": bool(features.get("avx2", False)),
+        "avx512f": bool(features.get("avx512f", False)),
+        "fma": bool(features.get("fma", False)),
+    }
+
+
+def peak_flops(threads: int, reps: int = 5) -> float:
+    """Floating-point operations per second of ``threads`` threads, multiply-adds only."""
+    set_threads(threads)
+    y = np.full((threads, FMA_N), 0.5)
+    rounds = 20_000
+    rk.multiply_adds(y, 0.999999, 1e-7, 1)
+    t = best_time(lambda: rk.multiply_adds(y, 0.999999, 1e-7, rounds), reps)
+    set_threads(all_threads())
+    return 16.0 * rounds * y.size / t
+
+
+def triad_bandwidth(threads: int, reps: int = 5) -> float:
+    """STREAM triad bytes per second of ``threads`` threads."""
+    set_threads(threads)
+    a = np.zeros(TRIAD_N)
+    b = np.full(TRIAD_N, 1.0)
+    c = np.full(TRIAD_N, 2.0)
+    rk.triad(a, b, c, 3.0)
+    t = best_time(lambda: rk.triad(a, b, c, 3.0), reps)
+    set_threads(all_threads())
+    return 24.0 * TRIAD_N / t
+
+
+def _fresh_assembly(dispatcher) -> str:
+    """The assembly of ``dispatcher``'s first compiled signature, compiled anew with its options."""
+    opts = {k: v for k, v in dispatcher.targetoptions.items() if k not in ("cache", "nopython")}
+    sig = dispatcher.signatures[0]
+    fresh = numba.njit(**opts)(dispatcher.py_func)
+    fresh.compile(sig)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return fresh.inspect_asm(sig)
+
+
+def innermost_gather_loops(asm: str) -> list[dict]:
+    """The innermost loops of ``asm`` that gather: per loop its entries per trip (the largest
+    immediate added to a register, the vectorised induction step), its counted operations per trip,
+    its gathers, and whether it loads the periodic image (a sign-extending byte load)."""
+    lines = asm.splitlines()
+    labels = {}
+    for i, line in enumerate(lines):
+        m = re.match(r"^(\.LBB\d+_\d+):", line)
+        if m:
+            labels[m.group(1)] = i
+    spans = []
+    for i, line in enumerate(lines):
+        m = re.match(r"\s+j\w+\s+(\.LBB\d+_\d+)", line)
+        if m and m.group(1) in labels and labels[m.group(1)] < i:
+            spans.append((labels[m.group(1)], i))
+    loops = []
+    for lo, hi in spans:
+        if any(lo <= a and b <= hi and (a, b) != (lo, hi) for a, b in spans):
+            continue  # holds another loop
+        body = lines[lo : hi + 1]
+        gathers = [b for b in body if "vgather" in b]
+        if not gathers:
+            continue
+        flops = 0
+        for b in body:
+            op = b.split()[0] if b.split() else ""
+            for name, per_lane in _FLOPS.items():
+                if op.startswith(name):
+                    reg = re.findall(r"%(zmm|ymm|xmm)\d+", b)
+                    flops += per_lane * _LANES[reg[-1]] if reg else 0
+                    break
+        steps = [int(m.group(1)) for b in body for m in [re.match(r"\s+addq\s+\$(\d+), %r\w+$", b)] if m]
+        gather_bytes = sum(8 * _LANES[re.findall(r"%(zmm|ymm|xmm)\d+", b)[-1]] for b in gathers)
+        loops.append(
+            {
+                "entries_per_trip": max(steps) if steps else 1,
+                "flops_per_trip": flops,
+                "gathers_per_trip": len(gathers),
+                "gathered_bytes_per_trip": gather_bytes,
+                "periodic": any("vpmovsxb" in b for b in body),
+            }
+        )
+    return loops
+
+
+def pass_census(dispatcher) -> dict:
+    """Operations and gathered bytes per list entry of the open-domain vector loop of a pass
+    (the widest of its innermost gathering loops that does not load the periodic image)."""
+    found = innermost_gather_loops(_fresh_assembly(dispatcher))
+    loops = [c for c in found if not c["periodic"]] or found  # a pass with one loop for both
+    if not loops:  # a CPU without vector gathers: the loop is not vectorised, nothing to count
+        raise RuntimeError(f"no vectorised gathering loop in the machine code of {dispatcher.__name__}")
+    main = max(loops, key=lambda c: c["entries_per_trip"])
+    e = main["entries_per_trip"]
+    return {
+        "flops_per_entry": main["flops_per_trip"] / e,
+        "gathered_bytes_per_entry": main["gathered_bytes_per_trip"] / e,
+        "gathers_per_entry": main["gathers_per_trip"] / e,
+        "entries_per_trip": e,
+        "loops_found": len(loops),
+    }
+
+
+def _streamed_bytes(reads, writes) -> int:
+    """Bytes moved to and from memory when every array is streamed once: reads once, writes twice."""
+    return sum(a.nbytes for a in reads) + 2 * sum(a.nbytes for a in writes)
+
+
+def memory_bytes(sim) -> dict:
+    """Compulsory memory traffic of each pass of ``sim`` (open domain), in bytes per pass."""
+    n_entries = int(sim.nl_start[-1])
+    nl, nl_g = sim.nl[:n_entries], sim.nl_g[:n_entries]
+    strain = _streamed_bytes(
+        (sim.x, sim.y, sim.u, sim.v, sim.rho, sim.vol, sim.nl_start, nl),
+        (sim.drho, sim.p, sim.eta, sim.sxx, sim.syy, sim.txy, nl_g),
+    )
+    force = _streamed_bytes(
+        (sim.x, sim.y, sim.u, sim.v, sim.rho, sim.sxx, sim.syy, sim.txy, sim.nl_start, nl, nl_g),
+        (sim.ax, sim.ay),
+    )
+    return {"strain": strain, "force": force}
+
+
+def gather_ceiling(sim, which: str, reps: int = 15, min_total: float = 5.0) -> float:
+    """Seconds per sweep, on one thread (best of ``reps``), of the memory access alone of pass
+    ``which`` ("strain" or "force") over ``sim``'s lists: ``roofline_kernels.gathered_loads_*``."""
+    set_threads(1)
+    out = np.empty(sim.n)
+    g = sim.nl_g.copy()
+    if which == "strain":
+        fields, probe = (sim.x, sim.y, sim.u, sim.v, sim.vol), rk.gathered_loads_store
+    else:
+        fields, probe = (sim.x, sim.y, sim.sxx, sim.syy, sim.txy), rk.gathered_loads_read
+
+    def sweep():
+        probe(*fields, sim.nl_start, sim.nl, g, out)
+
+    sweep()
+    t = best_time(sweep, reps, min_total)
+    set_threads(all_threads())
+    return t
+
+
+def bench_roofline(measured: dict, n: int, quick: bool) -> dict:
+    """The roofline of the two pair passes: the machine's ceilings, each pass's counted operations
+    and bytes per real pair, and the measured pair rates of ``measured`` (``bench_pairs``' keys)
+    placed under them. ``n`` particles, as ``bench_pairs`` used."""
+    from .sph import count_pairs, disordered_sim, patch_scene
+
+    t0 = time.perf_counter()
+    reps = 3 if quick else 5
+    out = {
+        "roofline_peak_flops_per_s_1_core": peak_flops(1, reps),
+        "roofline_peak_flops_per_s_all_cores": peak_flops(all_threads(), reps),
+        "roofline_triad_bytes_per_s_1_core": triad_bandwidth(1, reps),
+        "roofline_triad_bytes_per_s_all_cores": triad_bandwidth(all_threads(), reps),
+    }
+    sim = disordered_sim(patch_scene(n))
+    pairs = count_pairs(sim)
+    entries = int(sim.nl_start[-1])
+    traffic = memory_bytes(sim)
+    # Both passes gather five fields per entry; the faster of the two probes is the ceiling of both
+    # (which of them is faster changes from run to run: the difference is the probes' noise).
+    t_gather = min(
+        gather_ceiling(sim, which, reps=reps * 3, min_total=2.0 if quick else 5.0) for which in ("strain", "force")
+    )
+    out["roofline_gather_pairs_per_s_per_core"] = pairs / t_gather
+    passes = {}
+    for name, fn in (("strain", kernels.strain_pass), ("force", kernels.force_pass)):
+        census = pass_census(fn)
+        flops_pair = census["flops_per_entry"] * entries / pairs
+        bytes_pair = traffic[name] / pairs
+        ceilings = {
+            "compute": out["roofline_peak_flops_per_s_1_core"] / flops_pair,
+            "memory": out["roofline_triad_bytes_per_s_1_core"] / bytes_pair,
+            "gathers": pairs / t_gather,
+        }
+        bound = min(ceilings, key=ceilings.get)
+        rate = measured.get(f"sph_{name}_pairs_per_s_per_core", math.nan)
+        passes[name] = {
+            **census,
+            "flops_per_pair": flops_pair,
+            "memory_bytes_per_pair": bytes_pair,
+            "intensity_flops_per_byte": flops_pair / bytes_pair,
+            "ceilings_pairs_per_s": ceilings,
+            "bound": bound,
+            "measured_pairs_per_s": rate,
+            "measured_flops_per_s": rate * flops_pair,
+            "fraction_of_bound": rate / ceilings[bound],
+        }
+        out[f"roofline_{name}_bound"] = bound
+        out[f"roofline_{name}_reachable_pairs_per_s"] = ceilings[bound]
+        out[f"roofline_{name}_fraction"] = rate / ceilings[bound]
+        out[f"roofline_{name}_flops_per_pair"] = flops_pair
+        out[f"roofline_{name}_bytes_per_pair"] = bytes_pair
+    out.update(_implicit_products(n, pairs, out["roofline_peak_flops_per_s_1_core"], passes, reps, quick))
+    both = 2.0 / (
+        1.0 / out["roofline_strain_reachable_pairs_per_s"] + 1.0 / out["roofline_force_reachable_pairs_per_s"]
+    )
+    out["roofline_reachable_pairs_per_s"] = both
+    out["roofline_fraction"] = measured.get("sph_pairs_per_s_per_core", math.nan) / both
+    out["roofline"] = {
+        "pairs": pairs,
+        "entries": entries,
+        "n": sim.n,
+        "passes": passes,
+        "wall_s": time.perf_counter() - t0,
+    }
+    return out
+
+
+def _implicit_products(n: int, pairs: int, peak: float, passes: dict, reps: int, quick: bool) -> dict:
+    """The implicit step's matrix-free product (``sph.gmres``: ``gradient_pass`` then
+    ``divergence_pass`` on a Krylov vector), one core, on the same patch with implicit stress:
+    pairs per second of each pass, their counted operations, and the compute and gather ceilings
+    (both passes gather five fields and read the list's kernel factor, as the force pass does;
+    their memory traffic, the linearisation's coefficients included, is not counted here)."""
+    from sph import gmres as G
+    from sph import implicit_operator as op
+
+    from .sph import disordered_sim, implicit_linearisation, patch_scene
+
+    sim = disordered_sim(patch_scene(n), numerics={"stress": "implicit"})
+    dt, step = implicit_linearisation(sim)
+    zu, zv = step["zu"], step["zv"]
+    zu[:] = step["ru"]
+    zv[:] = step["rv"]
+    G._precondition(sim.co, step["ru"], step["rv"], zu, zv)
+
+    def grad():
+        op.gradient_pass(
+            sim.x,
+            sim.y,
+            zu,
+            zv,
+            zu,
+            zv,
+            sim.rho,
+            sim.vol,
+            sim.vpm,
+            sim.apm,
+            sim.nl_start,
+            sim.nl,
+            sim.nl_img,
+            sim.nl_g,
+            sim.prm,
+            sim.segs,
+            sim.arcs,
+            dt,
+            False,
+            sim.co,
+            step["sxx"],
+            step["syy"],
+            step["txy"],
+        )
+
+    def div():
+        op.divergence_pass(
+            sim.x,
+            sim.y,
+            zu,
+            zv,
+            zu,
+            zv,
+            sim.nl_start,
+            sim.nl,
+            sim.nl_img,
+            sim.nl_g,
+            sim.prm,
+            dt,
+            False,
+            sim.co,
+            step["sxx"],
+            step["syy"],
+            step["txy"],
+            step["wu"],
+            step["wv"],
+            sim.red,
+        )
+
+    set_threads(1)
+    grad()
+    div()
+    times = {
+        "gradient": best_time(grad, reps * 3, 2.0 if quick else 5.0),
+        "divergence": best_time(div, reps * 3, 2.0 if quick else 5.0),
+    }
+    set_threads(all_threads())
+    gather = passes["force"]["ceilings_pairs_per_s"]["gathers"]
+    out = {}
+    entries = int(sim.nl_start[-1])
+    for name, fn in (("gradient", op.gradient_pass), ("divergence", op.divergence_pass)):
+        census = pass_census(fn)
+        flops_pair = census["flops_per_entry"] * entries / pairs
+        ceilings = {"compute": peak / flops_pair, "gathers": gather}
+        bound = min(ceilings, key=ceilings.get)
+        rate = pairs / times[name]
+        passes[f"implicit_{name}"] = {
+            **census,
+            "flops_per_pair": flops_pair,
+            "ceilings_pairs_per_s": ceilings,
+            "bound": bound,
+            "measured_pairs_per_s": rate,
+            "measured_flops_per_s": rate * flops_pair,
+            "fraction_of_bound": rate / ceilings[bound],
+        }
+        out[f"roofline_implicit_{name}_pairs_per_s"] = rate
+        out[f"roofline_implicit_{name}_fraction"] = rate / ceilings[bound]
+        out[f"roofline_implicit_{name}_flops_per_pair"] = flops_pair
+    return out
+
+
+def draw(res: dict, path) -> None:
+    """The roofline figure of a bench result ``res`` (its ``roofline`` part) to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    peak = res["roofline_peak_flops_per_s_1_core"]
+    bw = res["roofline_triad_bytes_per_s_1_core"]
+    ai = np.logspace(-1, 2.5, 200)
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    ax.loglog(
+        ai,
+        np.minimum(peak, bw * ai) / 1e9,
+        "k-",
+        lw=2,
+        label=f"one core: FMA peak {peak / 1e9:.1f} Gflop/s, triad {bw / 1e9:.1f} GB/s",
+    )
+    colours = {"strain": "tab:blue", "force": "tab:orange"}
+    for name, p in res["roofline"]["passes"].items():
+        if "intensity_flops_per_byte" not in p:
+            continue  # the implicit products: their memory traffic is not counted
+        x = p["intensity_flops_per_byte"]
+        gather_flops = p["ceilings_pairs_per_s"]["gathers"] * p["flops_per_pair"]
+        ax.hlines(
+            gather_flops / 1e9,
+            x / 3,
+            x * 3,
+            colors=colours[name],
+            linestyles="--",
+            label=f"{name} pass: its gathered loads alone ({p['ceilings_pairs_per_s']['gathers']:.3g} pairs/s)",
+        )
+        ax.plot(
+            x,
+            p["measured_flops_per_s"] / 1e9,
+            "o",
+            color=colours[name],
+            ms=9,
+            label=f"{name} pass: {p['measured_pairs_per_s']:.3g} pairs/s, {p['flops_per_pair']:.0f} flop/pair",
+        )
+    ax.set_xlabel("arithmetic intensity (flop per byte of memory traffic)")
+    ax.set_ylabel("floating-point rate (Gflop/s, one core)")
+    ax.set_title("SPH pair passes against this machine's roofline")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)

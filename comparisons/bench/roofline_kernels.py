@@ -1,0 +1,69 @@
+"""Compiled probes of the machine for the roofline (``comparisons.bench.roofline``): the memory
+bandwidth (a STREAM triad), the peak rate of multiply-adds, and the cost of the pair passes'
+gathered loads alone, through the same neighbour lists.
+
+Compiled with the same options as the SPH pair loops (``sph.jit``): reassociation and contraction
+allowed, so LLVM vectorises them the same way and as wide; no I/O here."""
+
+from __future__ import annotations
+
+from numba import njit, prange
+
+_FAST = {"reassoc", "contract"}
+
+
+@njit(parallel=True, fastmath=_FAST, cache=True, nogil=True)
+def triad(a, b, c, s):
+    """STREAM's triad, ``a = b + s c``: 24 bytes moved per element by STREAM's count (two loads,
+    one store; the cache line that the store allocates is not counted, as STREAM does not)."""
+    for i in prange(a.shape[0]):
+        a[i] = b[i] + s * c[i]
+
+
+@njit(parallel=True, fastmath=_FAST, cache=True, nogil=True)
+def multiply_adds(y, a, b, reps):
+    """``reps`` rounds of eight dependent multiply-adds on every element of ``y`` (small enough to
+    stay in the first-level cache): ``16 * reps * y.size`` floating-point operations. The elements
+    are independent chains, so out-of-order execution overlaps them and the FMA units, not their
+    latency, set the pace. One row of ``y`` per thread."""
+    n = y.shape[1]
+    for t in prange(y.shape[0]):
+        for _ in range(reps):
+            for i in range(n):
+                v = y[t, i]
+                v = v * a + b
+                v = v * a + b
+                v = v * a + b
+                v = v * a + b
+                v = v * a + b
+                v = v * a + b
+                v = v * a + b
+                v = v * a + b
+                y[t, i] = v
+
+
+@njit(parallel=True, fastmath=_FAST, cache=True, nogil=True)
+def gathered_loads_store(f0, f1, f2, f3, f4, nl_start, nl, nl_g, out):
+    """The strain-rate pass's memory access and nothing more: per particle, over its neighbour
+    list, the five fields it gathers (``x, y, u, v, vol``) summed, and one store per list entry
+    (pass 1 stores the kernel gradient factor). Four additions per entry are all the arithmetic."""
+    for i in prange(out.shape[0]):
+        s = 0.0
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl[k]
+            t = f0[j] + f1[j] + f2[j] + f3[j] + f4[j]
+            nl_g[k] = t
+            s += t
+        out[i] = s
+
+
+@njit(parallel=True, fastmath=_FAST, cache=True, nogil=True)
+def gathered_loads_read(f0, f1, f2, f3, f4, nl_start, nl, nl_g, out):
+    """The force pass's memory access and nothing more: the five fields it gathers (``x, y`` and
+    the three stresses) and one contiguous load of ``nl_g`` per list entry, summed."""
+    for i in prange(out.shape[0]):
+        s = 0.0
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl[k]
+            s += (f0[j] + f1[j] + f2[j] + f3[j] + f4[j]) * nl_g[k]
+        out[i] = s
