@@ -167,6 +167,12 @@ def register_bench(sub) -> None:
     p = command(sub, cmd_bench, "measure speed, scaling and memory of every method")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the figures as JSON to FILE")
     p.add_argument("--quick", action="store_true", help="small sizes and few repetitions (a smoke test)")
+    p.add_argument(
+        "--only",
+        metavar="PARTS",
+        help="comma-separated parts to run (pairs, roofline, step_speedup, sizes, straight_coast, dem, numpy, "
+        "pysph, veris, floe_sizes, grid, implicit); the roofline needs pairs",
+    )
 
 
 def cmd_bench(args) -> int:

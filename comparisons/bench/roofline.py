@@ -33,7 +33,7 @@ import warnings
 import numba
 import numpy as np
 
-from sph import kernels
+from sph import kernels, stepping
 
 from . import roofline_kernels as rk
 from .timing import all_threads, best_time, set_threads
@@ -380,6 +380,103 @@ def _implicit_products(n: int, pairs: int, peak: float, passes: dict, reps: int,
     return out
 
 
+def _tiled_orders(sim, tiles) -> dict:
+    """Visiting orders of ``sim``'s particles: storage order, and column tiles of each width in
+    ``tiles`` within each of the passes' chunks."""
+    cx = sim.pcell % int(sim.grid_i[0])
+    nchunk = min(stepping.N_CHUNKS, sim.n)
+    orders = {"storage": np.arange(sim.n)}
+    for width in tiles:
+        visit = np.empty(sim.n, dtype=np.int64)
+        for c in range(nchunk):
+            lo, hi = c * sim.n // nchunk, (c + 1) * sim.n // nchunk
+            idx = np.arange(lo, hi)
+            visit[lo:hi] = idx[np.lexsort((idx, cx[lo:hi] // width))]
+        orders[f"column tiles of {width} cells"] = visit
+    return orders
+
+
+def _shuffled_storage(sim, seed: int = 0):
+    """``sim``'s five gathered fields and lists with the particles stored in a random order (the
+    same neighbours, in the same order per particle): ``(fields, nl_start, nl, inverse)``."""
+    perm = np.random.default_rng(seed).permutation(sim.n)
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(sim.n)
+    start = sim.nl_start.astype(np.int64)
+    new_start = np.zeros(sim.n + 1, dtype=np.uint64)
+    new_start[1:] = np.cumsum(np.diff(start)[perm])
+    idx = np.concatenate([np.arange(start[p], start[p + 1]) for p in perm])
+    nl = inv[sim.nl[: int(start[-1])][idx]].astype(np.uint32)
+    return [a[perm].copy() for a in (sim.x, sim.y, sim.u, sim.v, sim.vol)], new_start, nl, inv
+
+
+def locality(sizes=(10_000, 1_000_000), tiles=(16, 64), rounds: int = 2, min_total: float = 1.0) -> list[dict]:
+    """Whether the order of the particles in memory costs at large sizes (not part of the bench;
+    docs/performance.md): the strain pass's pair loop (``roofline_kernels.strain_loop_in_order``),
+    one thread, on open patches of ``sizes``, visiting the particles in storage order (cell-sorted)
+    and in column tiles of ``tiles`` cells within each chunk (a cache blocking that keeps the bits),
+    alternating over ``rounds``; and for the largest size with the particles stored in a random
+    order. Pairs per second, and whether each order gave the same bits as storage order."""
+    from functools import partial
+
+    from .sph import count_pairs, disordered_sim, patch_scene
+
+    set_threads(1)
+    rows = []
+    for n in sizes:
+        sim = disordered_sim(patch_scene(n))
+        pairs = count_pairs(sim)
+        ref = None
+        for r in range(rounds):
+            for name, visit in _tiled_orders(sim, tiles).items():
+                out = np.zeros((4, sim.n))
+                sweep = partial(
+                    rk.strain_loop_in_order,
+                    visit,
+                    sim.x,
+                    sim.y,
+                    sim.u,
+                    sim.v,
+                    sim.vol,
+                    sim.nl_start,
+                    sim.nl,
+                    sim.nl_g,
+                    sim.prm,
+                    out,
+                )
+                sweep()
+                t = best_time(sweep, 5, min_total)
+                ref = out if ref is None else ref
+                rows.append(
+                    {
+                        "n": sim.n,
+                        "round": r,
+                        "order": name,
+                        "pairs_per_s": pairs / t,
+                        "same_bits": bool(np.array_equal(out, ref)),
+                    }
+                )
+        if n == max(sizes):
+            fields, nl_start, nl, inv = _shuffled_storage(sim)
+            out = np.zeros((4, sim.n))
+            sweep = partial(
+                rk.strain_loop_in_order, np.arange(sim.n), *fields, nl_start, nl, np.empty(nl.shape[0]), sim.prm, out
+            )
+            sweep()
+            t = best_time(sweep, 3, min_total)
+            rows.append(
+                {
+                    "n": sim.n,
+                    "round": 0,
+                    "order": "random storage",
+                    "pairs_per_s": pairs / t,
+                    "same_bits": bool(np.array_equal(out[:, inv], ref)),
+                }
+            )
+    set_threads(all_threads())
+    return rows
+
+
 def draw(res: dict, path) -> None:
     """The roofline figure of a bench result ``res`` (its ``roofline`` part) to ``path``."""
     import matplotlib
@@ -410,7 +507,7 @@ def draw(res: dict, path) -> None:
             x * 3,
             colors=colours[name],
             linestyles="--",
-            label=f"{name} pass: its gathered loads alone ({p['ceilings_pairs_per_s']['gathers']:.3g} pairs/s)",
+            label=f"{name} pass: the gather ceiling ({p['ceilings_pairs_per_s']['gathers']:.3g} pairs/s)",
         )
         ax.plot(
             x,

@@ -9,6 +9,10 @@ from __future__ import annotations
 
 from numba import njit, prange
 
+from sph.jit import prefer_512_bit_vectors
+from sph.kernels import _velocity_gradient_term
+from sph.stepping import N_CHUNKS, chunk
+
 _FAST = {"reassoc", "contract"}
 
 
@@ -67,3 +71,37 @@ def gathered_loads_read(f0, f1, f2, f3, f4, nl_start, nl, nl_g, out):
             j = nl[k]
             s += (f0[j] + f1[j] + f2[j] + f3[j] + f4[j]) * nl_g[k]
         out[i] = s
+
+
+@njit(parallel=True, fastmath=_FAST, cache=True, nogil=True)
+def strain_loop_in_order(visit, x, y, u, v, vol, nl_start, nl, nl_g, prm, out):
+    """The strain-rate pass's pair loop (``sph.kernels.strain_pass`` without its per-particle
+    stress), visiting the particles of each of the pass's chunks in the order ``visit``: the same
+    work per particle whatever the order, so the same bits; only the caches see a difference.
+    Sums into the rows of ``out``."""
+    n = x.shape[0]
+    nchunk = min(N_CHUNKS, n)
+    for c in prange(nchunk):
+        prefer_512_bit_vectors()
+        lo, hi = chunk(c, nchunk, n)
+        for m in range(lo, hi):
+            i = visit[m]
+            xi = x[i]
+            yi = y[i]
+            ui = u[i]
+            vi = v[i]
+            dudx = 0.0
+            dudy = 0.0
+            dvdx = 0.0
+            dvdy = 0.0
+            for k in range(nl_start[i], nl_start[i + 1]):
+                j = nl[k]
+                a, b, cc, d, nl_g[k] = _velocity_gradient_term(xi - x[j], yi - y[j], u[j] - ui, v[j] - vi, vol[j], prm)
+                dudx += a
+                dudy += b
+                dvdx += cc
+                dvdy += d
+            out[0, i] = dudx
+            out[1, i] = dudy
+            out[2, i] = dvdx
+            out[3, i] = dvdy

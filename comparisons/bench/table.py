@@ -10,6 +10,8 @@ import sys
 import time
 from pathlib import Path
 
+from scenes import SceneError
+
 from . import dem, grid, peers, roofline, sph
 from .timing import all_threads
 
@@ -152,6 +154,17 @@ def main(args) -> int:
         ("grid", lambda: grid.bench_grid(quick)),
         ("implicit", lambda: sph.bench_implicit(quick)),
     ]
+    only = getattr(args, "only", None)
+    if only:
+        wanted = [w.strip() for w in only.split(",") if w.strip()]
+        known = [name for name, _ in steps]
+        unknown = [w for w in wanted if w not in known]
+        if unknown:
+            raise SceneError("--only", only, f"parts are {', '.join(known)}")
+        if "roofline" in wanted and "pairs" not in wanted:
+            raise SceneError("--only", only, "the roofline places the pair rates of 'pairs': ask for both")
+        steps = [(name, fn) for name, fn in steps if name in wanted]
+        res["parts"] = wanted
     for name, fn in steps:
         t_part = time.perf_counter()
         try:

@@ -71,3 +71,11 @@ def test_memory_traffic_counts_reads_once_and_writes_twice():
     # pass 2 reads eight particle arrays, the list starts, the list and nl_g; writes the two accelerations
     assert traffic["force"] == 8 * 8 * n + 8 * (n + 1) + 4 * e + 8 * e + 2 * (2 * 8 * n)
     assert np.dtype(sim.nl.dtype).itemsize == 4
+
+
+def test_the_order_particles_are_visited_or_stored_in_leaves_the_sums_bit_for_bit():
+    """Each particle's sums run over its own list in a fixed order, so neither the visiting order
+    (column tiles) nor where the particles sit in memory may change a bit of them."""
+    rows = R.locality(sizes=(900,), tiles=(4,), rounds=1, min_total=0.0)
+    assert {r["order"] for r in rows} == {"storage", "column tiles of 4 cells", "random storage"}
+    assert all(r["same_bits"] for r in rows)
