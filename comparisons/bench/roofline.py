@@ -263,7 +263,10 @@ def bench_roofline(measured: dict, n: int, quick: bool) -> dict:
         out[f"roofline_{name}_fraction"] = rate / ceilings[bound]
         out[f"roofline_{name}_flops_per_pair"] = flops_pair
         out[f"roofline_{name}_bytes_per_pair"] = bytes_pair
-    out.update(_implicit_products(n, pairs, out["roofline_peak_flops_per_s_1_core"], passes, reps, quick))
+    if quick:  # compiling the implicit passes afresh for their census costs minutes: not in the smoke test
+        out["roofline_implicit_note"] = "the implicit product's roofline is not measured with --quick"
+    else:
+        out.update(_implicit_products(n, pairs, out["roofline_peak_flops_per_s_1_core"], passes, reps, quick))
     both = 2.0 / (
         1.0 / out["roofline_strain_reachable_pairs_per_s"] + 1.0 / out["roofline_force_reachable_pairs_per_s"]
     )

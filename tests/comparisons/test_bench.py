@@ -12,7 +12,6 @@ KEYS = (
     "roofline_reachable_pairs_per_s",
     "roofline_strain_flops_per_pair",
     "roofline_force_bytes_per_pair",
-    "roofline_implicit_gradient_pairs_per_s",
     "sph_parallel_same_bits",
     "sph_cost_ratio_1e6_vs_1e3",
     "sph_bytes_per_particle",
