@@ -245,28 +245,24 @@ def bench_roofline(measured: dict, n: int, quick: bool) -> dict:
             "memory": out["roofline_triad_bytes_per_s_1_core"] / bytes_pair,
             "gathers": pairs / t_gather,
         }
-        bound = min(ceilings, key=ceilings.get)
         rate = measured.get(f"sph_{name}_pairs_per_s_per_core", math.nan)
-        passes[name] = {
-            **census,
-            "flops_per_pair": flops_pair,
-            "memory_bytes_per_pair": bytes_pair,
-            "intensity_flops_per_byte": flops_pair / bytes_pair,
-            "ceilings_pairs_per_s": ceilings,
-            "bound": bound,
-            "measured_pairs_per_s": rate,
-            "measured_flops_per_s": rate * flops_pair,
-            "fraction_of_bound": rate / ceilings[bound],
-        }
-        out[f"roofline_{name}_bound"] = bound
-        out[f"roofline_{name}_reachable_pairs_per_s"] = ceilings[bound]
-        out[f"roofline_{name}_fraction"] = rate / ceilings[bound]
+        placed = passes[name] = _placed(
+            census,
+            flops_pair,
+            ceilings,
+            rate,
+            memory_bytes_per_pair=bytes_pair,
+            intensity_flops_per_byte=flops_pair / bytes_pair,
+        )
+        out[f"roofline_{name}_bound"] = placed["bound"]
+        out[f"roofline_{name}_reachable_pairs_per_s"] = ceilings[placed["bound"]]
+        out[f"roofline_{name}_fraction"] = placed["fraction_of_bound"]
         out[f"roofline_{name}_flops_per_pair"] = flops_pair
         out[f"roofline_{name}_bytes_per_pair"] = bytes_pair
     if quick:  # compiling the implicit passes afresh for their census costs minutes: not in the smoke test
         out["roofline_implicit_note"] = "the implicit product's roofline is not measured with --quick"
     else:
-        out.update(_implicit_products(n, pairs, out["roofline_peak_flops_per_s_1_core"], passes, reps, quick))
+        out.update(_implicit_products(n, pairs, out["roofline_peak_flops_per_s_1_core"], passes, reps))
     both = 2.0 / (
         1.0 / out["roofline_strain_reachable_pairs_per_s"] + 1.0 / out["roofline_force_reachable_pairs_per_s"]
     )
@@ -282,82 +278,37 @@ def bench_roofline(measured: dict, n: int, quick: bool) -> dict:
     return out
 
 
-def _implicit_products(n: int, pairs: int, peak: float, passes: dict, reps: int, quick: bool) -> dict:
+def _implicit_products(n: int, pairs: int, peak: float, passes: dict, reps: int) -> dict:
     """The implicit step's matrix-free product (``sph.gmres``: ``gradient_pass`` then
     ``divergence_pass`` on a Krylov vector), one core, on the same patch with implicit stress:
     pairs per second of each pass, their counted operations, and the compute and gather ceilings
     (both passes gather five fields and read the list's kernel factor, as the force pass does;
     their memory traffic, the linearisation's coefficients included, is not counted here)."""
+    from functools import partial
+
     from sph import gmres as G
     from sph import implicit_operator as op
 
-    from .sph import disordered_sim, implicit_linearisation, patch_scene
+    from .sph import args_by_name, disordered_sim, implicit_linearisation, patch_scene
 
     sim = disordered_sim(patch_scene(n), numerics={"stress": "implicit"})
     dt, step = implicit_linearisation(sim)
     zu, zv = step["zu"], step["zv"]
-    zu[:] = step["ru"]
-    zv[:] = step["rv"]
-    G._precondition(sim.co, step["ru"], step["rv"], zu, zv)
-
-    def grad():
-        op.gradient_pass(
-            sim.x,
-            sim.y,
-            zu,
-            zv,
-            zu,
-            zv,
-            sim.rho,
-            sim.vol,
-            sim.vpm,
-            sim.apm,
-            sim.nl_start,
-            sim.nl,
-            sim.nl_img,
-            sim.nl_g,
-            sim.prm,
-            sim.segs,
-            sim.arcs,
-            dt,
-            False,
-            sim.co,
-            step["sxx"],
-            step["syy"],
-            step["txy"],
-        )
-
-    def div():
-        op.divergence_pass(
-            sim.x,
-            sim.y,
-            zu,
-            zv,
-            zu,
-            zv,
-            sim.nl_start,
-            sim.nl,
-            sim.nl_img,
-            sim.nl_g,
-            sim.prm,
-            dt,
-            False,
-            sim.co,
-            step["sxx"],
-            step["syy"],
-            step["txy"],
-            step["wu"],
-            step["wv"],
-            sim.red,
-        )
-
+    G._precondition(sim.co, step["ru"], step["rv"], zu, zv)  # a Krylov vector, as GMRES's first
+    krylov = {"u": zu, "v": zv, "dt": dt}
+    grad = partial(
+        op.gradient_pass, *args_by_name(op.gradient_pass, step, sim, u_prev=zu, v_prev=zv, linearise=False, **krylov)
+    )
+    div = partial(
+        op.divergence_pass,
+        *args_by_name(
+            op.divergence_pass, step, sim, un=zu, vn=zv, residual=False, ou=step["wu"], ov=step["wv"], **krylov
+        ),
+    )
     set_threads(1)
     grad()
     div()
-    times = {
-        "gradient": best_time(grad, reps * 3, 2.0 if quick else 5.0),
-        "divergence": best_time(div, reps * 3, 2.0 if quick else 5.0),
-    }
+    times = {"gradient": best_time(grad, reps * 3, 5.0), "divergence": best_time(div, reps * 3, 5.0)}
     set_threads(all_threads())
     gather = passes["force"]["ceilings_pairs_per_s"]["gathers"]
     out = {}
@@ -365,22 +316,28 @@ def _implicit_products(n: int, pairs: int, peak: float, passes: dict, reps: int,
     for name, fn in (("gradient", op.gradient_pass), ("divergence", op.divergence_pass)):
         census = pass_census(fn)
         flops_pair = census["flops_per_entry"] * entries / pairs
-        ceilings = {"compute": peak / flops_pair, "gathers": gather}
-        bound = min(ceilings, key=ceilings.get)
-        rate = pairs / times[name]
-        passes[f"implicit_{name}"] = {
-            **census,
-            "flops_per_pair": flops_pair,
-            "ceilings_pairs_per_s": ceilings,
-            "bound": bound,
-            "measured_pairs_per_s": rate,
-            "measured_flops_per_s": rate * flops_pair,
-            "fraction_of_bound": rate / ceilings[bound],
-        }
-        out[f"roofline_implicit_{name}_pairs_per_s"] = rate
-        out[f"roofline_implicit_{name}_fraction"] = rate / ceilings[bound]
+        placed = _placed(census, flops_pair, {"compute": peak / flops_pair, "gathers": gather}, pairs / times[name])
+        passes[f"implicit_{name}"] = placed
+        out[f"roofline_implicit_{name}_pairs_per_s"] = placed["measured_pairs_per_s"]
+        out[f"roofline_implicit_{name}_fraction"] = placed["fraction_of_bound"]
         out[f"roofline_implicit_{name}_flops_per_pair"] = flops_pair
     return out
+
+
+def _placed(census: dict, flops_pair: float, ceilings: dict, rate: float, **extra) -> dict:
+    """A pass placed under its ceilings (pairs per second): which binds, and the fraction of it
+    that the measured ``rate`` reaches; ``census`` (:func:`pass_census`) and ``extra`` beside."""
+    bound = min(ceilings, key=ceilings.get)
+    return {
+        **census,
+        "flops_per_pair": flops_pair,
+        **extra,
+        "ceilings_pairs_per_s": ceilings,
+        "bound": bound,
+        "measured_pairs_per_s": rate,
+        "measured_flops_per_s": rate * flops_pair,
+        "fraction_of_bound": rate / ceilings[bound],
+    }
 
 
 def _tiled_orders(sim, tiles) -> dict:

@@ -308,10 +308,10 @@ def work_vectors(sim) -> dict:
     }
 
 
-def by_name(kernel, *spaces, **given):
-    """``kernel`` (a compiled pass of the implicit step) called with each of its parameters found by
-    name: in ``given``, else in the first of ``spaces`` (dicts, or objects by attribute) that has it.
-    The passes take 20 to 30 arrays by position; by name none can go to the wrong place."""
+def args_by_name(kernel, *spaces, **given) -> tuple:
+    """The arguments of ``kernel`` (a compiled pass of the implicit step), each of its parameters
+    found by name: in ``given``, else in the first of ``spaces`` (dicts, or objects by attribute)
+    that has it. The passes take 20 to 30 arrays by position; by name none can go to the wrong place."""
 
     def value(name):
         if name in given:
@@ -323,7 +323,12 @@ def by_name(kernel, *spaces, **given):
                 return getattr(space, name)
         raise TypeError(f"{kernel.__name__}: no value for its parameter {name!r}")
 
-    return kernel(*(value(name) for name in inspect.signature(kernel.py_func).parameters))
+    return tuple(value(name) for name in inspect.signature(kernel.py_func).parameters)
+
+
+def by_name(kernel, *spaces, **given):
+    """``kernel`` called with the arguments of :func:`args_by_name`."""
+    return kernel(*args_by_name(kernel, *spaces, **given))
 
 
 def implicit_linearisation(sim, C: float = 1.0):
