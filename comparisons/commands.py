@@ -170,8 +170,8 @@ def register_bench(sub) -> None:
     p.add_argument(
         "--only",
         metavar="PARTS",
-        help="comma-separated parts to run (pairs, roofline, step_speedup, sizes, straight_coast, dem, numpy, "
-        "pysph, veris, floe_sizes, grid, implicit); the roofline needs pairs",
+        help="comma-separated parts to run, e.g. pairs,roofline,sizes (an unknown part lists them all; the "
+        "roofline needs pairs)",
     )
 
 
