@@ -156,10 +156,6 @@ def solve(
     u_b = np.empty_like(u)
     v_b = np.empty_like(v)
     s12_b = np.empty_like(s12)
-    wx_u = np.zeros((nx + 1, ny))  # the faces' cross velocity and drag coefficient of an iteration
-    c_u = np.zeros((nx + 1, ny))
-    wx_v = np.zeros((nx, nyv))
-    c_v = np.zeros((nx, nyv))
     jb0 = ny - 1 if prm.periodic else 0  # the v face below row 0, the corner row below corner 0
     for _ in range(iterations):
         for r in prange(nx + 1):
@@ -173,9 +169,17 @@ def solve(
                 e12[i, ny] = _e12(i, ny, ny - 1, ny - 1, right, left, u, v, c_ut, c_ub, c_vr, c_vl)
         for r in prange(nx):
             i = np.int64(r)
-            for j in range(ny - 1):
-                _centre(i, j, j + 1, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta)
-            _centre(i, ny - 1, wrap_j(ny, prm), u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta)
+            # the regularisation is chosen outside the row's loop, which each branch then runs with
+            # its constant: with the choice inside (one branch calls tanh) LLVM does not vectorise the
+            # loop, which then costs three quarters of the iteration
+            if prm.reg == rheology.REG_SUM:
+                _centre_row(i, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta, rheology.REG_SUM)
+            elif prm.reg == rheology.REG_MAX:
+                _centre_row(i, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta, rheology.REG_MAX)
+            elif prm.reg == rheology.REG_SQRT:
+                _centre_row(i, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta, rheology.REG_SQRT)
+            else:
+                _centre_row(i, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta, rheology.REG_TANH)
             if prm.periodic:
                 eta[i + 1, 0] = eta[i + 1, ny]
         for r in prange(nx + 1):
@@ -186,32 +190,23 @@ def solve(
             if i == 0 or i == nx:
                 u_b[i, :] = 0.0
             else:
-                # the cross velocity and the drag's coefficient first (its square root is a call: the
-                # loop that does not make it can be vectorised)
                 for j in range(ny - 1):
-                    wx_u[i, j], c_u[i, j] = _u_cross(i, j, j + 1, u, v, wu, fu, prm)
-                wx_u[i, ny - 1], c_u[i, ny - 1] = _u_cross(i, ny - 1, wrap_j(ny, prm), u, v, wu, fu, prm)
-                for j in range(ny - 1):
-                    u_b[i, j] = _u_face(i, j, j + 1, u, s1, s2, s12_b, uid, fu, wx_u, c_u, inv_dx, prm)
+                    u_b[i, j] = _u_face(i, j, j + 1, u, v, s1, s2, s12_b, uid, wu, fu, inv_dx, prm)
                 jn = wrap_j(ny, prm)
-                u_b[i, ny - 1] = _u_face(i, ny - 1, jn, u, s1, s2, s12_b, uid, fu, wx_u, c_u, inv_dx, prm)
+                u_b[i, ny - 1] = _u_face(i, ny - 1, jn, u, v, s1, s2, s12_b, uid, wu, fu, inv_dx, prm)
             if i < nx:
-                j0 = 0 if prm.periodic else 1
-                for j in range(j0, ny):
-                    jb = j - 1 if j > 0 else ny - 1
-                    wx_v[i, j], c_v[i, j] = _v_cross(i, j, jb, u, v, wv, fv, prm)
                 if prm.periodic:
                     v_b[i, 0] = _v_face(
-                        i, 0, ny - 1, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, fv, wx_v, c_v, inv_dx,
-                        inv_a, prm,
+                        i, 0, ny - 1, u, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, wv, fv, inv_dx, inv_a, prm
                     )
                 else:
                     v_b[i, 0] = 0.0
                     v_b[i, ny] = 0.0
+                # the wrapped row below j = 0 (periodic only) is outside the loop, whose indices then
+                # run in step (a select of the wrap inside it kept it from vectorising)
                 for j in range(1, ny):
                     v_b[i, j] = _v_face(
-                        i, j, j - 1, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, fv, wx_v, c_v, inv_dx,
-                        inv_a, prm,
+                        i, j, j - 1, u, v, s1, s2, s12, s12_b, inv_k, eta, e12, vid, wv, fv, inv_dx, inv_a, prm
                     )
         u, u_b = u_b, u
         v, v_b = v_b, v
@@ -246,7 +241,16 @@ def _e12(i, cj, jt, jb, ir, il, u, v, c_ut, c_ub, c_vr, c_vl):
 
 
 @inline
-def _centre(i, j, jn, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta):
+def _centre_row(i, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta, reg):
+    """``_centre`` along row i of cells, with the regularisation ``reg`` (a constant)."""
+    ny = prm.ny
+    for j in range(ny - 1):
+        _centre(i, j, j + 1, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta, reg)
+    _centre(i, ny - 1, wrap_j(ny, prm), u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta, reg)
+
+
+@inline
+def _centre(i, j, jn, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta, reg):
     """One iteration of the stresses at centre (i, j) (jn the row above, wrapped), and its eta."""
     p = P[i, j]
     a = (u[i + 1, j] - u[i, j]) * inv_dx
@@ -255,7 +259,7 @@ def _centre(i, j, jn, u, v, e12, P, prm, inv_dx, inv_e2, inv_a, s1, s2, eta):
     ep = a + b
     em = a - b
     delta = math.sqrt(ep * ep + (em * em + 4.0 * sq) * inv_e2)
-    z, et, pr = rheology.elliptical_viscosities(p, delta, prm.e, prm.k_t, prm.delta_min, prm.reg)
+    z, et, pr = rheology.elliptical_viscosities(p, delta, prm.e, prm.k_t, prm.delta_min, reg)
     n1 = s1[i, j] + (2.0 * z * ep - pr - s1[i, j]) * inv_a
     n2 = s2[i, j] + (2.0 * et * em - s2[i, j]) * inv_a
     ice = p != 0.0
@@ -307,22 +311,24 @@ def _velocity(wp, wx, c, div, f, i, j, kind, prm):
 
 
 @inline
-def _u_face(i, j, jn, u, s1, s2, s12, uid, f, wx, c, inv_dx, prm):
+def _u_face(i, j, jn, u, v, s1, s2, s12, uid, w, f, inv_dx, prm):
     """u face (i, j) of the next iteration (jn the corner row above, wrapped; 0 if inactive)."""
+    wx, c = _u_cross(i, j, jn, u, v, w, f, prm)
     div = (0.5 * (s1[i, j] + s2[i, j] - s1[i - 1, j] - s2[i - 1, j]) + s12[i, jn] - s12[i, j]) * inv_dx
-    w = _velocity(u[i, j], wx[i, j], c[i, j], div, f, i, j, 0, prm)
-    return w if uid[i, j] >= 0 else 0.0
+    x = _velocity(u[i, j], wx, c, div, f, i, j, 0, prm)
+    return x if uid[i, j] >= 0 else 0.0
 
 
 @inline
-def _v_face(i, j, jb, v, s1, s2, s12, s12_new, inv_k, eta, e12, vid, f, wx, c, inv_dx, inv_a, prm):
+def _v_face(i, j, jb, u, v, s1, s2, s12, s12_new, inv_k, eta, e12, vid, w, f, inv_dx, inv_a, prm):
     """v face (i, j) of the next iteration (jb the row below, wrapped; 0 if inactive). The corner
     above it, (i + 1, j), is the next row's, computed here again."""
+    wx, c = _v_cross(i, j, jb, u, v, w, f, prm)
     x = _s12(i + 1, j, s12, inv_k, eta, e12, inv_a)
     above = x if inv_k[i + 1, j] != 0.0 else 0.0
     div = (0.5 * (s1[i, j] - s2[i, j] - s1[i, jb] + s2[i, jb]) + above - s12_new[i, j]) * inv_dx
-    w = _velocity(v[i, j], wx[i, j], c[i, j], div, f, i, j, 1, prm)
-    return w if vid[i, j] >= 0 else 0.0
+    x = _velocity(v[i, j], wx, c, div, f, i, j, 1, prm)
+    return x if vid[i, j] >= 0 else 0.0
 
 
 # -- the Mohr-Coulomb law (Eqs. 7-9) under mEVP ------------------------------------------------

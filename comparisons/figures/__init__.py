@@ -9,6 +9,7 @@ statement or the analytic value, and the wall time of the runs behind it.
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import re
 import sys
@@ -224,6 +225,19 @@ def _report_sections(path: Path, quick: bool) -> dict[str, tuple[str, list[str]]
     return out
 
 
+def _figure_modules_used(module) -> set[Path]:
+    """The files of the other figure modules whose functions or classes ``module`` imports (the
+    strait's figures draw with ``strait_arch``'s): an edit of one of them is an edit of this figure."""
+    out = set()
+    for value in vars(module).values():
+        name = value.__name__ if inspect.ismodule(value) else getattr(value, "__module__", None)
+        if isinstance(name, str) and name.startswith(__name__ + ".") and name != module.__name__:
+            f = getattr(sys.modules.get(name), "__file__", None)
+            if f:
+                out.add(Path(f))
+    return out
+
+
 def _stamp(module, cases, table, quick: bool) -> str:
     """What a figure depends on: its module's code, the shared figure code, its runs' folders
     (whose names end in the runs' cache keys) and the code that derived their summaries (which a
@@ -232,7 +246,9 @@ def _stamp(module, cases, table, quick: bool) -> str:
     h.update(summary_code_version().encode())
     here = Path(__file__).parent
     style_file = here.parent / "broken_ice.mplstyle"
-    for f in sorted({Path(module.__file__), *here.glob("*common.py"), here / "layout.py", style_file, Path(__file__)}):
+    files = {Path(module.__file__), *here.glob("*common.py"), here / "layout.py", style_file, Path(__file__)}
+    files |= _figure_modules_used(module)
+    for f in sorted(files):
         h.update(f.read_bytes())
     for c in cases:
         h.update(str(table[c][0]).encode())

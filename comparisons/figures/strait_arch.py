@@ -166,18 +166,19 @@ def draw_strait(runs, out_dir, quick: bool, *, name: str, title: str, runs_spec=
                 f"{summary.get('wall_time_s') or 0:.0f} s)",
                 text,
                 "Marquis et al. (2024): SPH arches at 5.3 m/s, FDM needs more shear strength"
-                if it["label"].startswith("SPH") or it["label"] == "grid"
+                if it["label"].startswith(("SPH", "grid"))
                 else "Damsgaard et al. (2018): floes jam by chance, likelier with time",
             )
         )
+    maps_last, flux, ratio = "abcdef"[len(items) - 1], "abcdef"[len(items)], "abcdef"[len(items) + 1]
     return Section(
         name,
         title,
         [path],
-        law + "(a-d) speed at the end (SPH and DEM kernel-averaged with h = Delta, the grid on its cells; blank "
-        "where the ice covers less than half the sea), the coasts (black), the 1/2 ice edge (red), the gate "
-        "(magenta) and, where the ice arched, the arch's mean position (white dashes, comparisons/arch.py); "
-        "(e) the mass flux through the gate; (f) its magnitude over its first-day peak, with the arch "
+        law + f"(a-{maps_last}) speed at the end (SPH and DEM kernel-averaged with h = Delta, the grid on its "
+        "cells; blank where the ice covers less than half the sea), the coasts (black), the 1/2 ice edge (red), "
+        "the gate (magenta) and, where the ice arched, the arch's mean position (white dashes, comparisons/arch.py); "
+        f"({flux}) the mass flux through the gate; ({ratio}) its magnitude over its first-day peak, with the arch "
         "threshold: an arch is a whole day below it.",
         numbers,
     )

@@ -1,7 +1,7 @@
 """The strait with the sea-ice field's law (docs/rheology.md, docs/strait.md): the `strait` scene
 run with Hibler's elliptical rheology at e = 2, quadratic drag, free-slip coasts and compact ice,
-as Marquis et al. (2024) run their SPH arch, by the grid (Picard and mEVP); the implicit SPH runs it
-in about 12 minutes and is not drawn here (RUNS says why). A cohesionless Mohr-Coulomb pack never arched in the strait (strait_arch,
+as Marquis et al. (2024) run their SPH arch, by the implicit SPH and the grid (Picard and mEVP); the
+explicit SPH cannot (RUNS says why). A cohesionless Mohr-Coulomb pack never arched in the strait (strait_arch,
 arch_regime_map); the ellipse has a finite uniaxial compressive strength (analytic.elliptical),
 so an arch is possible: does each method form one at 5.3 m/s?"""
 
@@ -33,12 +33,13 @@ ELLIPTICAL = {
     "ice__concentration": 1.0,
 }
 
-#: (label, colour, method, numerics overrides). The SPH is not among them: with this law its
-#: explicit step is the viscous limit of zeta = P / (2 delta_min) (1.3 ms at 5 km: 3.9e8 steps for
-#: the 6 days, an estimated 30 h, refused by the run budget); its implicit step with the direct
-#: solve (sph.linear_solver = "direct") runs the 6 days in about 12 minutes of one core and
-#: arches (docs/rheology.md, with the command), which this default figure does not spend.
+#: (label, colour, method, numerics overrides). The explicit SPH is not among them: with this law
+#: its step is the viscous limit of zeta = P / (2 delta_min) (1.3 ms at 5 km: 3.9e8 steps for the 6
+#: days, an estimated 30 h, refused by the run budget). The implicit SPH runs at dt = 600 s with the
+#: elliptical law's default linear solve (the kept factorisation); docs/rheology.md has its numbers
+#: at 600 and 900 s.
 RUNS = (
+    ("SPH implicit", "C0", "sph", {"sph__stress": "implicit", "sph__dt": 600.0}),
     ("grid Picard", "C3", "grid", {"grid__solver": "picard"}),
     ("grid mEVP", "C4", "grid", {"grid__solver": "mevp"}),
 )
@@ -58,11 +59,11 @@ def draw(runs, out_dir, quick: bool) -> Section:
         out_dir,
         quick,
         name=NAME,
-        title="The strait with the elliptical law (e = 2, free slip, quadratic drag): arch or flow on the grid",
+        title="The strait with the elliptical law (e = 2, free slip, quadratic drag): arch or flow",
         runs_spec=RUNS,
         base=ELLIPTICAL,
         law="Elliptical VP at e = 2 with free-slip coasts, quadratic drag and compact ice (Marquis et al. "
-        "2024's set-up on our strait's geometry), on the grid with both solvers. The SPH is not drawn: its "
-        "explicit step would be 1.3 ms (an estimated 30 h); its implicit step with the direct solve runs the 6 "
-        "days in about 12 minutes and arches after 3 days of flow (docs/rheology.md, 'The strait at e = 2'). ",
+        "2024's set-up on our strait's geometry), by the implicit SPH (dt = 600 s) and the grid with both "
+        "solvers. The explicit SPH is not drawn: its step would be 1.3 ms (an estimated 30 h; docs/rheology.md, "
+        "'The strait at e = 2'). ",
     )

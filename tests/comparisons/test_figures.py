@@ -116,3 +116,15 @@ def test_only_keeps_the_other_sections_of_a_committed_report_without_stamps(tmp_
     (out / "REPORT.md").write_text(report.replace("Mode: full (paper resolution)", "Mode: quick"))
     draw_all(out, only=["analytic_profiles"], progress=False)
     assert "Fig. 5" not in (out / "REPORT.md").read_text()
+
+
+def test_a_figure_is_stamped_with_the_figure_modules_it_draws_with():
+    # strait_elliptical and nares_arch draw with strait_arch's functions: an edit of strait_arch
+    # must redraw them (it once left strait_elliptical's caption naming panels it does not have)
+    import comparisons.figures as figures
+    from comparisons.figures import nares_arch, strait_arch, strait_elliptical
+
+    arch = figures.Path(strait_arch.__file__)
+    assert arch in figures._figure_modules_used(strait_elliptical)
+    assert arch in figures._figure_modules_used(nares_arch)
+    assert figures.Path(strait_elliptical.__file__) not in figures._figure_modules_used(strait_elliptical)
