@@ -107,7 +107,8 @@ def compare(
     nice: int = 10,
     sph_set: tuple[str, ...] = (),
 ) -> dict:
-    """SIMP and our SPH (elliptical law, explicit path, ``sph.threads = threads``) on ``scene`` to
+    """SIMP and our SPH (elliptical law, explicit path unless ``sph_set`` overrides, for example
+    ``("sph.stress=implicit", "sph.dt=600.0")``; ``sph.threads = threads``) on ``scene`` to
     ``t_end`` seconds, outputs every ``output_interval`` (``t_end / 10`` by default), both on
     ``threads`` cores: the fields' differences, the gate fluxes and the costs, as a dictionary."""
     every = float(output_interval or t_end / 10.0)
@@ -185,12 +186,25 @@ def main(argv=None) -> int:
     ap.add_argument("--simp", default=None, help=f"SIMP checkout (default ${simp_peer.ENV})")
     ap.add_argument("--json", default=None, help="write the result here (default: stdout)")
     ap.add_argument("--self", action="store_true", help="SIMP's shipped run against SIMP from our scene instead")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an override of our SPH's run, repeatable (sph.stress=implicit --set sph.dt=600.0 for the implicit path)",
+    )
     args = ap.parse_args(argv)
     try:
         if args.self:
             res = self_difference(args.t_end, output_interval=args.output_interval, path=args.simp)
         else:
-            res = compare(args.t_end, output_interval=args.output_interval, path=args.simp, threads=args.threads)
+            res = compare(
+                args.t_end,
+                output_interval=args.output_interval,
+                path=args.simp,
+                threads=args.threads,
+                sph_set=tuple(args.set),
+            )
     except simp_peer.SimpError as err:
         print(f"simp_compare: error: {err}", file=sys.stderr)
         return 2
