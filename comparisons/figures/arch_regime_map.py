@@ -4,7 +4,11 @@ answer depend on particle or cell size?), the DEM over five packing seeds (the f
 that jam: Damsgaard et al. 2018 find jamming a chance event).
 
 The plan is 3 winds x 3 widths x (2 SPH + 2 grid + 5 DEM + 5 DEM at floe friction 0.9) = 126
-six-day runs. Measured here (one core a run, two at a time): SPH ~1 min at Delta = 5 km and
+six-day runs with the paper's Mohr-Coulomb law, and the rheology as a dimension: the sea-ice
+field's elliptical law (strait_elliptical's set-up: free-slip coasts, quadratic drag, compact ice)
+at e = 2, 1.8, 1.6 and 1.4 through the implicit SPH and the grid's Picard and mEVP at Delta = 5 km,
+3 x 3 x 4 x 3 = 108 more (the implicit SPH about 3 minutes a run at 5.3 m/s, more where the pack
+flows; the grid's 20-30 s), 234 in all. Measured here (one core a run, two at a time): SPH ~1 min at Delta = 5 km and
 5-12 min at 2.5 km (four times the particles, steps half as long); the grid 2-4 min at 5 km and
 17-32 min at 2.5 km (four times the cells, more Picard iterations and more halved steps), so the
 grid's finer row alone is about 3.7 hours of one core. The DEM's second row repeats the five
@@ -28,6 +32,8 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 
 from .common import STRAIT, Section, case, save
+from .strait_elliptical import ELLIPTICAL
+from .strait_elliptical import RUNS as ELLIPTICAL_RUNS
 
 NAME = "arch_regime_map"  # in LONG_FIGURES
 PARTIAL = True  # ``figures --cached`` draws it from the runs there are
@@ -42,8 +48,16 @@ FULL = {
     "spacings": (5000.0, 2500.0),
     "seeds": (2024, 1, 2, 3, 4),
     "dem_mu": (None, 0.9),
+    "e": (2.0, 1.8, 1.6, 1.4),
 }
-QUICK = {"winds": (SCENE_WIND,), "widths": (20e3, 40e3), "spacings": (10000.0,), "seeds": (2024, 1), "dem_mu": (None,)}
+QUICK = {
+    "winds": (SCENE_WIND,),
+    "widths": (20e3, 40e3),
+    "spacings": (10000.0,),
+    "seeds": (2024, 1),
+    "dem_mu": (None,),
+    "e": (2.0,),
+}
 #: regime -> colour index
 CODES = {"flow": 0, "arch": 1, "undecided": 2, None: 3, "some": 4}  # "some": a minority of the DEM's seeds jam
 COLOURS = ListedColormap(["#4c9be8", "#d6604d", "#bbbbbb", "#ffffff", "#f4a582"])
@@ -107,6 +121,13 @@ def dem_case(quick, wind, width, seed, mu=None):
     )
 
 
+def elliptical_case(quick, wind, width, e, run):
+    """A case of the elliptical law at ``e``: strait_elliptical's set-up (free slip, quadratic
+    drag, compact ice) and its ``run`` (a row of its RUNS: the implicit SPH or a grid solver)."""
+    _, _, method, sets = run
+    return _case(quick, method, wind, width, **{**ELLIPTICAL, **sets, "rheology__e": e})
+
+
 def cases(quick: bool):
     p = plan(quick)
     out = []
@@ -115,6 +136,7 @@ def cases(quick: bool):
             out += [sph_case(quick, wind, width, s) for s in p["spacings"]]
             out += [grid_case(quick, wind, width, s) for s in p["spacings"]]
             out += [dem_case(quick, wind, width, seed, mu) for mu in p["dem_mu"] for seed in p["seeds"]]
+            out += [elliptical_case(quick, wind, width, e, run) for e in p["e"] for run in ELLIPTICAL_RUNS]
     return out
 
 
@@ -162,6 +184,16 @@ def draw(runs, out_dir, quick: bool) -> Section:
             lambda w, b, mu=mu: [dem_case(quick, w, b, seed, mu) for seed in p["seeds"]],
         )
         for mu in p["dem_mu"]
+    ]
+    # the continua's law is named (the DEM's floes have their contacts' friction, no rheology)
+    rows = [(title + (", Mohr-Coulomb" if title.startswith(("SPH", "grid")) else ""), make) for title, make in rows]
+    rows += [
+        (
+            f"{run[0]}, elliptical e = {e:g}",
+            lambda w, b, e=e, run=run: [elliptical_case(quick, w, b, e, run)],
+        )
+        for e in p["e"]
+        for run in ELLIPTICAL_RUNS
     ]
     ncol = min(len(rows), 3)
     nrow = -(-len(rows) // ncol)
@@ -238,7 +270,9 @@ def draw(runs, out_dir, quick: bool) -> Section:
         "Arch regime map: wind by channel width, per method",
         [path],
         "Each cell: the gate's verdict (comparisons/arch.py) for one six-day run of the strait with that wind "
-        "and channel width (red: arch, blue: flow, grey: undecided, white: not run; a run that stopped early keeps the "
+        "and channel width, with the paper's Mohr-Coulomb law (SPH explicit, the grid) or the floes' contacts (the "
+        "DEM), or with the elliptical law at the e of the panel (free-slip coasts, quadratic drag, compact ice: "
+        "strait_elliptical's set-up; the implicit SPH and both grid solvers at 5 km) (red: arch, blue: flow, grey: undecided, white: not run; a run that stopped early keeps the "
         "verdict of the days it ran when that is decided, and says so); the DEM's cells give the "
         "fraction of the decided packing seeds that jammed (red when most did, pink when some but fewer than half did, "
         "grey when none is decided or half did).",

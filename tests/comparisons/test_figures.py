@@ -128,3 +128,22 @@ def test_a_figure_is_stamped_with_the_figure_modules_it_draws_with():
     assert arch in figures._figure_modules_used(strait_elliptical)
     assert arch in figures._figure_modules_used(nares_arch)
     assert figures.Path(strait_elliptical.__file__) not in figures._figure_modules_used(strait_elliptical)
+
+
+def test_the_regime_map_takes_the_rheology_as_a_dimension():
+    # issue 26: Mohr-Coulomb's 126 cells and the elliptical law's at e = 2 to 1.4 (the implicit SPH
+    # and both grid solvers); the 40 km channel at 5.3 m/s and e = 2 is strait_elliptical's runs
+    from comparisons.figures import arch_regime_map, strait_elliptical
+
+    full = arch_regime_map.cases(False)
+    assert len(full) == len(set(full)) == 126 + 3 * 3 * 4 * 3
+    ellipse = [c for c in full if "rheology.kind=elliptical" in c.overrides]
+    assert {o for c in ellipse for o in c.overrides if o.startswith("rheology.e=")} == {
+        "rheology.e=2",
+        "rheology.e=1.8",
+        "rheology.e=1.6",
+        "rheology.e=1.4",
+    }
+    assert all("sph.stress=implicit" in c.overrides for c in ellipse if c.method == "sph")
+    for quick in (False, True):
+        assert set(strait_elliptical.cases(quick)) <= set(arch_regime_map.cases(quick))
