@@ -108,12 +108,17 @@ FIRST_FORCING_ONLY = ("SPH implicit, 5 km", "grid mEVP, 7.5 km", "grid Picard, 7
 #: the implicit SPH's step at 7.5 m/s: at 900 s Newton does not converge within 100 corrections in
 #: the first hour (step 4 or 5, with either linear solver), at 600 s it does (docs/strait.md)
 SPH_DT_STRONG = 600.0
+#: ... and at 7.5 km with 1 m ice at 7.5 m/s (the e sweep's forcing) 300 s: at 600 s its Newton
+#: iteration stopped at step 111 (0.76 d, a residual of 4.6e-4 m/s after 100 corrections)
+SPH_DT_STRONG_FINE = 300.0
 
 
 def _sets(method: str, sets: dict, forcing: dict) -> dict:
     items = {**sets, **forcing}
     if method == "sph" and forcing.get("wind__speed", 5.3) > 5.3:
-        items["sph__dt"] = SPH_DT_STRONG
+        thin = forcing.get("physics__h_ice", 1.0) == 1.0
+        fine = "ice__spacing" not in sets  # the scene's own 7.5 km
+        items["sph__dt"] = SPH_DT_STRONG_FINE if thin and fine else SPH_DT_STRONG
     return items
 
 
