@@ -14,6 +14,14 @@ to the end, the time that last arch formed (``t_rearch_s``). A series that ends 
 friction 0.9 in the strait's 20 km channel: two runs below it for their last 3 and 9 h of six
 days, which the rule once called flow).
 
+A pack that never flows has no flowing peak to fall from, and the rule above would call it flow
+(the elliptical law's grid Picard on the strait: 73 kg/s at its first-day peak, 6e8 kg through in
+six days). So, given the **free-drift flux** across the gate (``free_flux``: rho_i h A times the
+free drift's component along the gate's normal times the gate's length, the flux of ice that no
+stress held back), a series of at least two days whose ``|F_m|`` stays below 1 % of it at every
+output, and is not zero throughout (ice reached the gate), is an arch **held from the start**:
+``t_arch_s`` is its first output, and it never broke.
+
 Where the arch sits is read from the fields (:func:`position`): the arch is the downstream face
 of the ice at rest. Across the gate's span, in strips one Delta (or one cell) wide, the ice at
 rest (speed below ``results.MOVING_SPEED``, 1 cm/s; grid cells at least half full, inside the
@@ -51,8 +59,15 @@ class Verdict:
         return {("arch_" + k if not k.startswith("t_") else k): v for k, v in asdict(self).items()}
 
 
-def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION, window: float = DAY) -> Verdict:
-    """The verdict of a mass-flux series (kg s^-1) over the outputs ``t`` (s); see the module."""
+def detect(
+    t: np.ndarray,
+    mass_flux: np.ndarray,
+    fraction: float = ARCH_FRACTION,
+    window: float = DAY,
+    free_flux: float | None = None,
+) -> Verdict:
+    """The verdict of a mass-flux series (kg s^-1) over the outputs ``t`` (s), with the gate's
+    free-drift flux ``free_flux`` (kg s^-1) when known; see the module."""
     t = np.asarray(t, dtype=float)
     f = np.abs(np.asarray(mass_flux, dtype=float))
     if len(t) < 2 or t[-1] - t[0] < window - 1e-6:
@@ -63,6 +78,17 @@ def detect(t: np.ndarray, mass_flux: np.ndarray, fraction: float = ARCH_FRACTION
         )
     first = t <= t[0] + window + 1e-6
     peak = float(np.nanmax(f[first]))
+    if free_flux is not None and free_flux > 0 and t[-1] - t[0] >= 2 * window - 1e-6:
+        top = float(np.nanmax(f))
+        if 0 < top < fraction * free_flux:
+            return Verdict(
+                "arch",
+                f"|F| < {fraction:.0%} of the free-drift flux across the gate ({free_flux:.3g} kg/s) at every "
+                f"output of the {(t[-1] - t[0]) / DAY:.3g} days (at most {top:.3g} kg/s): held from the start",
+                peak,
+                fraction * free_flux,
+                float(t[0]),
+            )
     if not peak > 0:
         return Verdict("undecided", "no ice crossed the gate in the first day (zero peak)", peak_kg_s=peak)
     thr = fraction * peak

@@ -138,6 +138,21 @@ def summary_of(t: np.ndarray, fm: np.ndarray, rho_h: float) -> dict:
     }
 
 
+def free_drift_flux(scene, gate, floes: bool = False) -> float | None:
+    """The ice mass a second that free drift (no internal stress) carries across ``gate``, kg
+    s^-1: rho_i h A |u_fd . n| times the gate's length (A = 1 within floes), with the scene's
+    free drift (``comparisons.metrics``); None when the wind is not uniform."""
+    from .metrics import free_drift_velocity  # metrics reads this module: imported when called
+
+    if not scene.wind.uniform:
+        return None
+    conc = 1.0 if floes else scene.ice.concentration
+    u, v = free_drift_velocity(scene, conc)
+    nx, ny = gate.normal
+    ph = scene.physics
+    return float(ph.rho * ph.h_ice * conc * abs(u * nx + v * ny) * gate.length)
+
+
 def gate_summary(result) -> dict:
     """For each gate: :func:`summary_of` its mass-flux series, the arch verdict
     (:func:`comparisons.arch.detect`) and, for an arch, where it sits when it forms and at the
@@ -149,10 +164,11 @@ def gate_summary(result) -> dict:
         if len(data["t"]) == 0:
             continue
         item = summary_of(data["t"], data["mass_flux"], rho_h)
-        verdict = arch.detect(data["t"], data["mass_flux"])
+        gate = next(g for g in scene.gates if g.name == name)
+        item["free_drift_flux_kg_s"] = free = free_drift_flux(scene, gate, floes="r" in result.fields)
+        verdict = arch.detect(data["t"], data["mass_flux"], free_flux=free)
         item.update(verdict.to_dict())
         if verdict.regime == "arch":
-            gate = next(g for g in scene.gates if g.name == name)
             sign = 1.0 if item["mass_flux_peak_first_day_kg_s"] >= 0 else -1.0
             k = int(np.searchsorted(data["t"], verdict.t_arch_s))
             item["arch_at_formation"] = arch.position(result, gate, k, sign)

@@ -116,7 +116,7 @@ def energy(result) -> dict:
             "ke_final_J": float(ke[-1]) if np.isfinite(ke[-1]) else None,
             "ke_max_over_free_drift": None,
         }
-    u_fd, v_fd = _free_drift_velocity(scene, 1.0 if floes else scene.ice.concentration)
+    u_fd, v_fd = free_drift_velocity(scene, 1.0 if floes else scene.ice.concentration)
     ke_fd = 0.5 * (mass[0].sum() if mass.ndim == 2 else mass.sum()) * (u_fd * u_fd + v_fd * v_fd)
     finite = ke[np.isfinite(ke)]
     return {
@@ -285,7 +285,7 @@ def _coast_normal_deg(scene: scenes.Scene) -> float:
 # -- free drift and collisions -----------------------------------------------------------
 
 
-def _free_drift_velocity(scene, concentration: float) -> tuple[float, float]:
+def free_drift_velocity(scene, concentration: float) -> tuple[float, float]:
     """The scene's free drift, m s^-1: the paper's linear balance, or the field's quadratic one
     (drag stresses scaled by the concentration, as the continua take them)."""
     ph = scene.physics
@@ -299,7 +299,7 @@ def _free_drift_velocity(scene, concentration: float) -> tuple[float, float]:
 
 def free_drift(result) -> dict:
     scene = result.scene
-    u_fd, v_fd = _free_drift_velocity(scene, 1.0)
+    u_fd, v_fd = free_drift_velocity(scene, 1.0)
     if is_grid(result):  # grid cells: the mass-weighted mean over the ice
         w = ice_weights(result, -1)
         u = float(np.dot(w, result.fields["u"][-1]) / w.sum())

@@ -76,7 +76,10 @@ def verdict_text(g: dict) -> str:
     if text == "arch":
         when = g.get("t_arch_s")
         where = (g.get("arch_at_end") or {}).get("distance_m")
-        text += f", from {when / 86400:.2f} d" if when is not None else ""
+        if "held from the start" in (g.get("arch_reason") or ""):
+            text += ", held from the start (below 1 % of the free-drift flux)"
+        elif when is not None:
+            text += f", from {when / 86400:.2f} d"
         text += f", {where / 1e3:.0f} km upstream of the gate" if where is not None else ", position n/a"
         if g.get("t_break_s"):
             text += f", broke at {g['t_break_s'] / 86400:.2f} d"
@@ -179,6 +182,7 @@ def draw_strait(runs, out_dir, quick: bool, *, name: str, title: str, runs_spec=
         "cells; blank where the ice covers less than half the sea), the coasts (black), the 1/2 ice edge (red), "
         "the gate (magenta) and, where the ice arched, the arch's mean position (white dashes, comparisons/arch.py); "
         f"({flux}) the mass flux through the gate; ({ratio}) its magnitude over its first-day peak, with the arch "
-        "threshold: an arch is a whole day below it.",
+        "threshold: an arch is a whole day below it (a pack that never flows, below 1 % of the free-drift flux across "
+        "the gate throughout, is held from the start: comparisons/arch.py).",
         numbers,
     )

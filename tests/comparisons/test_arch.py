@@ -88,6 +88,27 @@ def test_too_short_or_empty_series_are_undecided():
     assert arch.detect(np.array([0.0]), np.array([1.0])).regime == "undecided"
 
 
+def test_a_pack_that_never_flows_is_held_from_the_start_given_the_free_drift_flux():
+    # the elliptical grid's Picard on the strait: a few kg/s at its first-day peak, which the rule
+    # by the peak alone calls flow (it never falls to 1 % of its own peak)
+    free = 6.3e6  # kg/s
+    creep = 70.0 + 5.0 * np.sin(T / DAY)
+    assert arch.detect(T, creep).regime == "flow"
+    v = arch.detect(T, creep, free_flux=free)
+    assert v.regime == "arch" and v.t_arch_s == 0.0 and v.t_break_s is None
+    assert v.threshold_kg_s == pytest.approx(0.01 * free) and "held from the start" in v.reason
+    # a pack that creeps, then flows past 1 % of the free-drift flux is judged by its peak as before
+    later = np.where(T < 3 * DAY, 1e4, 1.5e6)
+    assert arch.detect(T, later, free_flux=free) == arch.detect(T, later)
+    # a flowing pack's verdict does not move
+    f = ramp_then(T, lambda t: 0.3 * PEAK + 0.0 * t)
+    assert arch.detect(T, f, free_flux=free) == arch.detect(T, f)
+    # nothing reached the gate: undecided still; too short to tell: undecided still
+    assert arch.detect(T, np.zeros_like(T), free_flux=free).regime == "undecided"
+    mid = T <= 1.5 * DAY
+    assert arch.detect(T[mid], creep[mid], free_flux=free).regime == "undecided"
+
+
 def test_arch_position_is_the_downstream_face_of_the_ice_at_rest():
     """Ice at rest upstream (north) of a gate at y = 0 with its face 10 km (west half) and 20 km
     (east half) north of it; moving ice downstream of the gate is not the arch."""

@@ -111,3 +111,30 @@ def test_gates_csv_and_summary_hold_the_series(tmp_path, drift):
     assert math.isclose(item["mass_through_kg"], np.trapezoid(cross.mass_flux_kg_s, cross.t_s), rel_tol=1e-9)
     assert math.isclose(item["mass_flux_mean_last_day_kg_s"], cross.mass_flux_kg_s.mean(), rel_tol=1e-9)
     assert item["arch_regime"] == "undecided"  # 6 h: shorter than the first day
+
+
+def test_the_free_drift_flux_of_a_gate():
+    # the strait with the elliptical law's drag: rho_i h A |u_fd . n| L, the quadratic free drift
+    # down the channel (the wind is along -y, the gate across it; f and the turning angles set to
+    # zero, so the drift is along the wind at sqrt(rho_a C_da / (rho_w C_dw)) |U_a|)
+    sc = scenes.load(
+        "strait",
+        [
+            "physics.drag=quadratic",
+            "physics.rho_a=1.3",
+            "physics.C_da=1.2e-3",
+            "physics.rho_w=1026.0",
+            "physics.C_dw=5.5e-3",
+            "physics.alpha_deg=0.0",
+            "physics.beta_deg=0.0",
+            "ice.concentration=1.0",
+            "physics.f=0.0",
+        ],
+    )
+    gate = sc.gates[0]
+    ph = sc.physics
+    speed = math.hypot(sc.wind.U, sc.wind.V) * math.sqrt(ph.rho_a * ph.C_da / (ph.rho_w * ph.C_dw))
+    normal_part = abs(sc.wind.U * gate.normal[0] + sc.wind.V * gate.normal[1]) / math.hypot(sc.wind.U, sc.wind.V)
+    expect = ph.rho * ph.h_ice * speed * normal_part * gate.length
+    assert gates.free_drift_flux(sc, gate) == pytest.approx(expect, rel=1e-12)
+    assert gates.free_drift_flux(sc, gate, floes=True) == pytest.approx(expect, rel=1e-12)  # A = 1 already
