@@ -136,7 +136,7 @@ def test_the_regime_map_takes_the_rheology_as_a_dimension():
     from comparisons.figures import arch_regime_map, strait_elliptical
 
     full = arch_regime_map.cases(False)
-    assert len(full) == len(set(full)) == 126 + 3 * 3 * 4 * 3
+    assert len(full) == len(set(full)) == 126 + 3 * 3 * 4 * 4
     ellipse = [c for c in full if "rheology.kind=elliptical" in c.overrides]
     assert {o for c in ellipse for o in c.overrides if o.startswith("rheology.e=")} == {
         "rheology.e=2",
@@ -147,3 +147,22 @@ def test_the_regime_map_takes_the_rheology_as_a_dimension():
     assert all("sph.stress=implicit" in c.overrides for c in ellipse if c.method == "sph")
     for quick in (False, True):
         assert set(strait_elliptical.cases(quick)) <= set(arch_regime_map.cases(quick))
+
+
+def test_the_regime_maps_bound_met_mevp_meets_kimmritz_bound_and_the_default_does_not():
+    # docs/strait.md: the default mEVP (alpha = beta = 300) flows where Picard holds; the map's
+    # fourth elliptical row sets alpha beta above gamma of its own scene (5 km, the 600 s step)
+    import warnings
+
+    import grid
+    from comparisons.figures import arch_regime_map as m
+
+    default = next(r for r in m.ELLIPTICAL_RUNS if r[0] == "grid mEVP")
+    bound = m.elliptical_case(False, 9.3, 20e3, 1.4, m.MEVP_BOUND_MET)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the bound's warning would raise
+        sim = grid.Simulation(bound.load_scene())
+    assert sim.mevp_gamma <= 3300.0**2 < 1.05 * sim.mevp_gamma
+    assert sim.num.mevp_iterations > sim.num.mevp_alpha
+    with pytest.warns(UserWarning, match="Kimmritz"):
+        grid.Simulation(m.elliptical_case(False, 9.3, 20e3, 1.4, default).load_scene())
