@@ -8,7 +8,7 @@ six-day runs with the paper's Mohr-Coulomb law, and the rheology as a dimension:
 field's elliptical law (strait_elliptical's set-up: free-slip coasts, quadratic drag, compact ice)
 at e = 2, 1.8, 1.6 and 1.4 through the implicit SPH and the grid's Picard and mEVP at Delta = 5 km,
 the mEVP twice (the defaults, alpha = beta = 300 and 500 iterations, and with Kimmritz et al.'s
-bound met), 3 x 3 x 4 x 4 = 144 more (the implicit SPH 1-4 minutes a run, the grid's Picard and
+bound met: strait_elliptical's RUNS), 3 x 3 x 4 x 4 = 144 more (the implicit SPH 1-4 minutes a run, the grid's Picard and
 default mEVP 6-8 s, the bound-met mEVP about 70 s), 270 in all. Measured here (one core a run, two at a time): SPH ~1 min at Delta = 5 km and
 5-12 min at 2.5 km (four times the particles, steps half as long); the grid 2-4 min at 5 km and
 17-32 min at 2.5 km (four times the cells, more Picard iterations and more halved steps), so the
@@ -63,25 +63,10 @@ QUICK = {
 CODES = {"flow": 0, "arch": 1, "undecided": 2, None: 3, "some": 4}  # "some": a minority of the DEM's seeds jam
 COLOURS = ListedColormap(["#4c9be8", "#d6604d", "#bbbbbb", "#ffffff", "#f4a582"])
 GATE = "mouth"
-#: the grid's mEVP with Kimmritz et al.'s (2016) bound met: at 5 km and the strait's 600 s step
-#: gamma = 1.08e7 (the solver warns) against the default alpha beta = 9e4, and the default flows
-#: where Picard holds; alpha = beta = 3300 (1.09e7) with 8000 iterations, more than alpha as they
-#: ask, holds (docs/strait.md, "mEVP's flow is its bound's"). Not in the quick map.
-MEVP_BOUND_MET = (
-    "grid mEVP, bound met",
-    "C5",
-    "grid",
-    {"grid__solver": "mevp", "grid__mevp_alpha": 3300.0, "grid__mevp_beta": 3300.0, "grid__mevp_iterations": 8000},
-)
 
 
 def plan(quick: bool) -> dict:
     return QUICK if quick else FULL
-
-
-def elliptical_runs(quick: bool) -> tuple:
-    """The elliptical law's rows: strait_elliptical's runs, and the full map's mEVP with its bound met."""
-    return ELLIPTICAL_RUNS if quick else (*ELLIPTICAL_RUNS, MEVP_BOUND_MET)
 
 
 #: the shipped strait's channel width, m: its cases are the strait's own (shared with strait_arch)
@@ -152,7 +137,7 @@ def cases(quick: bool):
             out += [sph_case(quick, wind, width, s) for s in p["spacings"]]
             out += [grid_case(quick, wind, width, s) for s in p["spacings"]]
             out += [dem_case(quick, wind, width, seed, mu) for mu in p["dem_mu"] for seed in p["seeds"]]
-            out += [elliptical_case(quick, wind, width, e, run) for e in p["e"] for run in elliptical_runs(quick)]
+            out += [elliptical_case(quick, wind, width, e, run) for e in p["e"] for run in ELLIPTICAL_RUNS]
     return out
 
 
@@ -209,7 +194,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
             lambda w, b, e=e, run=run: [elliptical_case(quick, w, b, e, run)],
         )
         for e in p["e"]
-        for run in elliptical_runs(quick)
+        for run in ELLIPTICAL_RUNS
     ]
     ncol = min(len(rows), 3)
     nrow = -(-len(rows) // ncol)

@@ -37,11 +37,22 @@ ELLIPTICAL = {
 #: its step is the viscous limit of zeta = P / (2 delta_min) (1.3 ms at 5 km: 3.9e8 steps for the 6
 #: days, an estimated 30 h, refused by the run budget). The implicit SPH runs at dt = 600 s with the
 #: elliptical law's default linear solve (the kept factorisation); docs/rheology.md has its numbers
-#: at 600 and 900 s.
+#: at 600 and 900 s. The grid's mEVP runs twice: at the defaults (alpha = beta = 300, 500
+#: iterations), 120 times below Kimmritz et al.'s bound here (gamma = 1.08e7 at 5 km and the 600 s
+#: step; the solver warns), and with the bound met, alpha = beta = 3300 (1.09e7) and 8000
+#: iterations, more than alpha as they ask: the default flows where Picard holds, with 500 or 8000
+#: iterations alike, and the bound-met one holds (docs/rheology.md, "The mEVP's flow there is its
+#: stability bound's").
 RUNS = (
     ("SPH implicit", "C0", "sph", {"sph__stress": "implicit", "sph__dt": 600.0}),
     ("grid Picard", "C3", "grid", {"grid__solver": "picard"}),
     ("grid mEVP", "C4", "grid", {"grid__solver": "mevp"}),
+    (
+        "grid mEVP, bound met",
+        "C5",
+        "grid",
+        {"grid__solver": "mevp", "grid__mevp_alpha": 3300.0, "grid__mevp_beta": 3300.0, "grid__mevp_iterations": 8000},
+    ),
 )
 
 
@@ -64,6 +75,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
         base=ELLIPTICAL,
         law="Elliptical VP at e = 2 with free-slip coasts, quadratic drag and compact ice (Marquis et al. "
         "2024's set-up on our strait's geometry), by the implicit SPH (dt = 600 s) and the grid with both "
-        "solvers. The explicit SPH is not drawn: its step would be 1.3 ms (an estimated 30 h; docs/rheology.md, "
+        "solvers, mEVP at its defaults (alpha = beta = 300, 500 iterations: 120 times below Kimmritz et al.'s bound "
+        "here) and with the bound met (alpha = beta = 3300, 8000 iterations). The explicit SPH is not drawn: its step would be 1.3 ms (an estimated 30 h; docs/rheology.md, "
         "'The strait at e = 2'). ",
     )

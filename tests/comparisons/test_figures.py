@@ -158,7 +158,8 @@ def test_the_regime_maps_bound_met_mevp_meets_kimmritz_bound_and_the_default_doe
     from comparisons.figures import arch_regime_map as m
 
     default = next(r for r in m.ELLIPTICAL_RUNS if r[0] == "grid mEVP")
-    bound = m.elliptical_case(False, 9.3, 20e3, 1.4, m.MEVP_BOUND_MET)
+    bound_met = next(r for r in m.ELLIPTICAL_RUNS if r[0] == "grid mEVP, bound met")
+    bound = m.elliptical_case(False, 9.3, 20e3, 1.4, bound_met)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # the bound's warning would raise
         sim = grid.Simulation(bound.load_scene())
