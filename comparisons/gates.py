@@ -39,6 +39,8 @@ import math
 
 import numpy as np
 
+import analytic
+
 from . import arch
 from . import probes as probe_mod
 from .results import is_grid
@@ -138,12 +140,22 @@ def summary_of(t: np.ndarray, fm: np.ndarray, rho_h: float) -> dict:
     }
 
 
+def free_drift_velocity(scene, concentration: float) -> tuple[float, float]:
+    """The scene's free drift, m s^-1: the paper's linear balance, or the field's quadratic one
+    (drag stresses scaled by the concentration, as the continua take them)."""
+    ph = scene.physics
+    if not ph.quadratic:
+        return analytic.free_drift_velocity(ph, scene.wind, concentration=concentration)
+    return analytic.quadratic_free_drift_velocity(
+        U_a=scene.wind.U, V_a=scene.wind.V, m=ph.rho * concentration * ph.h_ice, f=ph.f, rho_a=ph.rho_a,
+        C_da=ph.C_da, rho_w=ph.rho_w, C_dw=ph.C_dw, alpha_deg=ph.alpha_deg, beta_deg=ph.beta_deg, A=concentration,
+    )  # fmt: skip
+
+
 def free_drift_flux(scene, gate, floes: bool = False) -> float | None:
     """The ice mass a second that free drift (no internal stress) carries across ``gate``, kg
     s^-1: rho_i h A |u_fd . n| times the gate's length (A = 1 within floes), with the scene's
-    free drift (``comparisons.metrics``); None when the wind is not uniform."""
-    from .metrics import free_drift_velocity  # metrics reads this module: imported when called
-
+    free drift (:func:`free_drift_velocity`); None when the wind is not uniform."""
     if not scene.wind.uniform:
         return None
     conc = 1.0 if floes else scene.ice.concentration

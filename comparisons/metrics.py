@@ -27,6 +27,7 @@ import scenes
 from . import edges as edge_mod
 from . import gates as gate_mod
 from . import probes as probe_mod
+from .gates import free_drift_velocity  # the scene's free drift, beside the gates' free-drift flux
 from .results import MOVING_SPEED, is_grid
 
 
@@ -283,18 +284,6 @@ def _coast_normal_deg(scene: scenes.Scene) -> float:
 
 
 # -- free drift and collisions -----------------------------------------------------------
-
-
-def free_drift_velocity(scene, concentration: float) -> tuple[float, float]:
-    """The scene's free drift, m s^-1: the paper's linear balance, or the field's quadratic one
-    (drag stresses scaled by the concentration, as the continua take them)."""
-    ph = scene.physics
-    if not ph.quadratic:
-        return analytic.free_drift_velocity(ph, scene.wind, concentration=concentration)
-    return analytic.quadratic_free_drift_velocity(
-        U_a=scene.wind.U, V_a=scene.wind.V, m=ph.rho * concentration * ph.h_ice, f=ph.f, rho_a=ph.rho_a,
-        C_da=ph.C_da, rho_w=ph.rho_w, C_dw=ph.C_dw, alpha_deg=ph.alpha_deg, beta_deg=ph.beta_deg, A=concentration,
-    )  # fmt: skip
 
 
 def free_drift(result) -> dict:
