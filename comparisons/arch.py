@@ -41,6 +41,8 @@ from .results import MOVING_SPEED, is_grid
 
 DAY = 86400.0
 ARCH_FRACTION = 0.01
+#: the end of the reason of an arch held from the start, which readers of a summary match
+HELD = "held from the start"
 
 
 @dataclass(frozen=True)
@@ -84,7 +86,7 @@ def detect(
             return Verdict(
                 "arch",
                 f"|F| < {fraction:.0%} of the free-drift flux across the gate ({free_flux:.3g} kg/s) at every "
-                f"output of the {(t[-1] - t[0]) / DAY:.3g} days (at most {top:.3g} kg/s): held from the start",
+                f"output of the {(t[-1] - t[0]) / DAY:.3g} days (at most {top:.3g} kg/s): {HELD}",
                 peak,
                 fraction * free_flux,
                 float(t[0]),

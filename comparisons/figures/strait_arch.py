@@ -9,7 +9,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .. import edges, gates
+from .. import arch, edges, gates
 from ..results import is_grid
 from .common import STRAIT, Section, case, colour_top, draw_coast, save
 from .grid_vs_sph_corner import _speed
@@ -76,8 +76,8 @@ def verdict_text(g: dict) -> str:
     if text == "arch":
         when = g.get("t_arch_s")
         where = (g.get("arch_at_end") or {}).get("distance_m")
-        if "held from the start" in (g.get("arch_reason") or ""):
-            text += ", held from the start (below 1 % of the free-drift flux)"
+        if (g.get("arch_reason") or "").endswith(arch.HELD):
+            text += f", {arch.HELD} (below 1 % of the free-drift flux)"
         elif when is not None:
             text += f", from {when / 86400:.2f} d"
         text += f", {where / 1e3:.0f} km upstream of the gate" if where is not None else ", position n/a"
