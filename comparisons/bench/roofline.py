@@ -437,6 +437,89 @@ def locality(sizes=(10_000, 1_000_000), tiles=(16, 64), rounds: int = 2, min_tot
     return rows
 
 
+def _list_shape(sim, within_cutoff: bool, pad: int):
+    """``sim``'s neighbour lists reshaped: the self entries and the padding dropped, and with
+    ``within_cutoff`` the skin's entries too (farther than the cut-off at the current positions);
+    then each run padded with the particle itself to a multiple of ``pad`` (1: no padding). The
+    entries keep their order. Returns ``(nl_start, nl)``."""
+    start = sim.nl_start.astype(np.int64)
+    nl = sim.nl[: int(start[-1])].astype(np.int64)
+    owner = np.repeat(np.arange(sim.n), np.diff(start))
+    keep = nl != owner
+    if within_cutoff:
+        d2 = (sim.x[owner] - sim.x[nl]) ** 2 + (sim.y[owner] - sim.y[nl]) ** 2
+        keep &= d2 < sim.prm.cut2 * sim.prm.h**2
+    counts = np.bincount(owner[keep], minlength=sim.n)
+    padded = -(-counts // pad) * pad
+    new_start = np.zeros(sim.n + 1, dtype=np.uint64)
+    new_start[1:] = np.cumsum(padded)
+    out = np.repeat(np.arange(sim.n), padded)  # the padding: the particle itself
+    first = new_start[:-1].astype(np.int64)
+    kept_owner = owner[keep]
+    rank = np.arange(kept_owner.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    out[first[kept_owner] + rank] = nl[keep]
+    return new_start, out.astype(np.uint32)
+
+
+def list_shapes(n: int = 100_000, rounds: int = 3, min_total: float = 1.0) -> list[dict]:
+    """What the list entries that are not real pairs cost (not part of the bench;
+    docs/performance.md): the strain pass's pair loop (``roofline_kernels.strain_loop_in_order``,
+    one thread, storage order) on an open patch of ``n`` particles through its lists as built
+    (the skin's entries, the self entry, padding to ``sph.neighbours.LIST_PAD``) and reshaped by
+    :func:`_list_shape`: without self and padding (a scalar remainder per run), within the cut-off
+    only, and within the cut-off padded again. Pairs (real ones, the same count for every shape)
+    per second and list entries per pair, alternating the shapes over ``rounds``. The sums differ
+    in their last bits between shapes (another lane gets each term); the lists' cost of building
+    (a shape within the cut-off would be rebuilt or compacted every step) is not in these rates."""
+    from functools import partial
+
+    from sph.neighbours import LIST_PAD
+
+    from .sph import count_pairs, disordered_sim, patch_scene
+
+    set_threads(1)
+    sim = disordered_sim(patch_scene(n))
+    pairs = count_pairs(sim)
+    shapes = {
+        f"as built (skin, self, padded to {LIST_PAD})": (sim.nl_start, sim.nl[: int(sim.nl_start[-1])]),
+        "skin, no self, no padding": _list_shape(sim, False, 1),
+        "within the cut-off, no padding": _list_shape(sim, True, 1),
+        f"within the cut-off, padded to {LIST_PAD}": _list_shape(sim, True, LIST_PAD),
+    }
+    rows = []
+    for r in range(rounds):
+        for name, (nl_start, nl) in shapes.items():
+            out = np.zeros((4, sim.n))
+            sweep = partial(
+                rk.strain_loop_in_order,
+                np.arange(sim.n),
+                sim.x,
+                sim.y,
+                sim.u,
+                sim.v,
+                sim.vol,
+                nl_start,
+                nl,
+                np.empty(nl.shape[0]),
+                sim.prm,
+                out,
+            )
+            sweep()
+            t = best_time(sweep, 5, min_total)
+            rows.append(
+                {
+                    "n": sim.n,
+                    "round": r,
+                    "shape": name,
+                    "entries_per_pair": int(nl_start[-1]) / pairs,
+                    "pairs_per_s": pairs / t,
+                    "sum_dudx": float(out[0].sum()),
+                }
+            )
+    set_threads(all_threads())
+    return rows
+
+
 def draw(res: dict, path) -> None:
     """The roofline figure of a bench result ``res`` (its ``roofline`` part) to ``path``."""
     import matplotlib

@@ -79,3 +79,34 @@ def test_the_order_particles_are_visited_or_stored_in_leaves_the_sums_bit_for_bi
     rows = R.locality(sizes=(900,), tiles=(4,), rounds=1, min_total=0.0)
     assert {r["order"] for r in rows} == {"storage", "column tiles of 4 cells", "random storage"}
     assert all(r["same_bits"] for r in rows)
+
+
+def test_reshaped_lists_hold_every_real_pair_once_and_only_pad_with_the_particle_itself():
+    """The list-shape probe's lists (docs/performance.md, "Fewer entries per pair"): within the
+    cut-off they hold exactly the k-d tree's pairs; padded, every run is a multiple of the pad and
+    the extra entries are the particle itself, an exact zero term, so the probe's sums agree."""
+    from comparisons.bench import sph as B
+
+    sim = B.disordered_sim(B.patch_scene(900))
+    pairs = B.count_pairs(sim)
+    for within, pad in ((False, 1), (True, 1), (True, 8)):
+        start, nl = R._list_shape(sim, within, pad)
+        counts = np.diff(start.astype(np.int64))
+        assert np.all(counts % pad == 0)
+        owner = np.repeat(np.arange(sim.n), counts)
+        real = nl != owner
+        if within:
+            assert int(real.sum()) == pairs
+        for i in (0, sim.n // 2, sim.n - 1):
+            built = sim.nl[int(sim.nl_start[i]) : int(sim.nl_start[i + 1])]
+            mine = nl[int(start[i]) : int(start[i + 1])]
+            kept = built[built != i]
+            if within:
+                d2 = (sim.x[i] - sim.x[kept]) ** 2 + (sim.y[i] - sim.y[kept]) ** 2
+                kept = kept[d2 < sim.prm.cut2 * sim.prm.h**2]
+            assert list(mine[mine != i]) == list(kept)  # the same neighbours, in the same order
+    rows = R.list_shapes(n=900, rounds=1, min_total=0.0)
+    assert len({r["shape"] for r in rows}) == 4
+    assert min(r["entries_per_pair"] for r in rows) == 1.0
+    sums = [r["sum_dudx"] for r in rows]
+    assert np.allclose(sums, sums[0], rtol=1e-9, atol=1e-18)
