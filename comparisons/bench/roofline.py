@@ -469,8 +469,9 @@ def list_shapes(n: int = 100_000, rounds: int = 3, min_total: float = 1.0) -> li
     :func:`_list_shape`: without self and padding (a scalar remainder per run), within the cut-off
     only, and within the cut-off padded again. Pairs (real ones, the same count for every shape)
     per second and list entries per pair, alternating the shapes over ``rounds``. The sums differ
-    in their last bits between shapes (another lane gets each term); the lists' cost of building
-    (a shape within the cut-off would be rebuilt or compacted every step) is not in these rates."""
+    in their last bits between shapes (another lane gets each term). A list within the cut-off holds
+    only at the positions it was made at, so the last row of each round times its making
+    (``roofline_kernels.compact_within``, once a step) on the same lists."""
     from functools import partial
 
     from sph.neighbours import LIST_PAD
@@ -513,9 +514,28 @@ def list_shapes(n: int = 100_000, rounds: int = 3, min_total: float = 1.0) -> li
                     "shape": name,
                     "entries_per_pair": int(nl_start[-1]) / pairs,
                     "pairs_per_s": pairs / t,
+                    "ms_per_sweep": 1e3 * t,
                     "sum_dudx": float(out[0].sum()),
                 }
             )
+        kept = np.empty_like(sim.nl)
+        count = np.empty(sim.n, dtype=np.int64)
+        compact = partial(
+            rk.compact_within, sim.x, sim.y, sim.nl_start, sim.nl, sim.prm.cut2 * sim.prm.h**2, kept, count
+        )
+        compact()
+        t = best_time(compact, 5, min_total)
+        rows.append(
+            {
+                "n": sim.n,
+                "round": r,
+                "shape": "the compaction to within the cut-off (once a step)",
+                "entries_per_pair": int(count.sum()) / pairs,
+                "pairs_per_s": pairs / t,
+                "ms_per_sweep": 1e3 * t,
+                "sum_dudx": float("nan"),
+            }
+        )
     set_threads(all_threads())
     return rows
 

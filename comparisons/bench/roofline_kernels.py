@@ -7,6 +7,7 @@ allowed, so LLVM vectorises them the same way and as wide; no I/O here."""
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit, prange
 
 from sph.jit import prefer_512_bit_vectors
@@ -105,3 +106,23 @@ def strain_loop_in_order(visit, x, y, u, v, vol, nl_start, nl, nl_g, prm, out):
             out[1, i] = dudy
             out[2, i] = dvdx
             out[3, i] = dvdy
+
+
+@njit(parallel=True, fastmath=_FAST, cache=True, nogil=True)
+def compact_within(x, y, nl_start, nl, reach2, out, count):
+    """Each particle's list entries closer than ``sqrt(reach2)`` at the current positions, copied
+    in order to the front of its run in ``out`` (the same starts), their number to ``count``: the
+    per-step compaction a list without the skin's entries would need."""
+    for i in prange(x.shape[0]):
+        xi = x[i]
+        yi = y[i]
+        lo = np.int64(nl_start[i])
+        m = lo
+        for k in range(lo, np.int64(nl_start[i + 1])):
+            j = nl[k]
+            dx = xi - x[j]
+            dy = yi - y[j]
+            if dx * dx + dy * dy < reach2 and j != i:
+                out[m] = j
+                m += 1
+        count[i] = m - lo

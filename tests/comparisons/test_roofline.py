@@ -106,7 +106,8 @@ def test_reshaped_lists_hold_every_real_pair_once_and_only_pad_with_the_particle
                 kept = kept[d2 < sim.prm.cut2 * sim.prm.h**2]
             assert list(mine[mine != i]) == list(kept)  # the same neighbours, in the same order
     rows = R.list_shapes(n=900, rounds=1, min_total=0.0)
-    assert len({r["shape"] for r in rows}) == 4
+    assert len({r["shape"] for r in rows}) == 5
     assert min(r["entries_per_pair"] for r in rows) == 1.0
-    sums = [r["sum_dudx"] for r in rows]
+    assert rows[-1]["entries_per_pair"] == 1.0  # the compaction keeps exactly the real pairs
+    sums = [r["sum_dudx"] for r in rows[:-1]]
     assert np.allclose(sums, sums[0], rtol=1e-9, atol=1e-18)
