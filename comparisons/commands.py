@@ -75,8 +75,9 @@ def register(sub) -> None:
         "--long",
         action="store_true",
         help="also the figures whose runs take hours (corner_speed_vs_accuracy: the explicit "
-        "reference of the jammed corner at steps below Eq. 34; arch_regime_map: 126 six-day runs of the "
-        "strait); they are cached like all runs",
+        "reference of the jammed corner at steps below Eq. 34; arch_regime_map: 270 six-day runs of the "
+        "strait; mehlmann_box: veris beside the grid; dem_stiffness_convergence; nares_arch: 28-day runs "
+        "of every method on nares_marquis); they are cached like all runs",
     )
     p.add_argument(
         "--cached",

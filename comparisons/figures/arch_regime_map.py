@@ -31,6 +31,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap
+from matplotlib.patches import Patch
 
 from .common import STRAIT, Section, case, save
 from .strait_elliptical import ELLIPTICAL
@@ -145,15 +146,12 @@ def regime(runs, c):
     """The gate's verdict of a case: "arch", "flow", "undecided", or None when not run.
 
     A run that stopped early (unstable, or the grid's ice at its box edge) keeps the verdict of
-    the series it has when that verdict is decided (the rule needs two days for "flow", a whole
-    day below the threshold for "arch"); otherwise it counts as not run. :func:`stopped` says
-    which runs those are."""
+    the series it has: decided when the days it ran decide it (the rule needs two days for
+    "flow", a whole day below the threshold for "arch"), otherwise "undecided".
+    :func:`stopped` says which runs those are, and when and why they stopped."""
     if c not in runs:
         return None
-    verdict = _gate(runs, c).get("arch_regime", "undecided")
-    if runs.summary(c).get("status") != "ok" and verdict not in ("arch", "flow"):
-        return None
-    return verdict
+    return _gate(runs, c).get("arch_regime", "undecided")
 
 
 def _gate(runs, c) -> dict:
@@ -188,6 +186,9 @@ def draw(runs, out_dir, quick: bool) -> Section:
     ]
     # the continua's law is named (the DEM's floes have their contacts' friction, no rheology)
     rows = [(title + (", Mohr-Coulomb" if title.startswith(("SPH", "grid")) else ""), make) for title, make in rows]
+    # one row of panels per e (a panel per solver), below the Mohr-Coulomb and DEM panels
+    ncol = len(ELLIPTICAL_RUNS)
+    rows += [None] * (-len(rows) % ncol)
     rows += [
         (
             f"{run[0]}, elliptical e = {e:g}",
@@ -196,13 +197,20 @@ def draw(runs, out_dir, quick: bool) -> Section:
         for e in p["e"]
         for run in ELLIPTICAL_RUNS
     ]
-    ncol = min(len(rows), 3)
     nrow = -(-len(rows) // ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.8 * ncol + 0.6, 3.6 * nrow), layout="constrained", squeeze=False)
-    for ax in axes.flat[len(rows) :]:
+    blank = [ax for ax, row in zip(axes.flat, rows + [None] * (nrow * ncol - len(rows))) if row is None]
+    for ax in blank:
         ax.set_axis_off()
+    if blank:
+        labels = ("flow", "arch (or held from the start)", "undecided", "not run", "a minority of packings jam")
+        handles = [Patch(facecolor=COLOURS(i), edgecolor="0.5", label=label) for i, label in enumerate(labels)]
+        blank[0].legend(handles=handles, loc="center", fontsize=9, title="the gate's verdict over 6 days")
     numbers, missing = [], 0
-    for ax, (title, make) in zip(axes.flat, rows):
+    for ax, row in zip(axes.flat, rows):
+        if row is None:
+            continue
+        title, make = row
         code = np.full((len(widths), len(winds)), CODES[None], dtype=float)
         text = [["" for _ in winds] for _ in widths]
         for i, width in enumerate(widths):

@@ -167,3 +167,25 @@ def test_the_regime_maps_bound_met_mevp_meets_kimmritz_bound_and_the_default_doe
     assert sim.num.mevp_iterations > sim.num.mevp_alpha
     with pytest.warns(UserWarning, match="Kimmritz"):
         grid.Simulation(m.elliptical_case(False, 9.3, 20e3, 1.4, default).load_scene())
+
+
+def test_the_regime_map_shows_a_run_that_stopped_undecided_as_undecided_not_as_not_run():
+    """A run that stopped early keeps its series: decided when the days it ran decide it, else
+    undecided; only a case without a run is "not run" (None)."""
+    from comparisons.figures import arch_regime_map as m
+
+    class Runs(dict):
+        def summary(self, c):
+            return self[c]
+
+    def summary(status, verdict):
+        return {
+            "status": status,
+            "t_end_s": 0.3 * 86400,
+            "reason": "Newton",
+            "gates": {m.GATE: {"arch_regime": verdict}},
+        }
+
+    runs = Runs(a=summary("unstable", "undecided"), b=summary("unstable", "flow"), c=summary("ok", "arch"))
+    assert [m.regime(runs, k) for k in "abcd"] == ["undecided", "flow", "arch", None]
+    assert m.stopped(runs, "a").startswith("unstable at 0.30 d") and m.stopped(runs, "c") is None
