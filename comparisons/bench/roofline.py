@@ -29,6 +29,7 @@ import math
 import re
 import time
 import warnings
+from functools import partial
 
 import numba
 import numpy as np
@@ -284,8 +285,6 @@ def _implicit_products(n: int, pairs: int, peak: float, passes: dict, reps: int)
     pairs per second of each pass, their counted operations, and the compute and gather ceilings
     (both passes gather five fields and read the list's kernel factor, as the force pass does;
     their memory traffic, the linearisation's coefficients included, is not counted here)."""
-    from functools import partial
-
     from sph import gmres as G
     from sph import implicit_operator as op
 
@@ -370,6 +369,16 @@ def _shuffled_storage(sim, seed: int = 0):
     return [a[perm].copy() for a in (sim.x, sim.y, sim.u, sim.v, sim.vol)], new_start, nl, inv
 
 
+def _strain_sweep(sim, visit, nl_start, nl, nl_g):
+    """One call of the strain pass's pair loop (``roofline_kernels.strain_loop_in_order``) on
+    ``sim``'s particles through the lists given, visiting them in the order ``visit``: the call,
+    and the (4, n) array its sums land in."""
+    out = np.zeros((4, sim.n))
+    return partial(
+        rk.strain_loop_in_order, visit, sim.x, sim.y, sim.u, sim.v, sim.vol, nl_start, nl, nl_g, sim.prm, out
+    ), out
+
+
 def locality(sizes=(10_000, 1_000_000), tiles=(16, 64), rounds: int = 2, min_total: float = 1.0) -> list[dict]:
     """Whether the order of the particles in memory costs at large sizes (not part of the bench;
     docs/performance.md): the strain pass's pair loop (``roofline_kernels.strain_loop_in_order``),
@@ -377,8 +386,6 @@ def locality(sizes=(10_000, 1_000_000), tiles=(16, 64), rounds: int = 2, min_tot
     and in column tiles of ``tiles`` cells within each chunk (a cache blocking that keeps the bits),
     alternating over ``rounds``; and for the largest size with the particles stored in a random
     order. Pairs per second, and whether each order gave the same bits as storage order."""
-    from functools import partial
-
     from .sph import count_pairs, disordered_sim, patch_scene
 
     set_threads(1)
@@ -389,21 +396,7 @@ def locality(sizes=(10_000, 1_000_000), tiles=(16, 64), rounds: int = 2, min_tot
         ref = None
         for r in range(rounds):
             for name, visit in _tiled_orders(sim, tiles).items():
-                out = np.zeros((4, sim.n))
-                sweep = partial(
-                    rk.strain_loop_in_order,
-                    visit,
-                    sim.x,
-                    sim.y,
-                    sim.u,
-                    sim.v,
-                    sim.vol,
-                    sim.nl_start,
-                    sim.nl,
-                    sim.nl_g,
-                    sim.prm,
-                    out,
-                )
+                sweep, out = _strain_sweep(sim, visit, sim.nl_start, sim.nl, sim.nl_g)
                 sweep()
                 t = best_time(sweep, 5, min_total)
                 ref = out if ref is None else ref
@@ -472,8 +465,6 @@ def list_shapes(n: int = 100_000, rounds: int = 3, min_total: float = 1.0) -> li
     in their last bits between shapes (another lane gets each term). A list within the cut-off holds
     only at the positions it was made at, so the last row of each round times its making
     (``roofline_kernels.compact_within``, once a step) on the same lists."""
-    from functools import partial
-
     from sph.neighbours import LIST_PAD
 
     from .sph import count_pairs, disordered_sim, patch_scene
@@ -487,55 +478,30 @@ def list_shapes(n: int = 100_000, rounds: int = 3, min_total: float = 1.0) -> li
         "within the cut-off, no padding": _list_shape(sim, True, 1),
         f"within the cut-off, padded to {LIST_PAD}": _list_shape(sim, True, LIST_PAD),
     }
+    kept = np.empty_like(sim.nl)
+    count = np.empty(sim.n, dtype=np.int64)
+    compact = partial(rk.compact_within, sim.x, sim.y, sim.nl_start, sim.nl, sim.prm.cut2 * sim.prm.h**2, kept, count)
+
+    def row(r, shape, entries, t, sum_dudx):
+        return {
+            "n": sim.n,
+            "round": r,
+            "shape": shape,
+            "entries_per_pair": entries / pairs,
+            "pairs_per_s": pairs / t,
+            "ms_per_sweep": 1e3 * t,
+            "sum_dudx": sum_dudx,
+        }
+
     rows = []
     for r in range(rounds):
         for name, (nl_start, nl) in shapes.items():
-            out = np.zeros((4, sim.n))
-            sweep = partial(
-                rk.strain_loop_in_order,
-                np.arange(sim.n),
-                sim.x,
-                sim.y,
-                sim.u,
-                sim.v,
-                sim.vol,
-                nl_start,
-                nl,
-                np.empty(nl.shape[0]),
-                sim.prm,
-                out,
-            )
+            sweep, out = _strain_sweep(sim, np.arange(sim.n), nl_start, nl, np.empty(nl.shape[0]))
             sweep()
-            t = best_time(sweep, 5, min_total)
-            rows.append(
-                {
-                    "n": sim.n,
-                    "round": r,
-                    "shape": name,
-                    "entries_per_pair": int(nl_start[-1]) / pairs,
-                    "pairs_per_s": pairs / t,
-                    "ms_per_sweep": 1e3 * t,
-                    "sum_dudx": float(out[0].sum()),
-                }
-            )
-        kept = np.empty_like(sim.nl)
-        count = np.empty(sim.n, dtype=np.int64)
-        compact = partial(
-            rk.compact_within, sim.x, sim.y, sim.nl_start, sim.nl, sim.prm.cut2 * sim.prm.h**2, kept, count
-        )
+            rows.append(row(r, name, int(nl_start[-1]), best_time(sweep, 5, min_total), float(out[0].sum())))
         compact()
         t = best_time(compact, 5, min_total)
-        rows.append(
-            {
-                "n": sim.n,
-                "round": r,
-                "shape": "the compaction to within the cut-off (once a step)",
-                "entries_per_pair": int(count.sum()) / pairs,
-                "pairs_per_s": pairs / t,
-                "ms_per_sweep": 1e3 * t,
-                "sum_dudx": float("nan"),
-            }
-        )
+        rows.append(row(r, "the compaction to within the cut-off (once a step)", int(count.sum()), t, float("nan")))
     set_threads(all_threads())
     return rows
 

@@ -197,9 +197,10 @@ def draw(runs, out_dir, quick: bool) -> Section:
         for e in p["e"]
         for run in ELLIPTICAL_RUNS
     ]
-    nrow = -(-len(rows) // ncol)
+    rows += [None] * (-len(rows) % ncol)
+    nrow = len(rows) // ncol
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.8 * ncol + 0.6, 3.6 * nrow), layout="constrained", squeeze=False)
-    blank = [ax for ax, row in zip(axes.flat, rows + [None] * (nrow * ncol - len(rows))) if row is None]
+    blank = [ax for ax, row in zip(axes.flat, rows) if row is None]
     for ax in blank:
         ax.set_axis_off()
     if blank:
