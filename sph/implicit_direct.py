@@ -22,15 +22,18 @@ the corrections after it by GMRES on the matrix-free operator (the compiled pass
 ``sph.gmres``), right-preconditioned by it: the operator changes little from one correction, or
 one step, to the next, and a few preconditioned iterations (a matrix-free product and two
 triangular solves each) cost far less than a factorisation of A_k, which is made again only when
-GMRES does not reach ``FROZEN_RTOL`` within ``FROZEN_MAX_ITER`` iterations, when the particles
-were resorted, and at the start of each ``advance`` call (so a run resumed from a checkpoint
-repeats an uninterrupted one bit for bit). Every step is serial in scipy and each compiled
-pass gives the same bits on any number of threads, so the result does not depend on it.
+GMRES does not reach ``FROZEN_RTOL`` within ``FROZEN_MAX_ITER`` iterations and when the particles
+were resorted. It is kept from one ``advance`` call to the next; what it was made from (the
+positions, volumes and linearisation, the step) is part of the run's state, so a run resumed from
+a checkpoint makes the same factor again and repeats an uninterrupted one bit for bit. Every step
+is serial in scipy and each compiled pass gives the same bits on any number of threads, so the
+result does not depend on it.
 """
 
 from __future__ import annotations
 
 import math
+import types
 
 import numpy as np
 import scipy.sparse as sp
@@ -173,11 +176,46 @@ def _direct_correction(sim, dt, frozen: bool = False):
             return iters
     lu = splu(assemble(sim, dt).tocsc(), permc_spec=PERMC_SPEC)
     if frozen:
-        sim.frozen_lu = (lu, int(sim.ist[1]))
+        remember(sim, dt, lu)
     d = lu.solve(r)
     vec[V_DU] = d[0::2]
     vec[V_DV] = d[1::2]
     return 0
+
+
+def remember(sim, dt: float, lu) -> None:
+    """Keep ``lu``, the factorisation of ``A_k`` for a step of ``dt`` at the current state, with
+    what it was made from (the positions, volumes and linearisation in ``sim.lu_xyv``,
+    ``sim.lu_co``, ``sim.lu_meta``: part of the run's state, so a checkpoint carries them)."""
+    sim.frozen_lu = (lu, int(sim.ist[1]))
+    sim.lu_xyv[0] = sim.x
+    sim.lu_xyv[1] = sim.y
+    sim.lu_xyv[2] = sim.vol
+    sim.lu_co[:] = sim.co
+    sim.lu_meta[:] = (dt, float(sim.ist[1]))
+
+
+def recall(sim) -> None:
+    """Make the kept factorisation again from its recipe when ``sim`` has none in memory (a run
+    restored from a checkpoint) and the recipe belongs to the particles' present sort: the same
+    matrix from the same numbers, so the same factor, and the resumed run repeats the
+    uninterrupted one bit for bit."""
+    if sim.frozen_lu is not None or sim.lu_meta[1] != float(sim.ist[1]):
+        return
+    then = types.SimpleNamespace(
+        n=sim.n,
+        x=sim.lu_xyv[0].copy(),
+        y=sim.lu_xyv[1].copy(),
+        vol=sim.lu_xyv[2].copy(),
+        co=sim.lu_co,
+        nl_start=sim.nl_start,
+        nl=sim.nl,
+        nl_img=sim.nl_img,
+        nl_g=np.empty_like(sim.nl_g),
+        prm=sim.prm,
+    )
+    kernel_gradients(then.x, then.y, then.nl_start, then.nl, then.nl_img, then.prm, then.nl_g)
+    sim.frozen_lu = (splu(assemble(then, float(sim.lu_meta[0])).tocsc(), permc_spec=PERMC_SPEC), int(sim.ist[1]))
 
 
 def _apply(sim, dt, z):
@@ -330,9 +368,11 @@ def advance(sim, t_target: float, max_steps: int):
     ``sim`` towards ``t_target``, landing on it exactly. Returns ``(steps_taken, code, internal
     index of the failing particle)``; the neighbour lists are updated on ``sim``."""
     prm, st, ist, idiag, red = sim.prm, sim.st, sim.ist, sim.idiag, sim.red
-    # Each call factorises afresh: a run resumed from a checkpoint (taken between calls) then
-    # repeats an uninterrupted one bit for bit, whatever factorisation it last held.
-    sim.frozen_lu = None
+    # The factorisation is kept from one call to the next (outputs are hourly, the step 900 s: a
+    # fresh one each call was a quarter of the 28-day nares_marquis run); a run restored from a
+    # checkpoint (taken between calls) makes it again from its recipe.
+    if sim.num.linear_solver == "frozen_lu":
+        recall(sim)
     taken = 0
     fastest = max_signal_speed(sim.rho, sim.u, sim.v, prm)
     out = np.zeros(3)

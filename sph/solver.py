@@ -209,6 +209,14 @@ class Simulation:
             self.kb = np.zeros((num.krylov_dim + 1, 2, n))
             self.hs = np.zeros((num.krylov_dim + 1, num.krylov_dim + 3))
             self.red = np.zeros((nchunk, max(num.krylov_dim + 2, stepping.N_RED)))  # the last column: sums of squares
+        if self.implicit and num.linear_solver == "frozen_lu":
+            # What the kept factorisation was made from (sph.implicit_direct.remember): the
+            # positions, volumes and linearisation then, its step and its sort; a run restored
+            # from a checkpoint makes the same factor again from them.
+            self.lu_xyv = np.zeros((3, n))
+            self.lu_co = np.zeros((implicit_operator.N_CO, n))
+            self.lu_meta = np.array([0.0, -1.0])  # dt (s), the sort it belongs to (-1: none)
+        self.frozen_lu = None
         dt0 = self._initial_dt()
         self.st = np.array([0.0, dt0, dt0])   # t, next adaptive dt, last dt
         self.ist = np.zeros(2, dtype=np.int64)  # steps, sorts
@@ -399,21 +407,31 @@ class Simulation:
     #: the state of a run with the field's forcing or the elliptical law, besides ``_STATE``
     _FIELD_STATE = ("vpm", "apm")
 
+    #: the implicit step's kept factorisation's recipe (``linear_solver = "frozen_lu"``)
+    _FROZEN_STATE = ("lu_xyv", "lu_co", "lu_meta")
+
     def _state_keys(self) -> tuple:
-        return self._STATE + (self._FIELD_STATE if self.prm.field_forcing else ())
+        frozen = self.implicit and self.num.linear_solver == "frozen_lu"
+        return (self._STATE + (self._FIELD_STATE if self.prm.field_forcing else ())
+                + (self._FROZEN_STATE if frozen else ()))
 
     def state(self) -> dict:
         return {k: getattr(self, k).copy() for k in self._state_keys()}
 
     def restore(self, state: dict) -> None:
         for k in self._state_keys():
+            if k in self._FROZEN_STATE and k not in state:  # a checkpoint of before the recipe was kept
+                self.lu_meta = np.array([0.0, -1.0])
+                continue
             a = np.asarray(state[k])
             cur = getattr(self, k)
             if k != "cell_start" and a.shape != cur.shape:
                 raise ValueError(f"{k} has shape {a.shape}, expected {cur.shape}")
             setattr(self, k, np.ascontiguousarray(a, dtype=cur.dtype).copy())
-        # The neighbour lists are a function of the state: rebuild them as the loop had them.
+        # The neighbour lists are a function of the state: rebuild them as the loop had them; the
+        # kept factorisation too, from its recipe, at the next advance (sph.implicit_direct).
         self.build_lists()
+        self.frozen_lu = None
 
     def diagnostics(self) -> dict:
         capped, pressed = self.diag[5], self.diag[6]

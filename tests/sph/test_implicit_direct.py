@@ -163,7 +163,9 @@ def test_the_kept_factorisation_converges_to_the_direct_solves_answer_with_fewer
 
 def test_the_kept_factorisation_resumes_bit_for_bit():
     """A run restored from a checkpoint taken between two advance calls repeats the uninterrupted
-    run: each call factorises afresh, so no kept factor carries over."""
+    run, which kept its factorisation across the calls: the restored one makes the same factor
+    again from the recipe in the state (a fresh factorisation at the restored state would give
+    other bits)."""
     whole = _frozen_run()
     assert whole.num.linear_solver == "frozen_lu"
     assert whole.advance(600.0, 10) and whole.advance(1800.0, 10)
@@ -174,3 +176,21 @@ def test_the_kept_factorisation_resumes_bit_for_bit():
     assert resumed.advance(1800.0, 10)
     for key in ("x", "y", "u", "v", "rho", "h"):
         assert np.array_equal(whole.fields()[key], resumed.fields()[key]), key
+
+
+def test_the_kept_factorisation_is_made_again_from_its_recipe_to_the_same_bits():
+    """The recipe in the run's state (positions, volumes, linearisation, step, sort) gives the
+    factor the run holds: both solve a right-hand side to the same bits. A recipe of another
+    sort is not used (the particles' order changed under it)."""
+    sim = _frozen_run()
+    assert sim.advance(1200.0, 10), sim.reason
+    held, sort = sim.frozen_lu
+    assert sort == int(sim.ist[1]) and sim.lu_meta[1] == sort
+    r = np.random.default_rng(3).standard_normal(2 * sim.n)
+    sim.frozen_lu = None
+    implicit_direct.recall(sim)
+    assert np.array_equal(sim.frozen_lu[0].solve(r), held.solve(r))
+    sim.frozen_lu = None
+    sim.ist[1] += 1
+    implicit_direct.recall(sim)
+    assert sim.frozen_lu is None
