@@ -8,7 +8,9 @@ arch threshold (1 % of the first-day peak, comparisons/arch.py).
 
 The methods: the implicit SPH at 7.5 km (the explicit step of this law is 3 ms: 28 days are 8e8
 steps, out of reach; docs/strait.md measures its first minutes against SIMP), the grid with mEVP
-and with Picard at 15 km and at 7.5 km (two cell sizes), and the DEM where it can run the scene.
+and with Picard at 15 km and at 7.5 km (two cell sizes), the SPH at 5 and 3.75 km and Picard at 5
+and 3.75 km at 5.3 m/s (a panel draws where the arch sits against the particle spacing or cell
+size), and the DEM where it can run the scene.
 Each 28-day run takes minutes to an hour of one core (REPORT.md states each one's wall time), so
 the figure is ``--long``; ``figures --cached`` draws what the cache holds of it (a missing run is
 left out and named). ``--quick`` draws six hours at twice the spacing, a smoke test.
@@ -48,10 +50,39 @@ METHODS = (
         "sph",
         {"sph__stress": "implicit", "sph__dt": 900.0, "ice__spacing": 5000.0, "sph__beta_bc": 2.34e6},
     ),
+    # at 3.75 km the 900 s step's Newton iteration did not converge in the first hour (step 4, 0.055
+    # m/s after 100 corrections): half the step, as the spacing; the budget's guess of its wall time
+    # (51 h, from the explicit step's cost) is far above what it takes, so the cap is raised
+    (
+        "SPH implicit, 3.75 km",
+        "C0",
+        "sph",
+        {
+            "sph__stress": "implicit",
+            "sph__dt": 450.0,
+            "ice__spacing": 3750.0,
+            "sph__beta_bc": 9.88e5,
+            "run__max_hours": 100.0,
+        },
+    ),
     ("grid mEVP, 15 km", "C4", "grid", {"grid__dx": 15000.0, "grid__dt_max": 480.0}),
     ("grid Picard, 15 km", "C3", "grid", {"grid__solver": "picard", "grid__dx": 15000.0, "grid__dt_max": 600.0}),
     ("grid mEVP, 7.5 km", "C9", "grid", {}),
     ("grid Picard, 7.5 km", "C5", "grid", {"grid__solver": "picard", "grid__dt_max": 600.0}),
+    # the grid's cells as fine as the finer SPH's particles (Picard only: the mEVP at 7.5 km took 43
+    # min); the budget guesses 26 and 46 h, they take minutes
+    (
+        "grid Picard, 5 km",
+        "#c49c94",
+        "grid",
+        {"grid__solver": "picard", "grid__dx": 5000.0, "grid__dt_max": 600.0, "run__max_hours": 48.0},
+    ),
+    (
+        "grid Picard, 3.75 km",
+        "#e0b0a8",
+        "grid",
+        {"grid__solver": "picard", "grid__dx": 3750.0, "grid__dt_max": 600.0, "run__max_hours": 48.0},
+    ),
 )
 #: the DEM: five packings (the scene's seed 1997 and four more) at floe friction 0.3 (the default)
 #: and 0.9, free-slip walls (coast friction 0) and quadratic drag (docs/dem.md), at 5.3 m/s;
@@ -83,12 +114,12 @@ QUICK = {
     "grid__dx": 15000.0,
     "grid__dt_max": 480.0,
 }
-QUICK_METHODS = (0, 3, 4)
+QUICK_METHODS = (0, 4, 5)
 #: the shear strength's sweep at 7.5 m/s, h = 1 m (Marquis et al.'s flowing case): the largest e at
 #: which each method arches, against Dumont et al. (2009)'s stable bridges for e <= 1.8; the
 #: methods of the sweep (indices into METHODS): the SPH at 7.5 and 15 km and the grid at 15 km
 E_SWEEP = (1.8, 1.6, 1.4)
-E_METHODS = (0, 1, 3, 4)
+E_METHODS = (0, 1, 4, 5)
 E_FORCING = 1
 
 
@@ -102,7 +133,14 @@ def _forcings(quick: bool):
 
 #: the finer SPH and grid only at 5.3 m/s, for the particle and cell size's effect on Marquis et
 #: al.'s arch (the 7.5 km mEVP takes hours: 16864 cells, 500 iterations of 2 min steps)
-FIRST_FORCING_ONLY = ("SPH implicit, 5 km", "grid mEVP, 7.5 km", "grid Picard, 7.5 km")
+FIRST_FORCING_ONLY = (
+    "SPH implicit, 5 km",
+    "SPH implicit, 3.75 km",
+    "grid mEVP, 7.5 km",
+    "grid Picard, 7.5 km",
+    "grid Picard, 5 km",
+    "grid Picard, 3.75 km",
+)
 
 
 #: the implicit SPH's step at 7.5 m/s: at 900 s Newton does not converge within 100 corrections in
@@ -170,7 +208,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     scene = runs[have[0][3]].result.scene
     gate = next(g for g in scene.gates if g.name == GATE)
     bounds = (-170e3, 170e3, -100e3, 345e3)
-    ncol = max(len(shown), len(_forcings(quick)) + (0 if quick else 2))
+    ncol = max(len(shown), len(_forcings(quick)) + (0 if quick else 4))
     fig = plt.figure(figsize=(3.4 * ncol + 1.5, 15), layout="constrained")
     gs = fig.add_gridspec(3, ncol, height_ratios=(1.25, 1.25, 1.0))
     maps, when = [], []
@@ -228,7 +266,9 @@ def draw(runs, out_dir, quick: bool) -> Section:
         if drawn and n == 0:
             ax.legend(fontsize=7, loc="lower left")
     if not quick:
-        _draw_e_sweep(fig.add_subplot(gs[2, len(forcings) :]), runs, rows, next(letters))
+        k = len(forcings)
+        _draw_sizes(fig.add_subplot(gs[2, k : k + 2]), runs, rows, next(letters))
+        _draw_e_sweep(fig.add_subplot(gs[2, k + 2 :]), runs, rows, next(letters))
     path = save(fig, out_dir, NAME)
     numbers = []
     for lab, _, flab, c in have:
@@ -251,11 +291,49 @@ def draw(runs, out_dir, quick: bool) -> Section:
         "the ice covers less than half the sea), coasts (black), the 1/2 ice edge (red), the gate "
         "(magenta) and the arch's mean position (white dashes). Bottom row: |mass flux| through the "
         "gate on a log axis per forcing, with each run's arch threshold (dotted, 1 % of its first-day "
-        "peak): an arch is a whole day below it."
+        "peak): an arch is a whole day below it. Beside them: where the arch sits at the end against "
+        "the particle spacing or cell size at 5.3 m/s, each point labelled with the day it last formed; "
+        "and arch or flow at 7.5 m/s with 1 m ice by the ellipse's aspect ratio e."
     )
     if missing:
         what += " Not cached, so not drawn: " + "; ".join(missing) + "."
     return Section(NAME, "Marquis et al.'s Nares Strait: arch or flow, method by method", [path], what, numbers)
+
+
+def _spacing_km(label: str) -> float:
+    """The particle spacing or cell size of a method's label ("SPH implicit, 7.5 km": 7.5)."""
+    return float(label.rsplit(", ", 1)[1].split()[0])
+
+
+def _draw_sizes(ax, runs, rows, letter: str) -> None:
+    """Where the arch sits at the end (km upstream of the gate) against the particle spacing or
+    cell size, at 5.3 m/s, each point labelled with the day it formed (the last formation)."""
+    flabel = FORCINGS[0][0]
+    families = {}
+    for lab, col, fl, c in rows:
+        if fl != flabel or lab.startswith("DEM") or c not in runs:
+            continue
+        families.setdefault(lab.rsplit(", ", 1)[0], []).append((_spacing_km(lab), col, c))
+    for family, points in families.items():
+        xs, ys = [], []
+        col = next((col for size, col, _ in points if size == 7.5), points[0][1])  # the family's colour
+        for size, _, c in sorted(points):
+            g = (runs.summary(c).get("gates") or {}).get(GATE, {})
+            where = (g.get("arch_at_end") or {}).get("distance_m") if g.get("arch_regime") == "arch" else None
+            if where is None:
+                ax.annotate(g.get("arch_regime") or "?", (size, 0.0), fontsize=6, ha="center")
+                continue
+            xs.append(size)
+            ys.append(where / 1e3)
+            formed = g.get("t_rearch_s") or g.get("t_arch_s")
+            ax.annotate(f"{formed / 86400:.1f} d", (size, where / 1e3), textcoords="offset points",
+                        xytext=(4, 3) if family.startswith("SPH") else (4, -9), fontsize=6, color=col)  # fmt: skip
+        marker = "o" if family.startswith("SPH") else "s"
+        ax.plot(xs, ys, marker=marker, ms=4, lw=1.0, color=col, label=family)
+    ax.set(xlabel="particle spacing or cell size (km)", ylabel="arch at the end, upstream of the gate (km)",
+           xlim=(0.0, 16.5), ylim=(0.0, None))  # fmt: skip
+    ax.set_title(f"({letter}) the arch's place by resolution, {flabel}\n(labels: the day it last formed)", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left")
 
 
 def _draw_e_sweep(ax, runs, rows, letter: str) -> None:
