@@ -31,58 +31,38 @@ PARTIAL = True  # ``figures --cached`` draws it from the runs there are
 SCENE = "nares_marquis"
 GATE = "mouth"
 
+
+def _sph(label: str, colour: str, **sets) -> tuple:
+    """A row of the implicit SPH: 900 s steps unless ``sets`` say otherwise."""
+    return (label, colour, "sph", {"sph__stress": "implicit", "sph__dt": 900.0, **sets})
+
+
+def _picard(label: str, colour: str, **sets) -> tuple:
+    """A row of the grid with Picard's solver at the grid's usual 600 s step."""
+    return (label, colour, "grid", {"grid__solver": "picard", "grid__dt_max": 600.0, **sets})
+
+
 #: (label, colour, method, numerics overrides); the grid's step at 15 km keeps Kimmritz et al.'s
 #: gamma = c zeta_max dt / (m dx^2) of the scene's 7.5 km and 120 s (docs/strait.md); Picard takes
-#: the grid's usual 600 s step at both sizes
+#: the grid's usual 600 s step at every size
 METHODS = (
-    ("SPH implicit, 7.5 km", "C2", "sph", {"sph__stress": "implicit", "sph__dt": 900.0}),
+    _sph("SPH implicit, 7.5 km", "C2"),
     # twice the spacing: the wall spring at the same beta_bc_star (it goes as Delta^3: the scene's
     # file says why it is given in N/m)
-    (
-        "SPH implicit, 15 km",
-        "C6",
-        "sph",
-        {"sph__stress": "implicit", "sph__dt": 900.0, "ice__spacing": 15000.0, "sph__beta_bc": 6.3e7},
-    ),
-    (
-        "SPH implicit, 5 km",
-        "C7",
-        "sph",
-        {"sph__stress": "implicit", "sph__dt": 900.0, "ice__spacing": 5000.0, "sph__beta_bc": 2.34e6},
-    ),
+    _sph("SPH implicit, 15 km", "C6", ice__spacing=15000.0, sph__beta_bc=6.3e7),
+    _sph("SPH implicit, 5 km", "C7", ice__spacing=5000.0, sph__beta_bc=2.34e6),
     # at 3.75 km the 900 s step's Newton iteration did not converge in the first hour (step 4, 0.055
     # m/s after 100 corrections): half the step, as the spacing; the budget's guess of its wall time
     # (51 h, from the explicit step's cost) is far above what it takes, so the cap is raised
-    (
-        "SPH implicit, 3.75 km",
-        "C0",
-        "sph",
-        {
-            "sph__stress": "implicit",
-            "sph__dt": 450.0,
-            "ice__spacing": 3750.0,
-            "sph__beta_bc": 9.88e5,
-            "run__max_hours": 100.0,
-        },
-    ),
+    _sph("SPH implicit, 3.75 km", "C0", sph__dt=450.0, ice__spacing=3750.0, sph__beta_bc=9.88e5, run__max_hours=100.0),
     ("grid mEVP, 15 km", "C4", "grid", {"grid__dx": 15000.0, "grid__dt_max": 480.0}),
-    ("grid Picard, 15 km", "C3", "grid", {"grid__solver": "picard", "grid__dx": 15000.0, "grid__dt_max": 600.0}),
+    _picard("grid Picard, 15 km", "C3", grid__dx=15000.0),
     ("grid mEVP, 7.5 km", "C9", "grid", {}),
-    ("grid Picard, 7.5 km", "C5", "grid", {"grid__solver": "picard", "grid__dt_max": 600.0}),
+    _picard("grid Picard, 7.5 km", "C5"),
     # the grid's cells as fine as the finer SPH's particles (Picard only: the mEVP at 7.5 km took 43
     # min); the budget guesses 26 and 46 h, they take minutes
-    (
-        "grid Picard, 5 km",
-        "#c49c94",
-        "grid",
-        {"grid__solver": "picard", "grid__dx": 5000.0, "grid__dt_max": 600.0, "run__max_hours": 48.0},
-    ),
-    (
-        "grid Picard, 3.75 km",
-        "#e0b0a8",
-        "grid",
-        {"grid__solver": "picard", "grid__dx": 3750.0, "grid__dt_max": 600.0, "run__max_hours": 48.0},
-    ),
+    _picard("grid Picard, 5 km", "#c49c94", grid__dx=5000.0, run__max_hours=48.0),
+    _picard("grid Picard, 3.75 km", "#e0b0a8", grid__dx=3750.0, run__max_hours=48.0),
 )
 #: the DEM: five packings (the scene's seed 1997 and four more) at floe friction 0.3 (the default)
 #: and 0.9, free-slip walls (coast friction 0) and quadratic drag (docs/dem.md), at 5.3 m/s;
