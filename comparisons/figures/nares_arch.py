@@ -94,17 +94,17 @@ QUICK = {
     "grid__dx": 15000.0,
     "grid__dt_max": 480.0,
 }
-QUICK_METHODS = (0, 4, 5)
+QUICK_METHODS = ("SPH implicit, 7.5 km", "grid mEVP, 15 km", "grid Picard, 15 km")
 #: the shear strength's sweep at 7.5 m/s, h = 1 m (Marquis et al.'s flowing case): the largest e at
 #: which each method arches, against Dumont et al. (2009)'s stable bridges for e <= 1.8; the
-#: methods of the sweep (indices into METHODS): the SPH at 7.5 and 15 km and the grid at 15 km
+#: methods of the sweep: the SPH at 7.5 and 15 km and the grid at 15 km
 E_SWEEP = (1.8, 1.6, 1.4)
-E_METHODS = (0, 1, 4, 5)
+E_METHODS = ("SPH implicit, 7.5 km", "SPH implicit, 15 km", "grid mEVP, 15 km", "grid Picard, 15 km")
 E_FORCING = 1
 
 
 def _methods(quick: bool):
-    return [METHODS[i] for i in QUICK_METHODS] if quick else list(METHODS)
+    return [m for m in METHODS if m[0] in QUICK_METHODS] if quick else list(METHODS)
 
 
 def _forcings(quick: bool):
@@ -159,8 +159,7 @@ def table(quick: bool):
                 sets |= {} if seed == 1997 else {"ice__seed": seed}
                 out.append((_dem_label(mu, seed), DEM_COLOURS[mu], flabel, case(SCENE, "dem", **sets)))
         flabel, forcing = FORCINGS[E_FORCING]
-        for i in E_METHODS:
-            label, colour, method, sets = METHODS[i]
+        for label, colour, method, sets in (m for m in METHODS if m[0] in E_METHODS):
             for e in E_SWEEP:
                 items = _sets(method, sets, forcing) | {"rheology__e": e}
                 out.append((label, colour, _e_label(flabel, e), case(SCENE, method, **items)))
@@ -320,7 +319,7 @@ def _draw_e_sweep(ax, runs, rows, letter: str) -> None:
     """Arch or flow at 7.5 m/s, h = 1 m, by method and e (2 from the forcing's own runs)."""
     flabel = FORCINGS[E_FORCING][0]
     es = (2.0, *E_SWEEP)
-    methods = [METHODS[i][0] for i in E_METHODS]
+    methods = [m[0] for m in METHODS if m[0] in E_METHODS]
     colours = {"arch": "#d6604d", "flow": "#4c9be8", "undecided": "#bbbbbb", None: "#ffffff"}
     for i, lab in enumerate(methods):
         for j, e in enumerate(es):

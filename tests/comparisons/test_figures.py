@@ -130,6 +130,18 @@ def test_a_figure_is_stamped_with_the_figure_modules_it_draws_with():
     assert figures.Path(strait_elliptical.__file__) not in figures._figure_modules_used(strait_elliptical)
 
 
+def test_nares_arch_names_only_methods_it_has():
+    # its quick, e-sweep, first-forcing-only and map selections name rows of METHODS by label: a
+    # misspelt label would drop the row silently
+    from comparisons.figures import nares_arch as n
+
+    labels = {m[0] for m in n.METHODS}
+    for chosen in (n.QUICK_METHODS, n.E_METHODS, n.FIRST_FORCING_ONLY):
+        assert set(chosen) <= labels, set(chosen) - labels
+    assert {m for m in n.MAPS if not m.startswith("DEM")} <= labels
+    assert [lab for lab, *_ in n.table(True)] == list(n.QUICK_METHODS)
+
+
 def test_the_regime_map_takes_the_rheology_as_a_dimension():
     # issue 26: Mohr-Coulomb's 126 cells and the elliptical law's at e = 2 to 1.4 (the implicit SPH
     # and both grid solvers); the 40 km channel at 5.3 m/s and e = 2 is strait_elliptical's runs
