@@ -193,7 +193,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     maps, when = [], []
     for _lab, _, _, c in shown:
         run = runs[c]
-        r, g = run.result, (run.summary.get("gates") or {}).get(GATE, {})
+        r, g = run.result, _gate(run.summary)
         t_form = g.get("t_arch_s") if g.get("arch_regime") == "arch" else g.get("t_peak_s")
         k = nearest_output(r, t_form if t_form is not None else r.t[-1])
         when.append((k, "formation" if g.get("arch_regime") == "arch" else "first-day peak"))
@@ -203,7 +203,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     mesh = None
     for n, ((lab, _, _, c), pair, (k, what)) in enumerate(zip(shown, maps, when)):
         run = runs[c]
-        r, g = run.result, (run.summary.get("gates") or {}).get(GATE, {})
+        r, g = run.result, _gate(run.summary)
         for row, (field, kk) in enumerate(zip(pair, (k, -1))):
             ax = fig.add_subplot(gs[row, n])
             pos = g.get("arch_at_formation" if row == 0 else "arch_at_end") or {}
@@ -226,7 +226,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
                 continue
             run = runs[c]
             s = gates.series(run.result)[GATE]
-            peak = (run.summary.get("gates") or {}).get(GATE, {}).get("arch_peak_kg_s")
+            peak = _gate(run.summary).get("arch_peak_kg_s")
             dem = lab.startswith("DEM")
             key = lab.rsplit(", seed", 1)[0] + f" ({len(DEM_SEEDS)} packings)" if dem else lab
             ax.semilogy(s["t"] / 86400, np.maximum(np.abs(s["mass_flux"]), 1.0), color=col, lw=0.7 if dem else 1.1,
@@ -252,7 +252,7 @@ def draw(runs, out_dir, quick: bool) -> Section:
     numbers = []
     for lab, _, flab, c in have:
         run = runs[c]
-        g, summary = (run.summary.get("gates") or {}).get(GATE, {}), run.summary
+        g, summary = _gate(run.summary), run.summary
         numbers.append(
             (
                 f"{lab}, {flab}: first-day peak {g.get('arch_peak_kg_s') or 0:.3g} kg/s, "
@@ -279,6 +279,11 @@ def draw(runs, out_dir, quick: bool) -> Section:
     return Section(NAME, "Marquis et al.'s Nares Strait: arch or flow, method by method", [path], what, numbers)
 
 
+def _gate(summary: dict) -> dict:
+    """The mouth's entry of a run's summary (empty when it has none)."""
+    return (summary.get("gates") or {}).get(GATE) or {}
+
+
 def _spacing_km(label: str) -> float:
     """The particle spacing or cell size of a method's label ("SPH implicit, 7.5 km": 7.5)."""
     return float(label.rsplit(", ", 1)[1].split()[0])
@@ -297,7 +302,7 @@ def _draw_sizes(ax, runs, rows, letter: str) -> None:
         xs, ys = [], []
         col = next((col for size, col, _ in points if size == 7.5), points[0][1])  # the family's colour
         for size, _, c in sorted(points):
-            g = (runs.summary(c).get("gates") or {}).get(GATE, {})
+            g = _gate(runs.summary(c))
             where = (g.get("arch_at_end") or {}).get("distance_m") if g.get("arch_regime") == "arch" else None
             if where is None:
                 ax.annotate(g.get("arch_regime") or "?", (size, 0.0), fontsize=6, ha="center")
@@ -325,7 +330,7 @@ def _draw_e_sweep(ax, runs, rows, letter: str) -> None:
         for j, e in enumerate(es):
             want = flabel if e == 2.0 else _e_label(flabel, e)
             c = next((c for la, _, fl, c in rows if la == lab and fl == want), None)
-            g = ((runs.summary(c).get("gates") or {}).get(GATE, {})) if c is not None and c in runs else None
+            g = _gate(runs.summary(c)) if c is not None and c in runs else None
             regime = g.get("arch_regime") if g is not None else None
             ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, color=colours.get(regime, "#ffffff"), ec="k"))
             text = "not run" if g is None else regime
