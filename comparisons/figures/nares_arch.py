@@ -289,6 +289,11 @@ def _spacing_km(label: str) -> float:
     return float(label.rsplit(", ", 1)[1].split()[0])
 
 
+#: where each family's day labels sit beside its points (points): the SPH's arch lies just
+#: downstream of the grid's at every size, and the grid's two solvers put it in the same place
+_LABEL_OFFSET = {"SPH implicit": (4, -9), "grid Picard": (4, 3), "grid mEVP": (-26, 3)}
+
+
 def _draw_sizes(ax, runs, rows, letter: str) -> None:
     """Where the arch sits at the end (km upstream of the gate) against the particle spacing or
     cell size, at 5.3 m/s, each point labelled with the day it formed (the last formation)."""
@@ -311,7 +316,7 @@ def _draw_sizes(ax, runs, rows, letter: str) -> None:
             ys.append(where / 1e3)
             formed = g.get("t_rearch_s") or g.get("t_arch_s")
             ax.annotate(f"{formed / 86400:.1f} d", (size, where / 1e3), textcoords="offset points",
-                        xytext=(4, 3) if family.startswith("SPH") else (4, -9), fontsize=6, color=col)  # fmt: skip
+                        xytext=_LABEL_OFFSET.get(family, (4, 3)), fontsize=6, color=col)  # fmt: skip
         marker = "o" if family.startswith("SPH") else "s"
         ax.plot(xs, ys, marker=marker, ms=4, lw=1.0, color=col, label=family)
     ax.set(xlabel="particle spacing or cell size (km)", ylabel="arch at the end, upstream of the gate (km)",
