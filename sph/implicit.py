@@ -265,10 +265,11 @@ def _finish(x, y, u, v, rho, apm, p, eta, ax, ay, drho, co, un, vn, segs, arcs, 
         tally(red, c, n_bad, rho_hi, speed_hi, gap_lo, 0.0, n_capped, n_pressed, fastest)
 
 
-# ``idiag`` of ``advance``: steps solved, sum and largest number of corrections, sum and largest
-# number of GMRES iterations, largest final residual (m/s).
-I_STEPS, I_ITER_SUM, I_ITER_MAX, I_KRY_SUM, I_KRY_MAX, I_RES_MAX = range(6)
-N_IDIAG = 6
+# ``idiag`` of ``advance``: steps attempted, sum and largest number of corrections, sum and largest
+# number of GMRES iterations, largest final residual (m/s); and steps taken again at half their
+# length after failing (``sph.implicit_direct`` only, whose attempts the other counts include).
+I_STEPS, I_ITER_SUM, I_ITER_MAX, I_KRY_SUM, I_KRY_MAX, I_RES_MAX, I_RETRIES = range(7)
+N_IDIAG = 7
 
 
 @serial

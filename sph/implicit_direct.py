@@ -33,7 +33,6 @@ result does not depend on it.
 from __future__ import annotations
 
 import math
-import types
 
 import numpy as np
 import scipy.sparse as sp
@@ -76,6 +75,13 @@ from .stepping import (
 #: couples to j as j to i) fills in less than COLAMD on these matrices (docs/sph.md)
 PERMC_SPEC = "MMD_AT_PLUS_A"
 
+#: A step whose Newton iteration does not converge is taken again from its start at half the
+#: length, up to this many times (an eighth of the planned step) before the run stops; each step
+#: after one that converged may double again up to the planned one. Newton's basin shrinks as
+#: the particles get finer (the 3.75 km nares_marquis pack failed its first hour at 900 and at
+#: 450 s, docs/strait.md); a shorter step starts nearer the answer (v_n + dt a_n).
+RETRY_HALVINGS = 3
+
 #: ``linear_solver = "frozen_lu"``: GMRES on the matrix-free operator, right-preconditioned by the
 #: last factorisation, must bring the correction's residual below this fraction of |R| (an
 #: inexact Newton step; Newton's own test on the true residual decides convergence, so this only
@@ -90,29 +96,22 @@ def assemble(sim, dt: float) -> sp.csr_matrix:
     """The Newton operator ``A_k`` (2N x 2N, unknowns interleaved ``(u_0, v_0, u_1, ...)``) at the
     linearisation point in ``sim.co`` (``sph.implicit.evaluate_residual`` sets it) for a step of
     ``dt`` seconds: ``I - dt (-m D T G + B)`` (``sph.implicit_matrix``)."""
-    n = sim.n
-    entries = implicit_matrix.PER_ENTRY * (int(sim.nl_start[n]) + n)
+    return operator_at(sim.x, sim.y, sim.vol, sim.co, sim.nl_start, sim.nl, sim.nl_img, sim.nl_g, sim.prm, dt)
+
+
+def operator_at(x, y, vol, co, nl_start, nl, nl_img, nl_g, prm, dt: float) -> sp.csr_matrix:
+    """:func:`assemble` from the arrays it reads: the particles' positions and volumes, the
+    linearisation ``co``, the neighbour lists with their kernel gradients ``nl_g``."""
+    n = x.shape[0]
+    entries = implicit_matrix.PER_ENTRY * (int(nl_start[n]) + n)
     g_row, g_col = np.empty(entries, np.int64), np.empty(entries, np.int64)
     d_row, d_col = np.empty(entries, np.int64), np.empty(entries, np.int64)
     g_val, d_val = np.empty(entries), np.empty(entries)
     implicit_matrix.gradient_and_divergence_entries(
-        sim.x,
-        sim.y,
-        sim.vol,
-        sim.nl_start,
-        sim.nl,
-        sim.nl_img,
-        sim.nl_g,
-        sim.prm,
-        g_row,
-        g_col,
-        g_val,
-        d_row,
-        d_col,
-        d_val,
+        x, y, vol, nl_start, nl, nl_img, nl_g, prm, g_row, g_col, g_val, d_row, d_col, d_val
     )
     t_val, b_val = np.empty((n, 3, 4)), np.empty((n, 2, 2))
-    implicit_matrix.stress_and_local_blocks(sim.prm, sim.co, t_val, b_val)
+    implicit_matrix.stress_and_local_blocks(prm, co, t_val, b_val)
     G = sp.csr_matrix((g_val, (g_row, g_col)), shape=(4 * n, 2 * n))
     D = sp.csr_matrix((d_val, (d_row, d_col)), shape=(2 * n, 3 * n))
     diag = np.arange(n + 1)
@@ -166,10 +165,10 @@ def _direct_correction(sim, dt, frozen: bool = False):
     r = np.empty(2 * n)
     r[0::2] = vec[V_RU]
     r[1::2] = vec[V_RV]
-    kept = getattr(sim, "frozen_lu", None)
+    kept = sim.frozen_lu
     # the factor is of the particles in their stored order: a resort (ist[1] counts them) voids it
-    if frozen and kept is not None and kept[1] == int(sim.ist[1]) and kept[0].shape[0] == 2 * n:
-        d, iters = _frozen_gmres(sim, dt, kept[0], r)
+    if frozen and kept is not None and sim.lu_meta[1] == float(sim.ist[1]) and kept.shape[0] == 2 * n:
+        d, iters = _frozen_gmres(sim, dt, kept, r)
         if d is not None:
             vec[V_DU] = d[0::2]
             vec[V_DV] = d[1::2]
@@ -187,7 +186,7 @@ def remember(sim, dt: float, lu) -> None:
     """Keep ``lu``, the factorisation of ``A_k`` for a step of ``dt`` at the current state, with
     what it was made from (the positions, volumes and linearisation in ``sim.lu_xyv``,
     ``sim.lu_co``, ``sim.lu_meta``: part of the run's state, so a checkpoint carries them)."""
-    sim.frozen_lu = (lu, int(sim.ist[1]))
+    sim.frozen_lu = lu
     sim.lu_xyv[0] = sim.x
     sim.lu_xyv[1] = sim.y
     sim.lu_xyv[2] = sim.vol
@@ -202,20 +201,11 @@ def recall(sim) -> None:
     uninterrupted one bit for bit."""
     if sim.frozen_lu is not None or sim.lu_meta[1] != float(sim.ist[1]):
         return
-    then = types.SimpleNamespace(
-        n=sim.n,
-        x=sim.lu_xyv[0].copy(),
-        y=sim.lu_xyv[1].copy(),
-        vol=sim.lu_xyv[2].copy(),
-        co=sim.lu_co,
-        nl_start=sim.nl_start,
-        nl=sim.nl,
-        nl_img=sim.nl_img,
-        nl_g=np.empty_like(sim.nl_g),
-        prm=sim.prm,
-    )
-    kernel_gradients(then.x, then.y, then.nl_start, then.nl, then.nl_img, then.prm, then.nl_g)
-    sim.frozen_lu = (splu(assemble(then, float(sim.lu_meta[0])).tocsc(), permc_spec=PERMC_SPEC), int(sim.ist[1]))
+    x, y, vol = sim.lu_xyv
+    nl_g = np.empty_like(sim.nl_g)
+    kernel_gradients(x, y, sim.nl_start, sim.nl, sim.nl_img, sim.prm, nl_g)
+    A = operator_at(x, y, vol, sim.lu_co, sim.nl_start, sim.nl, sim.nl_img, nl_g, sim.prm, float(sim.lu_meta[0]))
+    sim.frozen_lu = splu(A.tocsc(), permc_spec=PERMC_SPEC)
 
 
 def _apply(sim, dt, z):
@@ -376,11 +366,12 @@ def advance(sim, t_target: float, max_steps: int):
     taken = 0
     fastest = max_signal_speed(sim.rho, sim.u, sim.v, prm)
     out = np.zeros(3)
+    shrink = 1.0  # the planned step's fraction taken after a failure: halved on each, doubled back on success
     while taken < max_steps and st[0] < t_target:
         t = float(st[0])
         planned = planned_step(prm, fastest, st[1])
         st[1] = planned
-        dt, landing = landing_step(t, planned, t_target)
+        dt, landing = landing_step(t, planned * shrink, t_target)
         if implicit._displacement(sim.x, sim.y, sim.x_ref, sim.y_ref) > 0.25 * prm.skin * prm.skin:
             ok, sim.cell_start, sim.nl, sim.nl_img, sim.nl_g = resort_and_relist(
                 sim.x,
@@ -420,7 +411,16 @@ def advance(sim, t_target: float, max_steps: int):
         idiag[implicit.I_ITER_MAX] = max(idiag[implicit.I_ITER_MAX], out[implicit.O_ITER])
         idiag[implicit.I_KRY_SUM] += out[implicit.O_KRYLOV]
         idiag[implicit.I_KRY_MAX] = max(idiag[implicit.I_KRY_MAX], out[implicit.O_KRYLOV])
+        if not converged and shrink > 0.5**RETRY_HALVINGS:
+            # Nothing of the step has been kept yet (the positions and densities change in
+            # _finish): start it again from v_n at half the length.
+            sim.u[:] = sim.vec[V_UN]
+            sim.v[:] = sim.vec[V_VN]
+            shrink *= 0.5
+            idiag[implicit.I_RETRIES] += 1
+            continue
         if not converged:
+            st[1] = planned * shrink  # the step that failed, for the run's message
             r = out[implicit.O_RES]
             idiag[implicit.I_RES_MAX] = max(idiag[implicit.I_RES_MAX], r) if math.isfinite(r) else r
             red[0, 0] = r
@@ -449,6 +449,7 @@ def advance(sim, t_target: float, max_steps: int):
             sim.flags,
             red,
         )
+        shrink = min(1.0, 2.0 * shrink)
         n_bad, err_hi, fastest = close_step(red, sim.diag, dt, landing)
         st[0] = t_target if landing else t + dt
         st[2] = dt

@@ -347,9 +347,12 @@ class Simulation:
         if code == stepping.CODE_SOLVE:   # the step that failed is the next one
             head = (f"step {self.steps + 1}, t = {self.t:.6g} s ({self.t / 3600:.3g} h) to "
                     f"{self.t + self._planned_dt():.6g} s, dt = {self._planned_dt():.4g} s: ")
+            retried = ""
+            if self.num.linear_solver in ("direct", "frozen_lu"):
+                retried = f", the step halved {implicit_direct.RETRY_HALVINGS} times after failing"
             return (head + why + f": largest velocity residual {self.red[0, 0]:.3g} m/s after "
                     f"{self.num.implicit_max_iter} linearisations (sph.implicit_tol = {self.num.implicit_tol:g} m/s, "
-                    f"sph.implicit_max_iter = {self.num.implicit_max_iter})")
+                    f"sph.implicit_max_iter = {self.num.implicit_max_iter}{retried})")
         orig = int(self.order[i])
         where = f" (particle {orig} at x = {self.x[i] / 1e3:.4g} km, y = {self.y[i] / 1e3:.4g} km"
         if code == stepping.CODE_RHO_MAX and self.prm.elliptical:
@@ -446,6 +449,8 @@ class Simulation:
                 "implicit_krylov_max": int(d[implicit.I_KRY_MAX]),
                 "implicit_residual_max_m_s": float(d[implicit.I_RES_MAX]),
             }
+            if self.num.linear_solver in ("direct", "frozen_lu"):
+                out["implicit_steps_retried"] = int(d[implicit.I_RETRIES])
         return out | {
             "rho_max_seen": float(self.diag[0]),
             "rho_max_ratio": float(self.diag[0] / self.num.rho_max),

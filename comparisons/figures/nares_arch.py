@@ -52,8 +52,9 @@ METHODS = (
     _sph("SPH implicit, 15 km", "C6", ice__spacing=15000.0, sph__beta_bc=6.3e7),
     _sph("SPH implicit, 5 km", "C7", ice__spacing=5000.0, sph__beta_bc=2.34e6),
     # at 3.75 km the 900 s step's Newton iteration did not converge in the first hour (step 4, 0.055
-    # m/s after 100 corrections): half the step, as the spacing; the budget's guess of its wall time
-    # (51 h, from the explicit step's cost) is far above what it takes, so the cap is raised
+    # m/s after 100 corrections): half the step, as the spacing (at 450 s it failed at step 6 until
+    # a failed step was retried at half its length, sph.implicit_direct); the budget's guess of its
+    # wall time (51 h, from the explicit step's cost) is far above what it takes, so the cap is raised
     _sph("SPH implicit, 3.75 km", "C0", sph__dt=450.0, ice__spacing=3750.0, sph__beta_bc=9.88e5, run__max_hours=100.0),
     ("grid mEVP, 15 km", "C4", "grid", {"grid__dx": 15000.0, "grid__dt_max": 480.0}),
     _picard("grid Picard, 15 km", "C3", grid__dx=15000.0),

@@ -184,13 +184,53 @@ def test_the_kept_factorisation_is_made_again_from_its_recipe_to_the_same_bits()
     sort is not used (the particles' order changed under it)."""
     sim = _frozen_run()
     assert sim.advance(1200.0, 10), sim.reason
-    held, sort = sim.frozen_lu
-    assert sort == int(sim.ist[1]) and sim.lu_meta[1] == sort
+    held = sim.frozen_lu
+    assert held is not None and sim.lu_meta[1] == int(sim.ist[1])
     r = np.random.default_rng(3).standard_normal(2 * sim.n)
     sim.frozen_lu = None
     implicit_direct.recall(sim)
-    assert np.array_equal(sim.frozen_lu[0].solve(r), held.solve(r))
+    assert np.array_equal(sim.frozen_lu.solve(r), held.solve(r))
     sim.frozen_lu = None
     sim.ist[1] += 1
     implicit_direct.recall(sim)
     assert sim.frozen_lu is None
+
+
+def _short_of_corrections(dt, linear_solver="direct"):
+    """The jammed straight coast to 600 s with 10 corrections a step: its first step of 600 s
+    from rest needs 53 (above), one of 300 s needs 4."""
+    sets = {
+        **ELLIPTICAL,
+        **QUADRATIC,
+        "sph.stress": "implicit",
+        "sph.linear_solver": linear_solver,
+        "sph.dt": dt,
+        "sph.implicit_max_iter": 10,
+        "time.t_end": 600.0,
+        "time.output_interval": 600.0,
+    }
+    return sph.Simulation(scene_from("straight_coast", sets))
+
+
+def test_a_step_that_does_not_converge_is_taken_again_at_half_its_length(monkeypatch):
+    """The failed 600 s step leaves nothing behind: the run then takes two steps of 300 s, the
+    same bits as a run planned at 300 s (with the direct solve, which keeps no factor between
+    corrections). With the kept factor the run gets through too (its 300 s attempt, preconditioned
+    by the failed 600 s attempt's factor, may itself need halving: another sequence of steps).
+    Without the retry the run stops at its first step."""
+    retried, halves = _short_of_corrections(600.0), _short_of_corrections(300.0)
+    assert retried.advance(600.0, 10), retried.reason
+    assert halves.advance(600.0, 10), halves.reason
+    assert retried.diagnostics()["implicit_steps_retried"] == 1
+    assert halves.diagnostics()["implicit_steps_retried"] == 0
+    assert retried.steps == halves.steps == 2
+    for key in ("x", "y", "u", "v", "rho", "h"):
+        assert np.array_equal(retried.fields()[key], halves.fields()[key]), key
+    kept = _short_of_corrections(600.0, "frozen_lu")
+    assert kept.advance(600.0, 10), kept.reason
+    d = kept.diagnostics()
+    assert d["implicit_steps_retried"] >= 1 and d["implicit_residual_max_m_s"] <= kept.num.implicit_tol
+    monkeypatch.setattr(implicit_direct, "RETRY_HALVINGS", 0)
+    once = _short_of_corrections(600.0)
+    assert not once.advance(600.0, 10)
+    assert once.reason.startswith("step 1, t = 0 s (0 h) to 600 s, dt = 600 s") and "did not converge" in once.reason
