@@ -339,7 +339,7 @@ def _draw_e_sweep(ax, runs, rows, letter: str) -> None:
             g = _gate(runs.summary(c)) if c is not None and c in runs else None
             regime = g.get("arch_regime") if g is not None else None
             ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, color=colours.get(regime, "#ffffff"), ec="k"))
-            text = "not run" if g is None else regime
+            text = "not cached" if g is None else regime
             if regime == "arch" and g.get("t_arch_s") is not None:
                 text += f"\nfrom {g['t_arch_s'] / 86400:.1f} d"
             ax.text(j, i, text, ha="center", va="center", fontsize=7)
